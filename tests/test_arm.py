@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from conftest import built, deriv, dptr, scenario
-from flexjoint._core import ffi, lib
+from flexjoint.core._core import ffi, lib
 
 pin = pytest.importorskip("pinocchio")
 

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import flexjoint as fj
-from flexjoint._core import DEFINES, ffi, lib
-from flexjoint.simulate import _Built
+from flexjoint.core._core import DEFINES, ffi, lib
+from flexjoint.sim.runner import _Built
 
 FJ_OK, FJ_EARG = 0, 1
 
@@ -42,7 +42,7 @@ class _PDHarness:
         data["controllers"] = [dict(type="open_switch", table=[[0.0, 1.0, 1.0, 1.0]]) for _ in range(2)]
         self.b = _Built(fj.Scenario.build(data), record=False)
         self.m, self.d = self.b.m, self.b.d
-        pd = fj.controllers.PD()
+        pd = fj.config.controllers.PD()
         self.p = ffi.new("fj_pd_params *", dict(k_p=pd.k_p, k_d=pd.k_d, i_max=pd.i_max, T_s=self.m.T_s))
         self.c = ffi.new("fj_pd_coeffs *")
         assert lib.fj_pd_init(self.p, self.c) == FJ_OK

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from flexjoint._core import ffi, lib
+from flexjoint.core._core import ffi, lib
 
 EPS = np.finfo(float).eps
 

@@ -145,7 +145,7 @@ def test_hot_path_sincos_accuracy():
     P gamma theta ~ 160 theta), 3 ulp up to 5e5 rad, exact NaN propagation."""
     import cffi
 
-    from flexjoint import _core
+    from flexjoint.core import _core
 
     ffi = cffi.FFI()
     ffi.cdef("void fj_test_sincos(const double *x, int64_t n, double *s, double *c);")

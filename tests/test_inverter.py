@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from conftest import oracle_park
-from flexjoint._core import ffi, lib
+from flexjoint.core._core import ffi, lib
 
 U0 = 120.0
 rng = np.random.default_rng(2019)

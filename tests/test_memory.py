@@ -13,7 +13,7 @@ import tracemalloc
 import pytest
 
 import flexjoint as fj
-from flexjoint._core import NREC
+from flexjoint.core._core import NREC
 
 
 def _peak(duration: float, record_rate: float, record: bool = True):

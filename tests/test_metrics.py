@@ -7,8 +7,8 @@ import pytest
 import xarray as xr
 
 import flexjoint as fj
-from flexjoint import metrics as M
-from flexjoint.simulate import Result
+from flexjoint.analysis import metrics as M
+from flexjoint.sim.runner import Result
 
 H = 1e-4  # 10 kHz, the default record rate
 T = np.arange(0.0, 0.5, H)

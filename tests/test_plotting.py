@@ -6,7 +6,7 @@ import pytest
 from matplotlib.figure import Figure
 
 import flexjoint as fj
-from flexjoint import plotting as P
+from flexjoint.analysis import plotting as P
 from flexjoint.errors import SimulationDiverged
 
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import flexjoint as fj
-from flexjoint._core import ffi, lib
-from flexjoint.simulate import _Built
+from flexjoint.core._core import ffi, lib
+from flexjoint.sim.runner import _Built
 
 
 def ref_eval(sc, t, j=0):

@@ -14,7 +14,7 @@ import pytest
 import flexjoint as fj
 import importlib
 
-simmod = importlib.import_module("flexjoint.simulate")
+simmod = importlib.import_module("flexjoint.sim.runner")
 from flexjoint.errors import ConfigError
 
 
@@ -176,7 +176,7 @@ def test_from_toml_points_a_file_name_to_load(tmp_path):
 
 
 def test_report_says_when_its_settings_are_not_the_studys():
-    from flexjoint.report import settings_note
+    from flexjoint.studies.report import settings_note
 
     assert settings_note(dict(duration=0.5, sample_time=1e-6)) == []
     assert "not the study's" in settings_note(dict(duration=0.05, sample_time=1e-6))[0]

@@ -1,4 +1,4 @@
-"""The sensing layer (csrc/src/fj_sensor.c, flexjoint.sensing): statistics of every sensor against its parameters
+"""The sensing layer (csrc/src/fj_sensor.c, flexjoint.config.sensing): statistics of every sensor against its parameters
 (many readings through the C sensor functions), determinism per seed, the engine pipeline against independent
 oracles (encoder torque, delay), and bit-identity of ideal sensing with no sensing at all."""
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import flexjoint as fj
-from flexjoint._core import ffi, lib
-from flexjoint.sensing import Sensing, preset
+from flexjoint.core._core import ffi, lib
+from flexjoint.config.sensing import Sensing, preset
 
 N = 40000  # readings per statistic: relative std error of a std estimate ~ 1/sqrt(2N) = 0.35 %
 

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 import flexjoint as fj
-from flexjoint._core import ffi, lib
+from flexjoint.core._core import ffi, lib
 
 T_S = 1e-6
 MU = 1e-3

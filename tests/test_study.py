@@ -7,11 +7,13 @@ import pandas as pd
 import pytest
 
 import flexjoint as fj
-from flexjoint import cli, metrics, study
+from flexjoint import cli
+from flexjoint.analysis import metrics
+from flexjoint.studies import study
 from flexjoint.errors import SimulationDiverged
 
 # the module, not the function that flexjoint re-exports under the same name
-simulate_mod = importlib.import_module("flexjoint.simulate")
+simulate_mod = importlib.import_module("flexjoint.sim.runner")
 
 FILES = (["metrics.csv", "report.md", "report.html"]
          + [f"fig{i}.{e}" for i in range(1, 7) for e in ("png", "svg")] + ["fig_c600.png", "fig_c600.svg"])

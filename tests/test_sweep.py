@@ -401,7 +401,7 @@ def test_timeseries_metrics_and_plots(tmp_path):
     assert ((frac >= 0) & (frac <= 1)).all()
     assert np.array_equal(sweep.tracks_within(df, spec).to_numpy(),
                           (np.maximum(df["rms_error_steady.j1"], df["rms_error_steady.j2"]) <= 5.0).to_numpy())
-    from flexjoint.sweep_plots import write_plots
+    from flexjoint.sweep.plots import write_plots
 
     files = write_plots(df, spec, out)
     names = {f.name for f in files}

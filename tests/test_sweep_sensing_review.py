@@ -11,7 +11,7 @@ pytest.importorskip("pyarrow.parquet")  # sweeps write Parquet
 import flexjoint as fj
 from conftest import part_run_ids
 from flexjoint import sweep
-from flexjoint.sensing import preset
+from flexjoint.config.sensing import preset
 
 SETTINGS = 'settings = { duration = 0.002, sample_time = 2e-6, t_steady = 0.001 }'
 
@@ -132,7 +132,7 @@ def test_derived_lipschitz_constant_depends_on_the_order():
     that is ~2.8e9 used as a bound of |tau''| (N m/s^2; the paper plant's |tau''| stays below ~5e5 in case a):
     measured, SME case a k = 10 000 with order 1, steady RMS error 22.8 / 12.4 N m with the derived L against
     1.5 / 4.5 N m with L = 1e8. A derived L must depend on n (or be refused for n != 2)."""
-    from flexjoint.sensing import DerivativeSensing
+    from flexjoint.config.sensing import DerivativeSensing
 
     plant = fj.paper_scenario("a", "sme").plant
     try:

@@ -25,8 +25,8 @@ import numpy as np
 import pytest
 
 import flexjoint as fj
-from flexjoint._core import ffi, lib
-from flexjoint.simulate import _Built
+from flexjoint.core._core import ffi, lib
+from flexjoint.sim.runner import _Built
 
 N_STATES = 1000
 R3 = 0.86602540378443864676  # sqrt(3)/2
@@ -197,7 +197,7 @@ def test_dsmc_lyapunov_decrease(k):
     """DSMC: V_w = sigma_d^2/(2 b_d) + sigma_q^2/(2 b_q) decreases whenever |sigma . f/b| < (2/3) U0 sum|Omega|;
     at k = 10 000 b_d = b_q (kappa = k gamma k_t / J) and V = |sigma|^2 / 2 is checked as well."""
     pl = _Plant(k, "dsmc")
-    ctrl = fj.controllers.DSMC()
+    ctrl = fj.config.controllers.DSMC()
     gains = (ctrl.c0, ctrl.c1, ctrl.kappa)
     n = pl.n
     b = np.array([ctrl.kappa / pl.L, pl.k * pl.gamma * pl.k_t / (pl.J * pl.L)])  # oracle: b_d, b_q = A^-1

@@ -140,7 +140,7 @@ def test_divergence_time_is_the_first_non_finite_sample():
     """Re-run in the C engine: the state is finite at the sample before e.t (and equals last_finite_state), and
     one more sample makes fj_run stop with FJ_ENONFINITE (2) at e.t."""
     from conftest import built
-    from flexjoint._core import lib
+    from flexjoint.core._core import lib
 
     sc = diverging()
     with pytest.raises(fj.SimulationDiverged) as ei:

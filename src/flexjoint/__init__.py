@@ -11,12 +11,11 @@ Quick start::
 __version__ = "0.1.0"
 
 from .errors import ConfigError, FlexjointError, SimulationDiverged  # noqa: E402
-from .params import Arm, InitialState, Inverter, Joint, Motor, Plant, Settings  # noqa: E402
-from .controllers import DSMC, PD, SME, OpenDQ, OpenSwitch  # noqa: E402
-from .references import Samples, Sine, Step, from_callable  # noqa: E402
-from .scenario import Scenario  # noqa: E402
-from .presets import paper_plant, paper_scenario  # noqa: E402
-from .simulate import Result, simulate, simulate_many  # noqa: E402
+from .config import (  # noqa: E402
+    DSMC, PD, SME, Arm, InitialState, Inverter, Joint, Motor, OpenDQ, OpenSwitch, Plant, Samples, Scenario,
+    Settings, Sine, Step, from_callable, paper_plant, paper_scenario,
+)
+from .sim import Result, simulate, simulate_many  # noqa: E402
 
 __all__ = [
     "__version__", "ConfigError", "FlexjointError", "SimulationDiverged", "Arm", "InitialState", "Inverter",

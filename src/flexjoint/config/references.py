@@ -14,7 +14,7 @@ from typing import Annotated, Callable, List, Literal, Optional, Union
 import numpy as np
 from pydantic import Field, model_validator
 
-from .errors import ConfigError
+from ..errors import ConfigError
 from .params import _Strict
 
 

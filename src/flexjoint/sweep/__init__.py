@@ -24,8 +24,8 @@ completes it with every run exactly once. A run that fails (e.g. :class:`~flexjo
 is a row with ``status = "failed"`` and its message.
 
 The physics is not here: every run is :func:`flexjoint.simulate`, the metrics come from the C core's full-rate
-accumulators in the Result's dataset, or from :func:`flexjoint.metrics.run_metrics` where that module provides
-them.
+accumulators in the Result's dataset, or from :func:`flexjoint.analysis.metrics.run_metrics` where that module
+provides them.
 """
 
 from __future__ import annotations
@@ -49,9 +49,9 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from ._atomic import atomic_path
-from .errors import ConfigError, FlexjointError
-from .scenario import Scenario, atomic_write_text
+from .._atomic import atomic_path
+from ..errors import ConfigError, FlexjointError
+from ..config.scenario import Scenario, atomic_write_text
 
 # ---------------------------------------------------------------------------------------------------- metrics
 
@@ -80,9 +80,9 @@ _ACC_NAMES = set(ACCUMULATOR_METRICS) | set(DERIVED_METRICS) | _RAW_VARS
 
 
 def _metrics_module():
-    """flexjoint.metrics if it exists and provides run_metrics, else None (imported lazily)."""
+    """flexjoint.analysis.metrics if it exists and provides run_metrics, else None (imported lazily)."""
     try:
-        from . import metrics as mod
+        from ..analysis import metrics as mod
     except ImportError:
         return None
     return mod if hasattr(mod, "run_metrics") else None
@@ -96,7 +96,7 @@ _NOT_METRICS = {"run", "status", "message", "case", "controller", "joint", "refe
 
 
 def _run_metrics_columns(base: Scenario) -> set:
-    """Numeric result columns of flexjoint.metrics.run_metrics (empty if the module is not there).
+    """Numeric result columns of flexjoint.analysis.metrics.run_metrics (empty if the module is not there).
 
     Taken from the module's ``UNITS`` (its numeric columns) or ``COLUMNS``, else by calling run_metrics on a
     20-sample run of the base scenario; labels and scenario parameters (run, case, stiffness, ...) are not
@@ -113,7 +113,7 @@ def _run_metrics_columns(base: Scenario) -> set:
                 cols = set(v)
                 break
         else:
-            from .simulate import simulate
+            from ..sim.runner import simulate
 
             s = base.settings
             probe = base.with_updates(settings=dict(s.model_dump(), duration=20 * s.sample_time))
@@ -136,7 +136,7 @@ def available_metrics(base: Optional[Scenario] = None) -> List[str]:
 
 def _extract_metrics(result, names: Sequence[str], use_rm: bool) -> Dict[str, List[float]]:
     """metric name -> one value per joint. Metrics the C core accumulates at every sample (and the emf_ratio made
-    from them) are read from the dataset, as flexjoint.metrics.run_metrics itself does; every other metric
+    from them) are read from the dataset, as flexjoint.analysis.metrics.run_metrics itself does; every other metric
     (overshoot, settling_time, delay, ...) comes from run_metrics, which reads the recorded time series."""
     ds = result.dataset
     n = ds.sizes["joint"]
@@ -283,7 +283,7 @@ def _set(data: dict, loc: tuple, value) -> None:
 
 
 def _apply_case(data: dict, case) -> None:
-    from .presets import CASES
+    from ..config.presets import CASES
 
     if case not in CASES:
         raise ConfigError(f"case = {case!r}: unknown; allowed: {', '.join(repr(c) for c in CASES)}")
@@ -399,7 +399,8 @@ class SweepSpec:
 
     @property
     def use_run_metrics(self) -> bool:
-        """Whether some requested metric comes from flexjoint.metrics.run_metrics (it wins where it has one)."""
+        """Whether some requested metric comes from flexjoint.analysis.metrics.run_metrics (it wins where it has
+        one)."""
         return bool((set(self.metrics) - _ACC_NAMES) & _run_metrics_columns(self.base))
 
     @property
@@ -448,11 +449,11 @@ def _parse_base(base, base_dir: Path):
     _check_keys(base, _PRESET_KEYS, "base")
     if base.get("preset") != "paper":
         raise ConfigError(f"base.preset = {base.get('preset')!r}: unknown; allowed: 'paper' (or give base.file)")
-    from .presets import paper_scenario
+    from ..config.params import Settings
+    from ..config.presets import paper_scenario
 
     settings = base.get("settings", {}) or {}
-    _check_keys(settings, set(__import__("flexjoint.params", fromlist=["Settings"]).Settings.model_fields),
-                "base.settings")
+    _check_keys(settings, set(Settings.model_fields), "base.settings")
     case = base.get("case", "a")
     sc = paper_scenario(case, base.get("controller", "dsmc"),
                         stiffness=_num(base.get("stiffness", 10000.0), "base.stiffness"),
@@ -472,7 +473,7 @@ def _parse_axis(a: dict, i: int) -> Axis:
         if not isinstance(vals, list) or not vals:
             raise ConfigError(f"{where}.values = {vals!r}: must be a non-empty list")
         if path == _CASE_PATH:
-            from .presets import CASES
+            from ..config.presets import CASES
 
             for v in vals:
                 if v not in CASES:
@@ -727,7 +728,7 @@ _FIXED_COLUMNS = [("run_id", "string"), ("index", "int64"), ("grid_index", "int6
 
 
 def _run_case(sc: Scenario, spec_case: Optional[str], params: dict) -> str:
-    from .presets import CASES
+    from ..config.presets import CASES
 
     if _CASE_PATH in params:
         return str(params[_CASE_PATH])
@@ -787,8 +788,8 @@ def run_batch(tasks: List[dict], metrics: List[str], record: bool, keep_timeseri
               use_run_metrics: bool = False) -> List[tuple]:
     """Run a batch of sweep tasks one after another; returns ``[(row, dataset or None), ...]``. A run that raises is
     a row with ``status = "failed"``, its message and exception type (and, if it diverged, the time [s])."""
-    from .errors import SimulationDiverged
-    from .simulate import simulate
+    from ..errors import SimulationDiverged
+    from ..sim.runner import simulate
 
     out = []
     for t in tasks:
@@ -959,7 +960,7 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, scheduler, progress, batc
     def finish(results):
         rows = [r for r, _ in results]
         if spec.keep_timeseries:
-            from .simulate import write_netcdf
+            from ..sim.runner import write_netcdf
 
             for row, ds in results:
                 if ds is not None:
@@ -1084,7 +1085,7 @@ def main(args) -> int:
     n_failed = int((df["status"] != "ok").sum()) if len(df) else 0
     written = []
     if not args.no_plots and len(df):
-        from .sweep_plots import write_plots
+        from .plots import write_plots
 
         written = write_plots(df, spec, args.out)
     print(f"sweep {spec.name}: {len(df)} runs in {args.out} ({n_new} new, {n_before} already there, "

@@ -8,11 +8,11 @@ it does not stop the study.
 
 Writes into DIR, each file atomically (temporary name, then rename):
 
-- ``metrics.csv``: :func:`flexjoint.metrics.run_metrics` of every run, one row per run and joint (42 rows);
+- ``metrics.csv``: :func:`flexjoint.analysis.metrics.run_metrics` of every run, one row per run and joint (42 rows);
 - ``fig1.png`` ... ``fig6.png`` (+ ``.svg``): the paper's Figures 1-6 (fig1 = a, fig2 = b, fig3 = c at k = 10 000;
   fig4-fig6 the same at k = 1 000), ``fig_c600.png`` (+ svg): case c at U0 = 600 V, k = 10 000, and
   ``fig_emf.png`` (+ svg): joint 2's back-EMF in case c at 120 V against the available (4/3) U0;
-- ``report.md`` and ``report.html``: :mod:`flexjoint.report`.
+- ``report.md`` and ``report.html``: :mod:`flexjoint.studies.report`.
 """
 
 from __future__ import annotations
@@ -24,11 +24,11 @@ from typing import Dict, List, Optional
 
 import pandas as pd
 
-from . import metrics as _metrics
-from . import plotting as _plot
+from ..analysis import metrics as _metrics
+from ..analysis import plotting as _plot
 from . import report as _report
-from .errors import ConfigError
-from .presets import paper_scenario
+from ..errors import ConfigError
+from ..config.presets import paper_scenario
 
 CASES = ("a", "b", "c")
 CONTROLLERS = ("pd", "dsmc", "sme")
@@ -86,7 +86,7 @@ def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: O
     Returns a dict: ``files`` (name -> Path of every file written), ``metrics`` (the DataFrame of metrics.csv),
     ``verdicts`` (claim number -> 'agrees' / 'differs'), ``failed`` (names of failed runs), ``settings``.
     """
-    from .simulate import simulate_many
+    from ..sim.runner import simulate_many
 
     for name, v in (("duration", duration), ("sample_time", sample_time)):
         if not isinstance(v, (int, float)) or not v > 0:
@@ -131,7 +131,7 @@ def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: O
     figures.append(("fig_emf", "Back-EMF |lambda0 omega_e| of joint 2 in case c (k = 10 000 N m/rad, U0 = 120 V) "
                                "against the available (4/3) U0 = 160 V"))
 
-    from . import __version__
+    from .. import __version__
 
     st = runs[0]["scenario"].settings
     settings = dict(duration=duration, sample_time=sample_time, n_sub=st.n_sub, record_rate=st.record_rate,

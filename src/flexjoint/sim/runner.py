@@ -18,12 +18,12 @@ from typing import Callable, Iterable, List, Optional, Sequence
 import numpy as np
 import xarray as xr
 
-from . import controllers as _ctrl
-from ._atomic import atomic_path
-from . import references as _ref
-from ._core import NREC, REC_VARS, ffi, lib
-from .errors import ConfigError, FlexjointError, SimulationDiverged
-from .scenario import Scenario
+from ..config import controllers as _ctrl
+from .._atomic import atomic_path
+from ..config import references as _ref
+from ..core._core import NREC, REC_VARS, ffi, lib
+from ..errors import ConfigError, FlexjointError, SimulationDiverged
+from ..config.scenario import Scenario
 
 STATE_NAMES = ["q", "q_dot", "theta", "theta_dot", "i_d", "i_q"]
 
@@ -195,13 +195,13 @@ class Result:
 
     def plot(self, **kw):
         """Joint torques and references, currents and voltages per joint; returns the matplotlib figure."""
-        from .plotting import plot_result
+        from ..analysis.plotting import plot_result
 
         return plot_result(self, **kw)
 
     def metrics(self):
-        """Per-joint metrics (see :mod:`flexjoint.metrics`) as a pandas DataFrame."""
-        from .metrics import run_metrics
+        """Per-joint metrics (see :mod:`flexjoint.analysis.metrics`) as a pandas DataFrame."""
+        from ..analysis.metrics import run_metrics
 
         return run_metrics(self)
 
@@ -265,7 +265,7 @@ def _dataset(b: _Built) -> xr.Dataset:
     for v, (unit, long) in VAR_INFO.items():
         if v in ds:
             ds[v].attrs.update(units=unit, long_name=long)
-    from . import __version__
+    from .. import __version__
 
     ds.attrs.update(
         scenario=sc.to_toml(),

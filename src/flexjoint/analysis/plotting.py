@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from ._atomic import atomic_path  # noqa: E402
+from .._atomic import atomic_path  # noqa: E402
 
 #: drawing style of each controller in the study figures (colour-blind safe colours, distinct dashes)
 STYLE = {
@@ -102,7 +102,7 @@ def fig_case(runs: Mapping[str, object], title: Optional[str] = None, inset: Opt
     """A study figure like the paper's Figures 1-6: panel (a) joint 1, panel (b) joint 2, each with the reference
     tau_d and the joint torque tau [N m] of every controller over time [s].
 
-    ``runs``: controller name ('pd', 'dsmc', 'sme') -> :class:`~flexjoint.simulate.Result`, or the exception of a
+    ``runs``: controller name ('pd', 'dsmc', 'sme') -> :class:`~flexjoint.sim.Result`, or the exception of a
     run that failed (shown in the legend with its failure time). ``inset``: for step references, the length [s]
     of the start-up window magnified in an inset (default 0.06 s for steps, none for sines). The y range covers the
     data up to 2.5 reference amplitudes (a runaway response is clipped and marked "clipped" in the legend).

@@ -2,11 +2,11 @@
 
 For each case (a step 10 N m, b 10 sin(8 pi t), c 100 sin(8 pi t)), stiffness (default 10 000 N m/rad) and controller
 (PD, DSMC, SME) the scenario of :func:`flexjoint.paper_scenario` is run twice, with ``sensing`` = the ``ideal`` and
-the ``realistic`` preset (:func:`flexjoint.sensing.preset`). Written to DIR (each file atomically):
+the ``realistic`` preset (:func:`flexjoint.config.sensing.preset`). Written to DIR (each file atomically):
 
 - ``sensing_metrics.csv``: one row per run and joint; the errors are those of the **true** torque
   k (theta - q) (the engine records and accumulates the true ``tau``; what the controller saw is ``tau_meas``),
-  computed by :func:`flexjoint.metrics.run_metrics`, plus the RMS errors of the measured torque and of the
+  computed by :func:`flexjoint.analysis.metrics.run_metrics`, plus the RMS errors of the measured torque and of the
   tau_dot estimate;
 - ``sensing_<case>_k<k>.png``: per controller (rows) and joint (columns), tau_d, tau with ideal and with
   realistic sensing;
@@ -53,9 +53,9 @@ def main(args) -> int:
 # ---------------------------------------------------------------------------------------------- runs
 def scenarios(duration=0.5, stiffness=(10000.0,), cases=CASES, seed=0):
     """The study's scenarios and their labels (case, stiffness, controller, sensing)."""
-    from .errors import ConfigError
-    from .presets import paper_scenario
-    from .sensing import preset
+    from ..errors import ConfigError
+    from ..config.presets import paper_scenario
+    from ..config.sensing import preset
 
     if not duration > 0 or not math.isfinite(duration):
         raise ConfigError(f"duration = {duration!r}: must be a finite number > 0 [s]")
@@ -76,7 +76,7 @@ def scenarios(duration=0.5, stiffness=(10000.0,), cases=CASES, seed=0):
 
 def _metrics(result, label):
     case, k, ctrl, sname = label
-    from .metrics import run_metrics
+    from ..analysis.metrics import run_metrics
 
     df = run_metrics(result)
     df = df[["joint", "rms_error", "rms_error_steady", "max_error_steady", "rise_time", "overshoot",
@@ -102,9 +102,9 @@ def _metrics(result, label):
 def sensing_study(out_dir, duration=0.5, jobs=None, stiffness=(10000.0,), cases=CASES, seed=0,
                   progress=False) -> dict:
     """Run the study and write its outputs into ``out_dir``; returns the paths written."""
-    from . import plotting
-    from .scenario import atomic_write_text
-    from .simulate import simulate_many
+    from ..analysis import plotting
+    from .._atomic import atomic_write_text
+    from ..sim.runner import simulate_many
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -139,7 +139,7 @@ def sensing_study(out_dir, duration=0.5, jobs=None, stiffness=(10000.0,), cases=
 
 
 def _figure(runs, case, k):
-    from .plotting import CASE_TEXT, REF_STYLE, _new_figure
+    from ..analysis.plotting import CASE_TEXT, REF_STYLE, _new_figure
 
     fig = _new_figure((11.0, 8.5))
     axes = fig.subplots(len(CONTROLLERS), 2, sharex=True, squeeze=False)
@@ -176,7 +176,8 @@ def summary(table: pd.DataFrame, duration: float) -> str:
     error of the true torque with ideal and realistic sensing and their ratio, then one sentence per controller."""
     ok = table[table["status"] == "ok"]
     lines = ["# Ideal vs realistic sensing", "",
-             f"Runs of {duration:g} s. Realistic sensing = `flexjoint.sensing.preset('realistic')`: torque from two "
+             f"Runs of {duration:g} s. Realistic sensing = `flexjoint.config.sensing.preset('realistic')`: torque "
+             "from two "
              "19-bit encoders, ±60 A 12-bit phase-current ADCs with 0.06 A (0.1 % of range) noise, rotor angle from "
              "the motor encoder, one-sample delay, τ̇ and τ̈ from a 2nd-order Levant differentiator (implicit scheme, "
              "L = 2 kγk_t(4/3)U0/(J L)). Errors are those of the true torque k(θ − q), RMS over t ≥ t_steady.", "",

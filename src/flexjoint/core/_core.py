@@ -14,7 +14,7 @@ from pathlib import Path
 
 import cffi
 
-_HERE = Path(__file__).resolve().parent
+_HERE = Path(__file__).resolve().parent.parent  # the package folder: the core and its headers are installed there
 
 
 #: the public headers, in dependency order (fj.h includes fj_sensor.h)

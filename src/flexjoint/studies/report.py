@@ -20,7 +20,7 @@ from typing import Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-from ._atomic import atomic_write_text
+from .._atomic import atomic_write_text
 import pandas as pd
 
 # ---------------------------------------------------------------------------------------------- verdict rules

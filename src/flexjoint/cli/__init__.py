@@ -12,20 +12,20 @@ import argparse
 import importlib
 import sys
 
-from .errors import FlexjointError
+from ..errors import FlexjointError
 
 # command -> module providing add_arguments(parser) and main(args) -> int
 _COMMANDS = {
-    "run": ("flexjoint.cli_run", "run one scenario file and write its results to netCDF"),
-    "reproduce": ("flexjoint.study", "reproduce the seed paper's simulation study"),
+    "run": ("flexjoint.cli.run", "run one scenario file and write its results to netCDF"),
+    "reproduce": ("flexjoint.studies.study", "reproduce the seed paper's simulation study"),
     "sweep": ("flexjoint.sweep", "parameter sweeps and Monte Carlo over scenario fields"),
-    "study": ("flexjoint.studies", "further studies (sensing: ideal vs realistic sensors)"),
+    "study": ("flexjoint.studies.sensing", "further studies (sensing: ideal vs realistic sensors)"),
 }
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="flexjoint", description="Flexible-joint robot drive simulator")
-    from . import __version__
+    from .. import __version__
 
     p.add_argument("--version", action="version", version=f"flexjoint {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
@@ -52,7 +52,3 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"flexjoint {args.command}: interrupted", file=sys.stderr)
         return 130
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

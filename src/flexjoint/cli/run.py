@@ -17,7 +17,7 @@ def check_writable(out) -> None:
     import os
     from pathlib import Path
 
-    from .errors import FlexjointError
+    from ..errors import FlexjointError
 
     p = Path(out)
     if p.is_dir():
@@ -31,9 +31,9 @@ def check_writable(out) -> None:
 
 
 def main(args) -> int:
-    from .errors import FlexjointError
-    from .scenario import Scenario
-    from .simulate import simulate
+    from ..errors import FlexjointError
+    from ..config.scenario import Scenario
+    from ..sim.runner import simulate
 
     sc = Scenario.load(args.scenario)
     check_writable(args.out)

@@ -14,7 +14,7 @@ from typing import Annotated, List, Literal, Optional, Union
 
 from pydantic import Field, model_validator
 
-from .errors import ConfigError
+from ..errors import ConfigError
 from .params import Plant, _Strict
 
 
@@ -91,7 +91,7 @@ class SME(_Strict):
 
     def resolved(self, plant: Plant, j: int) -> dict:
         """Concrete parameters for joint ``j`` of ``plant`` (fills k_t, a_hat, b_hat from the nominal model)."""
-        from ._core import ffi, lib
+        from ..core._core import ffi, lib
 
         jp = plant.joints[j]
         a_hat, b_hat = self.a_hat, self.b_hat

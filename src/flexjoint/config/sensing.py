@@ -241,7 +241,7 @@ def preset(name: str, seed: int = 0) -> Sensing:
             delay=1,
             derivatives=DerivativeSensing(source="levant", order=2, scheme="implicit"),
         )
-    from .errors import ConfigError
+    from ..errors import ConfigError
 
     raise ConfigError(f"sensing preset = {name!r}: unknown; allowed: 'ideal', 'realistic'")
 

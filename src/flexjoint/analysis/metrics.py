@@ -1,4 +1,4 @@
-"""Metrics of one run: pure numpy/xarray analysis of a :class:`~flexjoint.simulate.Result` (no physics).
+"""Metrics of one run: pure numpy/xarray analysis of a :class:`~flexjoint.sim.Result` (no physics).
 
 Every metric is one function whose docstring is its definition (``docs/metrics.md`` repeats the same text).
 :func:`run_metrics` applies them to a result and returns a ``pandas.DataFrame`` with one row per joint.
@@ -305,9 +305,9 @@ def switching_rate(ds, joint: int) -> float:
 # ---------------------------------------------------------------------------------------------- labelling
 def classify_reference(ref) -> str:
     """The paper's case of a reference: 'a' (step of 10 N m at t = 0), 'b' (10 sin(2 pi 4 t) N m), 'c'
-    (100 sin(2 pi 4 t) N m), matched exactly against :data:`flexjoint.presets.CASES`; otherwise the reference
+    (100 sin(2 pi 4 t) N m), matched exactly against :data:`flexjoint.config.presets.CASES`; otherwise the reference
     type ('step', 'sine', 'samples')."""
-    from .presets import CASES
+    from ..config.presets import CASES
 
     for case, spec in CASES.items():
         if ref.type != spec["type"]:

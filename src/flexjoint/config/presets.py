@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from .controllers import DSMC, PD, SME
-from .errors import ConfigError
+from ..errors import ConfigError
 from .params import Plant
 from .scenario import Scenario, validate
 

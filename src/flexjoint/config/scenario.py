@@ -15,8 +15,8 @@ import tomli_w
 from pydantic import Field, ValidationError, model_validator
 
 from .controllers import Controller
-from ._atomic import atomic_write_text  # noqa: F401  (re-exported: used by sweep, studies)
-from .errors import ConfigError
+from .._atomic import atomic_write_text  # noqa: F401  (re-exported: used by sweep, studies)
+from ..errors import ConfigError
 from .params import InitialState, Plant, Settings, _Strict
 from .references import Reference
 from .sensing import Sensing, check_controllers
@@ -25,10 +25,10 @@ from .sensing import Sensing, check_controllers
 class Scenario(_Strict):
     """One simulation run.
 
-    Fields: ``name``, ``description``, ``plant`` (:class:`~flexjoint.params.Plant`), ``controllers`` (one per joint:
-    ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``), ``references`` (one per joint: ``step``, ``sine``,
-    ``samples``), ``settings`` (:class:`~flexjoint.params.Settings`), ``initial``
-    (:class:`~flexjoint.params.InitialState`).
+    Fields: ``name``, ``description``, ``plant`` (:class:`~flexjoint.config.params.Plant`), ``controllers``
+    (one per joint: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``), ``references`` (one per joint:
+    ``step``, ``sine``, ``samples``), ``settings`` (:class:`~flexjoint.config.params.Settings`), ``initial``
+    (:class:`~flexjoint.config.params.InitialState`).
     """
 
     name: str = "scenario"
@@ -38,7 +38,7 @@ class Scenario(_Strict):
     references: List[Reference]
     settings: Settings = Field(default_factory=Settings)
     initial: InitialState = Field(default_factory=InitialState)
-    #: optional, one per joint (flexjoint.sensing.Sensing); None = ideal sensing on every joint
+    #: optional, one per joint (flexjoint.config.sensing.Sensing); None = ideal sensing on every joint
     sensing: Optional[List[Sensing]] = None
 
     @model_validator(mode="after")

@@ -1,0 +1,20 @@
+"""The configuration layer: validated, serializable descriptions of a run (pydantic models), TOML loading and the
+built-in presets (the seed paper's plant and cases).
+
+Pure data: this package imports nothing but :mod:`flexjoint.errors`, numpy and pydantic (never cffi, never the C
+core), so a scenario can be built, checked and saved without the compiled library.
+"""
+
+from .controllers import DSMC, PD, SME, Controller, OpenDQ, OpenSwitch
+from .params import Arm, InitialState, Inverter, Joint, Motor, Plant, Settings
+from .presets import paper_plant, paper_scenario
+from .references import Reference, Samples, Sine, Step, from_callable
+from .scenario import Scenario
+from .sensing import CurrentSensing, DerivativeSensing, EncoderSensing, Sensing, TorqueSensing
+
+__all__ = [
+    "Arm", "InitialState", "Inverter", "Joint", "Motor", "Plant", "Settings", "DSMC", "PD", "SME", "OpenDQ",
+    "OpenSwitch", "Controller", "Samples", "Sine", "Step", "Reference", "from_callable", "Scenario",
+    "TorqueSensing", "EncoderSensing", "CurrentSensing", "DerivativeSensing", "Sensing", "paper_plant",
+    "paper_scenario",
+]
