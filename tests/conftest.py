@@ -2,7 +2,7 @@
 
 * ``scenario(...)``: a validated open-loop :class:`flexjoint.Scenario` built from the paper's plant with nested
   overrides, so each test states only what it changes.
-* ``built(sc)``: the C model/data of a scenario (``flexjoint.sim.runner._Built``).
+* ``built(sc)``: the C model/data of a scenario (``flexjoint.core.build._Built``).
 * ``deriv(b, x, u_d, u_q)``: the C derivative ``fj_deriv`` of the 8 n state as a numpy array.
 * ``oracle_rhs``: an independent Python implementation of model.md §2-5 (test oracle, the one allowed exception to
   "physics exists once, in C"), used to check the C core against.
@@ -19,7 +19,7 @@ import numpy as np
 import flexjoint as fj
 from flexjoint.core._core import ffi, lib
 from flexjoint.config.scenario import _merge  # nested dicts merged, other values replaced (Scenario.with_updates)
-from flexjoint.sim.runner import _Built
+from flexjoint.core.build import _Built
 
 
 def part_run_ids(out) -> list:
@@ -89,7 +89,7 @@ def final_state(b: _Built) -> np.ndarray:
 
 def record_states(b: _Built) -> np.ndarray:
     """The recorded physical states (rows x 6 n), in the state layout x[i n + j]."""
-    from flexjoint.core._core import REC_VARS
+    from flexjoint.core.enums import REC_VARS
 
     names = ["q", "q_dot", "theta", "theta_dot", "i_d", "i_q"]
     rec = b.rec[: b.n_rec]

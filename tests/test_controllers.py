@@ -16,7 +16,7 @@ import pytest
 
 import flexjoint as fj
 from flexjoint.core._core import DEFINES, ffi, lib
-from flexjoint.sim.runner import _Built
+from flexjoint.core.build import _Built
 
 FJ_OK, FJ_EARG = 0, 1
 

@@ -8,7 +8,7 @@ import pytest
 
 import flexjoint as fj
 from flexjoint.core._core import ffi, lib
-from flexjoint.sim.runner import _Built
+from flexjoint.core.build import _Built
 
 
 def ref_eval(sc, t, j=0):

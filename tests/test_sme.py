@@ -25,6 +25,7 @@ import pytest
 
 import flexjoint as fj
 from flexjoint.core._core import ffi, lib
+from flexjoint.core.build import sme_params
 
 T_S = 1e-6
 MU = 1e-3
@@ -56,7 +57,7 @@ def test_paper_nominal_model():
 def test_resolved_parameters_use_the_nominal_model():
     sc = fj.paper_scenario("a", "sme")
     for j in range(2):
-        r = sc.controllers[j].resolved(sc.plant, j)
+        r = sme_params(sc.controllers[j], sc.plant, j)
         _, a_hat, b_hat = _nominal(j)
         assert (r["a_hat"], r["b_hat"]) == (a_hat, b_hat)
         assert r["k_t"] == pytest.approx(1.5 * 4 * 0.24)
@@ -169,7 +170,7 @@ def test_engine_w_tracks_tau_p(k):
     sc = fj.paper_scenario("a", "sme", k, duration=0.15)
     ds = fj.simulate(sc).dataset
     for j in range(2):
-        r = sc.controllers[j].resolved(sc.plant, j)
+        r = sme_params(sc.controllers[j], sc.plant, j)
         x = ds.isel(joint=j)
         tp = x.tau_ddot - r["b_hat"] * r["k_t"] * x.i_q + r["a_hat"] * x.tau
         wm, tm = [], []

@@ -26,7 +26,7 @@ import pytest
 
 import flexjoint as fj
 from flexjoint.core._core import ffi, lib
-from flexjoint.sim.runner import _Built
+from flexjoint.core.build import _Built
 
 N_STATES = 1000
 R3 = 0.86602540378443864676  # sqrt(3)/2

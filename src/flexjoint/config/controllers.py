@@ -15,7 +15,7 @@ from typing import Annotated, List, Literal, Optional, Union
 from pydantic import Field, model_validator
 
 from ..errors import ConfigError
-from .params import Plant, _Strict
+from .params import _Strict
 
 
 class PD(_Strict):
@@ -89,25 +89,6 @@ class SME(_Strict):
     a_hat: Optional[float] = Field(None, ge=0)
     b_hat: Optional[float] = Field(None, gt=0)
 
-    def resolved(self, plant: Plant, j: int) -> dict:
-        """Concrete parameters for joint ``j`` of ``plant`` (fills k_t, a_hat, b_hat from the nominal model)."""
-        from ..core._core import ffi, lib
-
-        jp = plant.joints[j]
-        a_hat, b_hat = self.a_hat, self.b_hat
-        if a_hat is None or b_hat is None:
-            pa, pb = ffi.new("double *"), ffi.new("double *")
-            arm = plant.arm
-            st = lib.fj_sme_paper_nominal(self.k_n, jp.J, jp.gamma, arm.L1, arm.L2, arm.M1, arm.M2, j, pa, pb)
-            if st != 0:
-                raise ConfigError(f"controllers[{j}] (sme): the paper's nominal model (a_hat, b_hat) exists for joints 0 "
-                                  "and 1 of the planar arm only; give a_hat and b_hat explicitly")
-            a_hat = pa[0] if a_hat is None else a_hat
-            b_hat = pb[0] if b_hat is None else b_hat
-        k_t = self.k_t if self.k_t is not None else jp.motor.k_t
-        return dict(c0=self.c0, c1=self.c1, M_s=self.M_s, mu=self.mu, i_max=self.i_max, k_t=k_t, a_hat=a_hat,
-                    b_hat=b_hat)
-
 
 class OpenSwitch(_Strict):
     """Open-loop drive: phase switch states from a table.
@@ -162,6 +143,3 @@ def _check_table(rows, width, name, shape):
 
 
 Controller = Annotated[Union[PD, DSMC, SME, OpenSwitch, OpenDQ], Field(discriminator="type")]
-
-#: controller kind codes of the C core (fj_ctrl_kind)
-KIND = {"open_switch": 0, "open_dq": 1, "pd": 2, "dsmc": 3, "sme": 4}

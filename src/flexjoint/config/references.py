@@ -78,8 +78,6 @@ class Samples(_Strict):
 
 Reference = Annotated[Union[Step, Sine, Samples], Field(discriminator="type")]
 
-KIND = {"step": 0, "sine": 1, "samples": 2}
-
 
 def from_callable(f: Callable, duration: float, dt: float, derivatives: Optional[Callable] = None) -> Samples:
     """Evaluate ``f(t)`` (vectorised over a numpy array, or scalar) on ``0, dt, ..., duration`` into

@@ -16,14 +16,6 @@ from pydantic import Field, field_validator, model_validator
 
 from .params import Plant, _Strict
 
-#: C enum codes (fj_sensor.h)
-TORQUE_CODE = {"ideal": 0, "sensor": 1, "encoders": 2}
-CURRENT_CODE = {"ideal": 0, "phase": 1}
-ANGLE_CODE = {"ideal": 0, "encoder": 1}
-DERIV_CODE = {"ideal": 0, "levant": 1, "linear": 2}
-SCHEME_CODE = {"implicit": 0, "euler": 1, "taylor": 2}
-
-
 class TorqueSensing(_Strict):
     """Where the joint torque tau comes from.
 
@@ -189,34 +181,6 @@ class Sensing(_Strict):
     def is_ideal(self) -> bool:
         return (self.torque.source == "ideal" and self.currents.source == "ideal" and self.angle == "ideal"
                 and self.delay == 0 and self.derivatives.source == "ideal")
-
-    def fill(self, cs, plant: Plant, j: int) -> None:
-        """Write this configuration into the C struct ``fj_sensing`` ``cs`` for joint ``j`` of ``plant``."""
-        if self.is_ideal:
-            cs.kind = 0
-            cs.seed = self.seed
-            return
-        cs.kind = 1
-        cs.seed = self.seed
-        t = self.torque
-        cs.torque = TORQUE_CODE[t.source]
-        cs.tau_std, cs.tau_bias, cs.tau_res = t.noise_std, t.bias, t.resolution
-        cs.link_bits, cs.motor_bits = self.encoders.link_bits, self.encoders.motor_bits
-        c = self.currents
-        cs.current = CURRENT_CODE[c.source]
-        cs.i_std, cs.i_range, cs.i_bits = c.noise_std, c.range, c.bits
-        for k in range(3):
-            cs.i_offset[k] = c.offset[k]
-            cs.i_gain[k] = c.gain_error[k]
-        cs.angle = ANGLE_CODE[self.angle]
-        cs.delay = self.delay
-        dv = self.derivatives
-        cs.deriv = DERIV_CODE[dv.source]
-        cs.diff.kind = DERIV_CODE[dv.source]
-        cs.diff.order = dv.order
-        cs.diff.scheme = SCHEME_CODE[dv.scheme]
-        cs.diff.L = dv.resolved_L(plant, j) if dv.source == "levant" else 0.0
-        cs.diff.T_f = dv.T_f
 
 
 def preset(name: str, seed: int = 0) -> Sensing:

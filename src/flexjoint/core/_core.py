@@ -67,18 +67,6 @@ for _i, _name in enumerate(["fj_model", "fj_data", "fj_meas", "fj_switch", "fj_c
     if _c != _p:  # pragma: no cover - a build defect
         raise ImportError(f"flexjoint: ABI mismatch for {_name}: C says {_c} bytes, cffi says {_p}")
 
-#: names of the recorded variables, in the order of the fj_rec_var enum
-REC_VARS = [
-    "q", "q_dot", "theta", "theta_dot", "i_d", "i_q",
-    "tau", "tau_dot", "tau_ddot", "tau_ref", "tau_ref_dot",
-    "u_d", "u_q", "sigma_d", "sigma_q", "i_q_ref", "aux",
-    "s1", "s2", "s3", "i_a", "i_b", "i_c", "emf",
-    "tau_meas", "tau_dot_meas", "tau_ddot_meas",
-]
-assert len(REC_VARS) == NREC
-
-STATUS = {0: "FJ_OK", 1: "FJ_EARG", 2: "FJ_ENONFINITE", 3: "FJ_ESIZE", 4: "FJ_EKIND"}
-
-__all__ = ["ffi", "lib", "MAX_JOINTS", "NREC", "REC_VARS", "STATUS"]
+__all__ = ["ffi", "lib", "DEFINES", "MAX_JOINTS", "NREC"]
 if sys.version_info < (3, 11):  # pragma: no cover
     raise ImportError("flexjoint needs Python >= 3.11")

@@ -1,6 +1,7 @@
 """The simulation layer: running validated scenarios in the C core (:func:`simulate`, :func:`simulate_many`) and
 their outcome as labelled data (:class:`Result`, netCDF)."""
 
-from .runner import Result, simulate, simulate_many, write_netcdf
+from .result import Result, write_netcdf
+from .runner import simulate, simulate_many
 
 __all__ = ["Result", "simulate", "simulate_many", "write_netcdf"]

@@ -960,7 +960,7 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, scheduler, progress, batc
     def finish(results):
         rows = [r for r, _ in results]
         if spec.keep_timeseries:
-            from ..sim.runner import write_netcdf
+            from ..sim.result import write_netcdf
 
             for row, ds in results:
                 if ds is not None:

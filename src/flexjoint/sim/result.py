@@ -1,0 +1,154 @@
+"""The outcome of a run as labelled data: :class:`Result` around an ``xarray.Dataset`` built from the C core's
+record buffer and accumulators, and its netCDF form."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .._atomic import atomic_path
+from ..config.scenario import Scenario
+from ..core.build import STATE_NAMES, _Built
+from ..core.enums import REC_VARS
+
+#: units and long names of the dataset variables
+VAR_INFO = {
+    "q": ("rad", "link angle"),
+    "q_dot": ("rad/s", "link rate"),
+    "theta": ("rad", "motor angle (link side)"),
+    "theta_dot": ("rad/s", "motor rate (link side)"),
+    "i_d": ("A", "d-axis current"),
+    "i_q": ("A", "q-axis current"),
+    "tau": ("N m", "joint torque k (theta - q)"),
+    "tau_dot": ("N m/s", "joint torque rate"),
+    "tau_ddot": ("N m/s^2", "joint torque acceleration"),
+    "tau_ref": ("N m", "reference joint torque tau_d"),
+    "tau_ref_dot": ("N m/s", "reference joint torque rate"),
+    "u_d": ("V", "d-axis voltage applied over the sample"),
+    "u_q": ("V", "q-axis voltage applied over the sample"),
+    "sigma_d": ("", "d-axis sliding surface used by the switching law"),
+    "sigma_q": ("", "q-axis sliding surface used by the switching law"),
+    "i_q_ref": ("A", "inner-loop current reference i_q*"),
+    "aux": ("", "controller specific (SME: low-pass output w [N m/s^2])"),
+    "emf": ("V", "q-axis back-EMF lambda0 omega_e"),
+    "tau_meas": ("N m", "joint torque as the controller saw it (sensing layer; = tau under ideal sensing)"),
+    "tau_dot_meas": ("N m/s", "joint torque rate as the controller saw it"),
+    "tau_ddot_meas": ("N m/s^2", "joint torque acceleration as the controller saw it"),
+    "switch": ("", "phase switch state s_k (u_k = s_k U0); 0 under the averaged inverter"),
+    "i_phase": ("A", "phase current i_k = i_d cos theta_k - i_q sin theta_k"),
+}
+
+class Result:
+    """The outcome of one run.
+
+    ``dataset``: ``xarray.Dataset`` with dims ``time``, ``joint`` (1..n), ``phase`` (1..3); the scenario is in
+    ``dataset.attrs['scenario']`` (TOML) and the full-rate accumulators are variables over ``joint``
+    (``peak_abs_iq``, ``peak_abs_emf``, ``emf_over_fraction``, ``n_transitions``, ``switching_rate``,
+    ``sliding_lost_fraction``, ``rms_error_full``, ``rms_error_steady_full``, ``max_error_steady_full``,
+    ``dq_clipped_fraction``) plus the energy accounting at the end of the run.
+    """
+
+    def __init__(self, dataset: xr.Dataset, scenario: Scenario):
+        self.dataset = dataset
+        self.scenario = scenario
+
+    def __repr__(self):
+        return f"<flexjoint.Result {self.scenario.name!r}: {self.dataset.sizes['time']} records>"
+
+    def to_netcdf(self, path) -> Path:
+        """Write the dataset to netCDF atomically (temporary file, then rename)."""
+        return write_netcdf(self.dataset, path)
+
+    @classmethod
+    def from_netcdf(cls, path) -> "Result":
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+        return cls(ds, Scenario.from_toml(ds.attrs["scenario"]))
+
+    def plot(self, **kw):
+        """Joint torques and references, currents and voltages per joint; returns the matplotlib figure."""
+        from ..analysis.plotting import plot_result
+
+        return plot_result(self, **kw)
+
+    def metrics(self):
+        """Per-joint metrics (see :mod:`flexjoint.analysis.metrics`) as a pandas DataFrame."""
+        from ..analysis.metrics import run_metrics
+
+        return run_metrics(self)
+
+
+def write_netcdf(ds: xr.Dataset, path) -> Path:
+    """Write ``ds`` to netCDF-4 atomically (temporary file, then rename)."""
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine="netcdf4")
+    return Path(path)
+
+
+def _dataset(b: _Built) -> xr.Dataset:
+    sc, n, d, m = b.sc, b.n, b.d, b.m
+    s = sc.settings
+    rec = b.rec[: b.n_rec]
+    T_s = s.sample_time
+    time = np.arange(b.n_rec) * s.record_every * T_s
+    coords = dict(time=("time", time, {"units": "s"}), joint=np.arange(1, n + 1), phase=np.arange(1, 4))
+    data = {}
+    idx = {v: i for i, v in enumerate(REC_VARS)}
+    for v in REC_VARS:
+        if v in ("s1", "s2", "s3", "i_a", "i_b", "i_c"):
+            continue
+        data[v] = (("time", "joint"), rec[:, idx[v], :])
+    data["switch"] = (("time", "joint", "phase"),
+                      np.stack([rec[:, idx[k], :] for k in ("s1", "s2", "s3")], axis=-1).astype(np.int8))
+    data["i_phase"] = (("time", "joint", "phase"), np.stack([rec[:, idx[k], :] for k in ("i_a", "i_b", "i_c")], -1))
+    ns = max(b.n_samples, 1)
+    acc = [d.acc[j] for j in range(n)]
+    duration = b.n_samples * T_s
+    switched = [sc.controllers[j].type != "open_dq" for j in range(n)]
+    closed = [sc.controllers[j].type in ("pd", "dsmc", "sme") for j in range(n)]
+    per_joint = {
+        "peak_abs_iq": ([a.peak_abs_iq for a in acc], "A", "max |i_q| over all samples"),
+        "peak_abs_emf": ([a.peak_abs_emf for a in acc], "V", "max |lambda0 omega_e| over all samples"),
+        "emf_over_fraction": ([a.n_emf_over / ns for a in acc], "",
+                              "fraction of samples with |lambda0 omega_e| > (4/3) U0"),
+        "n_transitions": ([a.n_transitions for a in acc], "", "phase switch transitions, all three phases"),
+        "switching_rate": ([a.n_transitions / (3 * duration) if sw else np.nan for a, sw in zip(acc, switched)],
+                           "1/s", "switch transitions per phase per second"),
+        "sliding_lost_fraction": ([a.n_out_band / ns if c else np.nan for a, c in zip(acc, closed)], "",
+                                  "fraction of samples with a sliding surface outside its quasi-sliding band"),
+        "rms_error_full": ([math.sqrt(a.sum_e2 / ns) for a in acc], "N m", "RMS of tau_d - tau, every sample"),
+        "rms_error_steady_full": ([math.sqrt(a.sum_e2_steady / a.n_steady) if a.n_steady else np.nan for a in acc],
+                                  "N m", "RMS of tau_d - tau for t >= t_steady, every sample"),
+        "max_error_steady_full": ([a.max_abs_e_steady if a.n_steady else np.nan for a in acc], "N m",
+                                  "max |tau_d - tau| for t >= t_steady, every sample"),
+        "dq_clipped_fraction": ([a.n_dq_clipped / ns if not sw else np.nan for a, sw in zip(acc, switched)], "",
+                                "averaged inverter: fraction of samples clipped to the voltage hexagon"),
+        "band_d": ([m.band_d[j] for j in range(n)], "", "quasi-sliding band of sigma_d"),
+        "band_q": ([m.band_q[j] for j in range(n)], "", "quasi-sliding band of sigma_q"),
+        "energy_in": ([d.x[6 * n + j] for j in range(n)], "J", "electrical energy delivered by the inverter"),
+        "energy_loss": ([d.x[7 * n + j] for j in range(n)], "J", "energy dissipated (copper, friction)"),
+    }
+    for name, (vals, unit, long) in per_joint.items():
+        data[name] = ("joint", np.asarray(vals, dtype=float), {"units": unit, "long_name": long})
+    final = np.array([d.x[i] for i in range(6 * n)]).reshape(6, n)
+    for i, name in enumerate(STATE_NAMES):
+        data[f"final_{name}"] = ("joint", final[i], {"long_name": f"{name} at the end of the run"})
+    ds = xr.Dataset(data, coords=coords)
+    for v, (unit, long) in VAR_INFO.items():
+        if v in ds:
+            ds[v].attrs.update(units=unit, long_name=long)
+    from .. import __version__
+
+    ds.attrs.update(
+        scenario=sc.to_toml(),
+        scenario_name=sc.name,
+        controllers=",".join(c.type for c in sc.controllers),
+        sample_time=T_s,
+        n_samples=b.n_samples,
+        record_every=s.record_every,
+        flexjoint_version=__version__,
+    )
+    return ds
