@@ -19,7 +19,7 @@ from ..config.scenario import Scenario
 from ..config.sensing import Sensing
 from ..errors import ConfigError, FlexjointError, SimulationDiverged
 from ._core import NREC, ffi, lib
-from .enums import ANGLE_CODE, CTRL_KIND, CURRENT_CODE, DERIV_CODE, REF_KIND, SCHEME_CODE, TORQUE_CODE
+from .enums import CTRL_KIND, STATUS, code
 
 #: names of the physical state, in the order of the state layout x[i n + j] (docs/model.md §1)
 STATE_NAMES = ["q", "q_dot", "theta", "theta_dot", "i_d", "i_q"]
@@ -40,7 +40,7 @@ def sme_params(c: SME, plant: Plant, j: int) -> dict:
         pa, pb = ffi.new("double *"), ffi.new("double *")
         arm = plant.arm
         st = lib.fj_sme_paper_nominal(c.k_n, jp.J, jp.gamma, arm.L1, arm.L2, arm.M1, arm.M2, j, pa, pb)
-        if st != 0:
+        if st != lib.FJ_OK:
             raise ConfigError(f"controllers[{j}] (sme): the paper's nominal model (a_hat, b_hat) exists for joints 0 "
                               "and 1 of the planar arm only; give a_hat and b_hat explicitly")
         a_hat = pa[0] if a_hat is None else a_hat
@@ -52,28 +52,28 @@ def sme_params(c: SME, plant: Plant, j: int) -> dict:
 def fill_sensing(cs, s: Sensing, plant: Plant, j: int) -> None:
     """Write the sensing configuration ``s`` into the C struct ``fj_sensing`` ``cs`` for joint ``j`` of ``plant``."""
     if s.is_ideal:
-        cs.kind = 0
+        cs.kind = code("sensing", "ideal")
         cs.seed = s.seed
         return
-    cs.kind = 1
+    cs.kind = code("sensing", "model")
     cs.seed = s.seed
     t = s.torque
-    cs.torque = TORQUE_CODE[t.source]
+    cs.torque = code("torque", t.source)
     cs.tau_std, cs.tau_bias, cs.tau_res = t.noise_std, t.bias, t.resolution
     cs.link_bits, cs.motor_bits = s.encoders.link_bits, s.encoders.motor_bits
     c = s.currents
-    cs.current = CURRENT_CODE[c.source]
+    cs.current = code("current", c.source)
     cs.i_std, cs.i_range, cs.i_bits = c.noise_std, c.range, c.bits
     for k in range(3):
         cs.i_offset[k] = c.offset[k]
         cs.i_gain[k] = c.gain_error[k]
-    cs.angle = ANGLE_CODE[s.angle]
+    cs.angle = code("angle", s.angle)
     cs.delay = s.delay
     dv = s.derivatives
-    cs.deriv = DERIV_CODE[dv.source]
-    cs.diff.kind = DERIV_CODE[dv.source]
+    cs.deriv = code("deriv", dv.source)
+    cs.diff.kind = code("deriv", dv.source)
     cs.diff.order = dv.order
-    cs.diff.scheme = SCHEME_CODE[dv.scheme]
+    cs.diff.scheme = code("scheme", dv.scheme)
     cs.diff.L = dv.resolved_L(plant, j) if dv.source == "levant" else 0.0
     cs.diff.T_f = dv.T_f
 
@@ -91,7 +91,7 @@ class _Built:
         s = sc.settings
         m.n = n
         arm = sc.plant.arm
-        m.arm.kind = 0
+        m.arm.kind = code("arm", arm.kind)
         m.arm.n = n
         m.arm.M1, m.arm.M2, m.arm.L1, m.arm.L2, m.arm.g, m.arm.eps_c = arm.M1, arm.M2, arm.L1, arm.L2, arm.g, arm.eps_c
         m.T_s = s.sample_time
@@ -123,12 +123,12 @@ class _Built:
             d.rec = ffi.cast("double *", ffi.from_buffer(self.rec))
             d.rec_capacity = self.n_rec
         st = lib.fj_model_init(m, d)
-        if st != 0:
+        if st != lib.FJ_OK:
             field = ffi.string(d.err_field).decode()
             raise ConfigError(f"invalid scenario: the core rejected {field} = {d.err_value!r} (status {st})")
         x0 = np.asarray(sc.initial.vector(n), dtype=float)
         st = lib.fj_data_reset(m, d, ffi.cast("double *", ffi.from_buffer(x0)), len(x0))
-        if st != 0:
+        if st != lib.FJ_OK:
             raise ConfigError(f"invalid initial state: {ffi.string(d.err_field).decode()} = {d.err_value!r}")
         self.m, self.d = m, d
 
@@ -149,7 +149,7 @@ class _Built:
             slot.n_table = tab.shape[0]
 
     def _set_ref(self, r, ref):
-        r.kind = REF_KIND[ref.type]
+        r.kind = code("reference", ref.type)
         if ref.type == "step":
             r.a, r.b = ref.amplitude, ref.t_step
         elif ref.type == "sine":
@@ -170,11 +170,11 @@ class _Built:
         while done < self.n_samples:
             k = min(chunk, self.n_samples - done)
             st = lib.fj_run(self.m, self.d, k)
-            if st == 2:
+            if st == lib.FJ_ENONFINITE:
                 raise SimulationDiverged(self.d.fail_t, self.state_dict(self.d.fail_x),
                                          self.state_dict(self.d.fail_x_prev))
-            if st != 0:  # pragma: no cover
-                raise FlexjointError(f"core returned status {st}")
+            if st != lib.FJ_OK:  # pragma: no cover
+                raise FlexjointError(f"core returned status {st} ({STATUS.get(st, 'unknown')})")
             done += k
             if progress is not None:
                 progress(k)
