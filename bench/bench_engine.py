@@ -30,6 +30,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import flexjoint as fj
+from flexjoint.config import presets
 
 TARGET_NS = 250.0
 TARGET_STUDY_S = 2.0
@@ -161,8 +162,8 @@ def main():
     # 2. the 18-run study
     study_s = None
     if not args.quick:
-        scs = [fj.paper_scenario(case, ctrl, stiffness=k) for case in ("a", "b", "c") for k in (10000.0, 1000.0)
-               for ctrl in ("pd", "dsmc", "sme")]
+        scs = [fj.paper_scenario(case, ctrl, stiffness=k) for case in presets.CASES for k in presets.PAPER_STIFFNESSES
+               for ctrl in presets.CONTROLLERS]
         n_all = sum(s.settings.n_samples for s in scs)
         study_s, out = best_of(lambda: fj.simulate_many(scs, jobs=2, return_exceptions=True), 2)
         failed = [s.name for s, r in zip(scs, out) if isinstance(r, Exception)]

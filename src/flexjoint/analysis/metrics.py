@@ -25,6 +25,9 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
+# the case label of a run (the ``case`` column): defined with the cases themselves, in the presets
+from ..config.presets import classify_reference, scenario_case  # noqa: F401
+
 #: columns of :func:`run_metrics`, in order
 COLUMNS = [
     "run", "status", "message", "case", "controller", "stiffness", "supply_voltage", "joint", "reference",
@@ -41,8 +44,6 @@ UNITS = {
     "sliding_lost_fraction": "-", "switching_rate": "1/s", "duration": "s", "sample_time": "s", "t_steady": "s",
 }
 
-#: the paper's supply voltage U0 [V] (model.md §6); a paper case at another U0 is labelled e.g. ``c600``
-PAPER_U0 = 120.0
 
 
 # ---------------------------------------------------------------------------------------------- error metrics
@@ -300,40 +301,6 @@ def switching_rate(ds, joint: int) -> float:
     if "switching_rate" in ds:
         return float(ds["switching_rate"].sel(joint=joint))
     return math.nan
-
-
-# ---------------------------------------------------------------------------------------------- labelling
-def classify_reference(ref) -> str:
-    """The paper's case of a reference: 'a' (step of 10 N m at t = 0), 'b' (10 sin(2 pi 4 t) N m), 'c'
-    (100 sin(2 pi 4 t) N m), matched exactly against :data:`flexjoint.config.presets.CASES`; otherwise the reference
-    type ('step', 'sine', 'samples')."""
-    from ..config.presets import CASES
-
-    for case, spec in CASES.items():
-        if ref.type != spec["type"]:
-            continue
-        if ref.type == "step" and ref.amplitude == spec["amplitude"] and ref.t_step == 0.0:
-            return case
-        if (ref.type == "sine" and ref.amplitude == spec["amplitude"] and ref.frequency == spec["frequency"]
-                and ref.phase == 0.0 and ref.offset == 0.0):
-            return case
-    return ref.type
-
-
-def scenario_case(scenario) -> str:
-    """Case label of a scenario: the paper's case when every joint has the same preset reference (see
-    :func:`classify_reference`), with the supply voltage appended when U0 != 120 V (e.g. 'c600' for case c at
-    600 V);
-    otherwise the reference type of joint 1 (or 'mixed' when joints differ)."""
-    cases = {classify_reference(r) for r in scenario.references}
-    if len(cases) != 1:
-        return "mixed"
-    case = cases.pop()
-    if case in ("a", "b", "c"):
-        u0 = {j.inverter.U0 for j in scenario.plant.joints}
-        if len(u0) == 1 and (v := u0.pop()) != PAPER_U0:
-            case = f"c{v:g}"
-    return case
 
 
 # ---------------------------------------------------------------------------------------------- per run

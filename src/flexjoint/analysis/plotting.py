@@ -29,12 +29,6 @@ STYLE = {
 }
 REF_STYLE = dict(color="black", ls="--", lw=1.6, label=r"reference $\tau_d$")
 
-CASE_TEXT = {
-    "a": "step of 10 N m",
-    "b": "10 sin(2π·4t) N m (small sine)",
-    "c": "100 sin(2π·4t) N m (large sine)",
-}
-
 
 def _new_figure(figsize) -> Figure:
     # a Figure not registered with pyplot: no global state, freed when dropped

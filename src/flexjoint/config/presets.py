@@ -1,9 +1,14 @@
 """Built-in presets: the seed paper's plant (Tables 1-3, model.md §6) and its study scenarios
-(paper-study.md). These are data, built from the same pydantic models a user's TOML file fills."""
+(paper-study.md). These are data, built from the same pydantic models a user's TOML file fills.
+
+This module is the one definition of the paper's cases (:data:`CASES`, their text :data:`CASE_TEXT`), its
+controllers, stiffnesses and supply voltage; the studies, the sweeps and the metrics' case labels use these.
+"""
 
 from __future__ import annotations
 
 import math
+from typing import List, Optional
 
 from .controllers import DSMC, PD, SME
 from ..errors import ConfigError
@@ -16,7 +21,18 @@ CASES = {
     "b": dict(type="sine", amplitude=10.0, frequency=4.0),
     "c": dict(type="sine", amplitude=100.0, frequency=4.0),
 }
+#: how the figures and reports describe each case
+CASE_TEXT = {
+    "a": "step of 10 N m",
+    "b": "10 sin(2π·4t) N m (small sine)",
+    "c": "100 sin(2π·4t) N m (large sine)",
+}
+#: the paper's three controllers, with the paper's gains as their defaults
 CONTROLLERS = {"pd": PD, "dsmc": DSMC, "sme": SME}
+#: the joint stiffnesses of the paper's study [N m/rad]: the nominal one and the very compliant one
+PAPER_STIFFNESSES = (10000.0, 1000.0)
+#: the paper's supply voltage U0 [V] (model.md §6); a paper case at another U0 is labelled e.g. ``c600``
+PAPER_U0 = 120.0
 
 
 def _positive(name: str, value, unit: str) -> float:
@@ -25,14 +41,15 @@ def _positive(name: str, value, unit: str) -> float:
     return float(value)
 
 
-def paper_plant(stiffness: float = 10000.0, supply_voltage: float = 120.0) -> Plant:
+def paper_plant(stiffness: float = PAPER_STIFFNESSES[0], supply_voltage: float = PAPER_U0) -> Plant:
     """The two-link robot of the paper with both joints at ``stiffness`` [N m/rad] and inverter ``U0`` [V]."""
     joint = dict(k=_positive("stiffness", stiffness, "N m/rad"),
                  inverter=dict(U0=_positive("supply_voltage", supply_voltage, "V")))
     return validate(Plant, dict(joints=[joint, dict(joint)]), source="paper_plant()")
 
 
-def paper_scenario(case: str, controller: str, stiffness: float = 10000.0, supply_voltage: float = 120.0,
+def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNESSES[0],
+                   supply_voltage: float = PAPER_U0,
                    duration: float = 0.5, sample_time: float = 1e-6, **settings) -> Scenario:
     """One run of the paper's study: ``case`` in 'a', 'b', 'c' (step 10 N m, 10 sin(8 pi t), 100 sin(8 pi t)),
     ``controller`` in 'pd', 'dsmc', 'sme' with the paper's gains (not retuned for other stiffnesses)."""
@@ -53,3 +70,50 @@ def paper_scenario(case: str, controller: str, stiffness: float = 10000.0, suppl
         settings=dict(duration=duration, sample_time=sample_time, **settings),
     )
     return Scenario.build(data)
+
+
+# ---------------------------------------------------------------------------------------------- case labels
+def classify_reference(ref) -> str:
+    """The paper's case of a reference: 'a' (step of 10 N m at t = 0), 'b' (10 sin(2 pi 4 t) N m), 'c'
+    (100 sin(2 pi 4 t) N m), matched exactly against :data:`flexjoint.config.presets.CASES`; otherwise the reference
+    type ('step', 'sine', 'samples')."""
+    for case, spec in CASES.items():
+        if ref.type != spec["type"]:
+            continue
+        if ref.type == "step" and ref.amplitude == spec["amplitude"] and ref.t_step == 0.0:
+            return case
+        if (ref.type == "sine" and ref.amplitude == spec["amplitude"] and ref.frequency == spec["frequency"]
+                and ref.phase == 0.0 and ref.offset == 0.0):
+            return case
+    return ref.type
+
+
+def scenario_case(scenario) -> str:
+    """Case label of a scenario: the paper's case when every joint has the same preset reference (see
+    :func:`classify_reference`), with the supply voltage appended when U0 != 120 V (e.g. 'c600' for case c at
+    600 V);
+    otherwise the reference type of joint 1 (or 'mixed' when joints differ)."""
+    cases = {classify_reference(r) for r in scenario.references}
+    if len(cases) != 1:
+        return "mixed"
+    case = cases.pop()
+    if case in CASES:
+        u0 = {j.inverter.U0 for j in scenario.plant.joints}
+        if len(u0) == 1 and (v := u0.pop()) != PAPER_U0:
+            case = f"c{v:g}"
+    return case
+
+
+def apply_case(data: dict, case) -> None:
+    """Set every joint's reference of the scenario dict ``data`` to the paper's ``case`` ('a', 'b', 'c')."""
+    if case not in CASES:
+        raise ConfigError(f"case = {case!r}: unknown; allowed: {', '.join(repr(c) for c in CASES)}")
+    data["references"] = [dict(CASES[case]) for _ in data["references"]]
+
+
+def match_case(references: List[dict]) -> Optional[str]:
+    """The paper's case whose reference fields all of ``references`` (plain dicts, one per joint) have, else None."""
+    for name, ref in CASES.items():
+        if all(all(r.get(k) == v for k, v in ref.items()) for r in references):
+            return name
+    return None

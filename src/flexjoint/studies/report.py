@@ -20,8 +20,10 @@ from typing import Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-from .._atomic import atomic_write_text
 import pandas as pd
+
+from .._atomic import atomic_write_text
+from ..config import presets
 
 # ---------------------------------------------------------------------------------------------- verdict rules
 #: "tracks" / "acceptable" / "alike at the figure's scale": steady RMS error <= TRACK x reference amplitude
@@ -48,11 +50,12 @@ AS_GOOD = 1.5
 #: physical limit: a drive is "at its voltage limit" when its peak back-EMF is at least this fraction of (4/3) U0
 EMF_LIMIT = 0.9
 
-#: the reference amplitude of each case [N m] (paper-study.md)
-AMPLITUDE = {"a": 10.0, "b": 10.0, "c": 100.0, "c600": 100.0}
-CONTROLLERS = ("pd", "dsmc", "sme")
-NAMES = {"pd": "PD", "dsmc": "DSMC", "sme": "SME"}
-K_HI, K_LO = 10000.0, 1000.0
+#: the reference amplitude of each case [N m] (paper-study.md); c600 is case c at U0 = 600 V
+AMPLITUDE = {**{c: abs(ref["amplitude"]) for c, ref in presets.CASES.items()},
+             "c600": abs(presets.CASES["c"]["amplitude"])}
+CONTROLLERS = tuple(presets.CONTROLLERS)
+NAMES = {c: c.upper() for c in CONTROLLERS}
+K_HI, K_LO = presets.PAPER_STIFFNESSES
 
 #: the six claims as paper-study.md states them
 CLAIM_TEXT = {

@@ -22,8 +22,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-CASES = ("a", "b", "c")
-CONTROLLERS = ("pd", "dsmc", "sme")
+from ..config import presets
+
+CASES = tuple(presets.CASES)
+CONTROLLERS = tuple(presets.CONTROLLERS)
 SENSINGS = ("ideal", "realistic")
 
 
@@ -51,7 +53,7 @@ def main(args) -> int:
 
 
 # ---------------------------------------------------------------------------------------------- runs
-def scenarios(duration=0.5, stiffness=(10000.0,), cases=CASES, seed=0):
+def scenarios(duration=0.5, stiffness=presets.PAPER_STIFFNESSES[:1], cases=CASES, seed=0):
     """The study's scenarios and their labels (case, stiffness, controller, sensing)."""
     from ..errors import ConfigError
     from ..config.presets import paper_scenario
@@ -99,7 +101,7 @@ def _metrics(result, label):
     return df
 
 
-def sensing_study(out_dir, duration=0.5, jobs=None, stiffness=(10000.0,), cases=CASES, seed=0,
+def sensing_study(out_dir, duration=0.5, jobs=None, stiffness=presets.PAPER_STIFFNESSES[:1], cases=CASES, seed=0,
                   progress=False) -> dict:
     """Run the study and write its outputs into ``out_dir``; returns the paths written."""
     from ..analysis import plotting
@@ -139,7 +141,8 @@ def sensing_study(out_dir, duration=0.5, jobs=None, stiffness=(10000.0,), cases=
 
 
 def _figure(runs, case, k):
-    from ..analysis.plotting import CASE_TEXT, REF_STYLE, _new_figure
+    from ..analysis.plotting import REF_STYLE, _new_figure
+    from ..config.presets import CASE_TEXT
 
     fig = _new_figure((11.0, 8.5))
     axes = fig.subplots(len(CONTROLLERS), 2, sharex=True, squeeze=False)
@@ -201,7 +204,7 @@ def summary(table: pd.DataFrame, duration: float) -> str:
               "Per controller and stiffness: the median and the largest ratio realistic/ideal of the steady RMS "
               "error, and the runs where the realistic error exceeds 20 % of the reference amplitude "
               "(10 N m in cases a, b; 100 N m in case c), counted as lost tracking.", ""]
-    amp = {"a": 10.0, "b": 10.0, "c": 100.0}
+    amp = {c: abs(ref["amplitude"]) for c, ref in presets.CASES.items()}
     for ctrl in CONTROLLERS:
         for k in sorted({key[1] for key in piv}, reverse=True):
             items = {key: v for key, v in piv.items() if key[2] == ctrl and key[1] == k}

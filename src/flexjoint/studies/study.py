@@ -28,12 +28,13 @@ from ..analysis import metrics as _metrics
 from ..analysis import plotting as _plot
 from . import report as _report
 from ..errors import ConfigError
+from ..config import presets
 from ..config.presets import paper_scenario
 
-CASES = ("a", "b", "c")
-CONTROLLERS = ("pd", "dsmc", "sme")
-STIFFNESSES = (10000.0, 1000.0)
-U0_PAPER = 120.0
+CASES = tuple(presets.CASES)
+CONTROLLERS = tuple(presets.CONTROLLERS)
+STIFFNESSES = presets.PAPER_STIFFNESSES
+U0_PAPER = presets.PAPER_U0
 U0_STIFF = 600.0
 #: default start of the steady window [s] (paper-study.md: t >= 0.1 s)
 T_STEADY = 0.1

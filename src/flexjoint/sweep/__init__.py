@@ -51,6 +51,7 @@ import numpy as np
 
 from .._atomic import atomic_path
 from ..errors import ConfigError, FlexjointError
+from ..config.presets import CASES, apply_case, match_case, paper_scenario
 from ..config.scenario import Scenario, atomic_write_text
 
 # ---------------------------------------------------------------------------------------------------- metrics
@@ -282,14 +283,6 @@ def _set(data: dict, loc: tuple, value) -> None:
     parent[key] = copy.deepcopy(value)
 
 
-def _apply_case(data: dict, case) -> None:
-    from ..config.presets import CASES
-
-    if case not in CASES:
-        raise ConfigError(f"case = {case!r}: unknown; allowed: {', '.join(repr(c) for c in CASES)}")
-    data["references"] = [dict(CASES[case]) for _ in data["references"]]
-
-
 # ---------------------------------------------------------------------------------------------------- spec
 
 _TOP_KEYS = {"name", "description", "base", "axis", "montecarlo", "seed", "metrics", "keep_timeseries",
@@ -450,7 +443,6 @@ def _parse_base(base, base_dir: Path):
     if base.get("preset") != "paper":
         raise ConfigError(f"base.preset = {base.get('preset')!r}: unknown; allowed: 'paper' (or give base.file)")
     from ..config.params import Settings
-    from ..config.presets import paper_scenario
 
     settings = base.get("settings", {}) or {}
     _check_keys(settings, set(Settings.model_fields), "base.settings")
@@ -473,8 +465,6 @@ def _parse_axis(a: dict, i: int) -> Axis:
         if not isinstance(vals, list) or not vals:
             raise ConfigError(f"{where}.values = {vals!r}: must be a non-empty list")
         if path == _CASE_PATH:
-            from ..config.presets import CASES
-
             for v in vals:
                 if v not in CASES:
                     raise ConfigError(f"{where}.values: case {v!r} unknown; allowed: "
@@ -685,7 +675,7 @@ def _generate(spec: SweepSpec) -> List[Run]:
                 a, v = spec.axes[i], point[i]
                 params[a.path] = v
                 if a.path == _CASE_PATH:
-                    _apply_case(data, v)
+                    apply_case(data, v)
                     continue
                 for loc in _locations(data, a.path, f"axis[{i}].path"):
                     _set(data, loc, v)
@@ -728,15 +718,9 @@ _FIXED_COLUMNS = [("run_id", "string"), ("index", "int64"), ("grid_index", "int6
 
 
 def _run_case(sc: Scenario, spec_case: Optional[str], params: dict) -> str:
-    from ..config.presets import CASES
-
     if _CASE_PATH in params:
         return str(params[_CASE_PATH])
-    refs = [r.model_dump(exclude_none=True) for r in sc.references]
-    for name, ref in CASES.items():
-        if all(all(r.get(k) == v for k, v in ref.items()) for r in refs):
-            return name
-    return ""
+    return match_case([r.model_dump(exclude_none=True) for r in sc.references]) or ""
 
 
 def _ref_amplitude(ref) -> float:
