@@ -9,17 +9,17 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 
 from ..errors import FlexjointError
+from . import reproduce, run, study, sweep
 
-# command -> module providing add_arguments(parser) and main(args) -> int
+# command -> (module providing add_arguments(parser) and main(args) -> int, help)
 _COMMANDS = {
-    "run": ("flexjoint.cli.run", "run one scenario file and write its results to netCDF"),
-    "reproduce": ("flexjoint.studies.study", "reproduce the seed paper's simulation study"),
-    "sweep": ("flexjoint.sweep", "parameter sweeps and Monte Carlo over scenario fields"),
-    "study": ("flexjoint.studies.sensing", "further studies (sensing: ideal vs realistic sensors)"),
+    "run": (run, "run one scenario file and write its results to netCDF"),
+    "reproduce": (reproduce, "reproduce the seed paper's simulation study"),
+    "sweep": (sweep, "parameter sweeps and Monte Carlo over scenario fields"),
+    "study": (study, "further studies (sensing: ideal vs realistic sensors)"),
 }
 
 
@@ -29,13 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p.add_argument("--version", action="version", version=f"flexjoint {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    for name, (modname, help_) in _COMMANDS.items():
-        try:
-            mod = importlib.import_module(modname)
-        except ModuleNotFoundError as e:
-            if e.name != modname:
-                raise
-            continue
+    for name, (mod, help_) in _COMMANDS.items():
         sp = sub.add_parser(name, help=help_, description=help_)
         mod.add_arguments(sp)
         sp.set_defaults(_main=mod.main)

@@ -14,7 +14,6 @@ from typing import Annotated, List, Literal, Optional, Union
 
 from pydantic import Field, model_validator
 
-from ..errors import ConfigError
 from .params import _Strict
 
 

@@ -16,7 +16,6 @@ the ``realistic`` preset (:func:`flexjoint.config.sensing.preset`). Written to D
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,29 +26,6 @@ from ..config import presets
 CASES = tuple(presets.CASES)
 CONTROLLERS = tuple(presets.CONTROLLERS)
 SENSINGS = ("ideal", "realistic")
-
-
-def add_arguments(p):
-    sub = p.add_subparsers(dest="study", required=True)
-    s = sub.add_parser("sensing", help="the paper's cases with ideal vs realistic sensing",
-                       description="the paper's cases with ideal vs realistic sensing (docs/sensing.md)")
-    s.add_argument("--out", required=True, help="output directory")
-    s.add_argument("--duration", type=float, default=0.5, help="simulated time per run [s] (default 0.5)")
-    s.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
-    s.add_argument("--stiffness", type=float, nargs="+", default=[10000.0],
-                   help="joint stiffness values [N m/rad] (default 10000; the paper also uses 1000)")
-    s.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES, help="cases to run (default a b c)")
-    s.add_argument("--seed", type=int, default=0, help="noise seed of the realistic sensors (default 0)")
-    s.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
-
-
-def main(args) -> int:
-    if args.study == "sensing":
-        out = sensing_study(args.out, duration=args.duration, jobs=args.jobs, stiffness=args.stiffness,
-                            cases=args.cases, seed=args.seed, progress=not args.no_progress)
-        print(f"wrote {out['summary']}, {out['metrics']} and {len(out['figures'])} figures", file=sys.stderr)
-        return 0
-    raise SystemExit(f"unknown study {args.study!r}")  # pragma: no cover - argparse restricts it
 
 
 # ---------------------------------------------------------------------------------------------- runs
