@@ -361,7 +361,7 @@ def test_dask_cluster_gives_the_local_numbers(tmp_path):
 # ------------------------------------------------------------------------------------------------ outputs
 def test_timeseries_metrics_and_plots(tmp_path):
     metrics = ["rms_error_steady", "peak_iq", "switching_rate"]
-    have_rm = sweep._metrics_module() is not None
+    have_rm = sweep.metrics._metrics_module() is not None
     if have_rm:
         metrics.append("overshoot")
     spec = sweep.load_spec(write_spec(tmp_path, f"""

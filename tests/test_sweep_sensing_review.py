@@ -65,7 +65,7 @@ def _sensing_base(tmp_path):
 def test_monte_carlo_runs_get_their_own_sensor_noise(tmp_path):
     """docs/sweeps.md (Seeds): 'Every run also gets its own seed SeedSequence([seed, 2, index]) (column seed), for
     components with noise.' The only component with noise is the sensing layer, whose seed is Sensing.seed; but
-    sweep._generate writes the run seed into settings.seed only if Settings has a 'seed' field, which it does not.
+    sweep.plan._generate writes the run seed into settings.seed only if Settings has a 'seed' field, which it does not.
     So every Monte Carlo sample of a sweep with noisy sensors uses the base scenario's noise seed: the bands show
     the spread of the drawn parameters only, never of the noise, and the 'seed' column describes nothing."""
     base = _sensing_base(tmp_path)

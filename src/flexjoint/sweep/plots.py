@@ -194,7 +194,7 @@ def plot_heatmap(df, metric: str, x: str, y: str, facet: Optional[str] = "contro
 def plot_success_map(df, spec, x: str, y: str, facet: Optional[str] = "controller"):
     """Fraction of runs (over the Monte Carlo samples) that track within ``spec.success_percent`` % (see
     :func:`flexjoint.sweep.tracks_within`) on the (x, y) grid, one panel per ``facet`` value."""
-    from . import tracks_within
+    from .summary import tracks_within
 
     t = tracks_within(df, spec).astype(float)
     fv, xv, yv, arrs = _grid(df, t, x, y, facet if facet in df else None)

@@ -1,0 +1,171 @@
+"""Running a sweep: the runs still to do, cut into batches, on a local thread pool (the C engine releases the
+GIL) or a ``dask.distributed`` cluster; each finished batch is written as one Parquet part, then the summary."""
+
+from __future__ import annotations
+
+import glob
+import math
+import os
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from pathlib import Path
+from typing import Callable, List, Optional
+
+from .._atomic import atomic_write_text
+from ..config.scenario import Scenario
+from ..errors import ConfigError, FlexjointError
+from .metrics import _extract_metrics
+from .plan import _task, load_spec, parse_spec
+from .spec import SweepSpec, spec_to_toml
+from .store import _folder_lock, _parts, _schema, _write_part, completed_run_ids, read_results
+from .summary import summarize
+
+def run_batch(tasks: List[dict], metrics: List[str], record: bool, keep_timeseries: bool,
+              use_run_metrics: bool = False) -> List[tuple]:
+    """Run a batch of sweep tasks one after another; returns ``[(row, dataset or None), ...]``. A run that raises is
+    a row with ``status = "failed"``, its message and exception type (and, if it diverged, the time [s])."""
+    from ..errors import SimulationDiverged
+    from ..sim.runner import simulate
+
+    out = []
+    for t in tasks:
+        row = dict(t["row"])
+        t0 = time.perf_counter()
+        ds = None
+        try:
+            sc = Scenario.build(t["scenario"])
+            res = simulate(sc, record=record)
+            for m, vals in _extract_metrics(res, metrics, use_rm=use_run_metrics).items():
+                for j, v in enumerate(vals, start=1):
+                    row[f"{m}.j{j}"] = v
+            row.update(status="ok", error="", error_type="", failed_at=math.nan)
+            ds = res.dataset if keep_timeseries else None
+        except Exception as e:  # noqa: BLE001 - every failure is recorded, the sweep goes on
+            row.update(status="failed", error=str(e), error_type=type(e).__name__,
+                       failed_at=e.t if isinstance(e, SimulationDiverged) else math.nan)
+        row["elapsed"] = time.perf_counter() - t0
+        out.append((row, ds))
+    return out
+
+
+def _batches(items: list, size: int) -> List[list]:
+    return [items[i:i + size] for i in range(0, len(items), size)]
+
+
+def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progress: bool = True,
+              batch_size: Optional[int] = None, on_batch: Optional[Callable[[Path, List[dict]], None]] = None):
+    """Run a sweep and return all its rows (pandas DataFrame, one row per run, ordered by index).
+
+    ``spec``: a :class:`SweepSpec`, a spec file path or a spec dict. ``out_dir``: the output folder; runs already
+    there (same run_ids) are skipped, so rerunning an interrupted sweep completes it. ``jobs``: local threads
+    (default: number of cores). ``scheduler``: a dask.distributed scheduler address or Client; then the batches run
+    on that cluster. ``batch_size``: runs per task (default: the spec's, else about four tasks per worker, at most
+    16 runs). ``on_batch(path, rows)``: called after each batch file is written (an exception from it stops the
+    sweep like an interruption). Writes ``runs/part-*.parquet``, ``spec.toml``, ``summary.csv`` and, with
+    keep_timeseries, ``timeseries/<run_id>.nc``.
+    """
+    if not isinstance(spec, SweepSpec):
+        spec = load_spec(spec) if isinstance(spec, (str, os.PathLike)) else parse_spec(spec)
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        raise FlexjointError("sweeps write Parquet and need pyarrow: pip install 'flexjoint[sweep]'") from None
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with _folder_lock(out_dir):
+        return _run_sweep(spec, out_dir, jobs, scheduler, progress, batch_size, on_batch)
+
+
+def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, scheduler, progress, batch_size, on_batch):
+    out_dir = Path(out_dir)
+    expected = {r.run_id for r in spec.runs}
+    done_ids = set(completed_run_ids(out_dir)) if out_dir.exists() else set()
+    stray = done_ids - expected
+    if stray:
+        raise ConfigError(f"--out {out_dir} already holds {len(stray)} runs that are not part of this sweep (another "
+                          "spec or base scenario); choose another output folder or delete its runs/")
+    todo = [r for r in spec.runs if r.run_id not in done_ids]
+    if done_ids:
+        import pyarrow.parquet as pq
+
+        have = set(pq.read_schema(_parts(out_dir)[0]).names)
+        missing = [n for n in _schema(spec).names if n not in have]
+        if missing:
+            raise ConfigError(f"--out {out_dir} holds runs of this sweep recorded without {', '.join(missing)}; "
+                              "the metrics list changed since: choose another output folder, or delete its runs/ to "
+                              "redo every run with the new metrics")
+    if jobs is not None and jobs < 1:
+        raise ConfigError(f"jobs = {jobs}: must be >= 1")
+
+    # left by a killed sweep: never renamed, so unused (no other sweep is writing here: we hold the folder's lock)
+    for tmp in glob.glob(str(out_dir / "runs" / ".part-*.tmp")):
+        os.unlink(tmp)
+    atomic_write_text(out_dir / "spec.toml", spec.text or spec_to_toml(spec))
+    schema = _schema(spec)
+    record = spec.record
+
+    client = own_client = None
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise FlexjointError("--scheduler needs dask.distributed: pip install 'flexjoint[sweep]'") from None
+        if isinstance(scheduler, Client):
+            client = scheduler
+        else:
+            client = own_client = Client(scheduler)
+        workers = max(1, sum(client.nthreads().values()))
+    else:
+        workers = jobs or os.cpu_count() or 1
+    size = batch_size or spec.batch_size or max(1, min(16, math.ceil(len(todo) / (4 * workers))))
+    batches = [[_task(r, spec) for r in b] for b in _batches(todo, size)]
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(spec.runs), initial=len(spec.runs) - len(todo), unit="run", desc=spec.name,
+               disable=not progress, file=sys.stderr)
+
+    def finish(results):
+        rows = [r for r, _ in results]
+        if spec.keep_timeseries:
+            from ..sim.result import write_netcdf
+
+            for row, ds in results:
+                if ds is not None:
+                    write_netcdf(ds, out_dir / "timeseries" / f"{row['run_id']}.nc")
+        path = _write_part(out_dir, rows, schema)
+        bar.update(len(rows))
+        if on_batch is not None:
+            on_batch(path, rows)
+
+    args = (spec.metrics, record, spec.keep_timeseries, spec.use_run_metrics)
+    try:
+        if client is not None:
+            from distributed import as_completed
+
+            futs = [client.submit(run_batch, b, *args, pure=False) for b in batches]
+            try:
+                for fut in as_completed(futs):
+                    finish(fut.result())
+            finally:
+                client.cancel([f for f in futs if not f.done()])
+        else:
+            with ThreadPoolExecutor(max_workers=workers) as ex:
+                pending = {ex.submit(run_batch, b, *args) for b in batches}
+                try:
+                    while pending:
+                        doneset, pending = wait(pending, return_when=FIRST_COMPLETED)
+                        for f in doneset:
+                            finish(f.result())
+                finally:
+                    for f in pending:
+                        f.cancel()
+    finally:
+        bar.close()
+        if own_client is not None:
+            own_client.close()
+
+    df = read_results(out_dir)
+    atomic_write_text(out_dir / "summary.csv", summarize(df, spec).to_csv(index=False))
+    return df

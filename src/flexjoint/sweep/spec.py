@@ -1,0 +1,369 @@
+"""A sweep spec: its parts (:class:`Axis`, :class:`MCParam`), the validated whole (:class:`SweepSpec`), and
+:func:`read_spec`, which checks a spec dict (as read from TOML) field by field with errors that name the field, the
+value and what is allowed."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+
+from ..config.params import Settings
+from ..config.presets import CASES, paper_scenario
+from ..config.scenario import Scenario
+from ..errors import ConfigError
+from .metrics import _ACC_NAMES, DEFAULT_METRICS, _run_metrics_columns, available_metrics
+from .paths import _CASE_PATH, _locations, check_path
+
+_TOP_KEYS = {"name", "description", "base", "axis", "montecarlo", "seed", "metrics", "keep_timeseries",
+             "batch_size", "success"}
+_AXIS_KEYS = {"path", "values", "start", "stop", "num", "spacing", "name"}
+_MC_KEYS = {"samples", "param"}
+#: largest number of runs one sweep may describe (grid points x Monte Carlo samples)
+MAX_RUNS = 10_000_000
+_DIST_PARAMS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "lognormal": ("median", "sigma")}
+_MC_PARAM_KEYS = {"path", "distribution", "mean", "std", "median", "sigma", "low", "high", "truncate", "relative"}
+_PRESET_KEYS = {"preset", "case", "controller", "stiffness", "supply_voltage", "settings"}
+
+
+@dataclass
+class Axis:
+    """One grid axis: a dotted scenario ``path`` and its ``values`` (given, or start/stop/num linear or log)."""
+
+    path: str
+    values: list
+
+
+@dataclass
+class MCParam:
+    """One Monte Carlo parameter.
+
+    ``uniform``: low, high (the support). ``normal``: mean, std > 0. ``lognormal``: median > 0, sigma > 0 (the
+    standard deviation of the logarithm), value = median exp(sigma z). Optional ``low``/``high`` truncate normal and
+    lognormal draws, by resampling (``truncate = "resample"``, default: the exact truncated distribution) or
+    clipping (``truncate = "clip"``: out-of-bound draws pile up on the bound). ``relative = true``: the draw
+    multiplies the value the field has after the axes are applied (tolerances, e.g. normal mean 1 std 0.1);
+    otherwise it replaces it. With '*' in the path every addressed entry gets the same draw.
+    """
+
+    path: str
+    distribution: str
+    args: tuple
+    low: Optional[float] = None
+    high: Optional[float] = None
+    truncate: str = "resample"
+    relative: bool = False
+
+    @property
+    def column(self) -> str:
+        return "mc:" + self.path
+
+    def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        def raw(m):
+            if self.distribution == "uniform":
+                return rng.uniform(self.args[0], self.args[1], m)
+            if self.distribution == "normal":
+                return rng.normal(self.args[0], self.args[1], m)
+            return self.args[0] * np.exp(self.args[1] * rng.standard_normal(m))
+
+        x = raw(n)
+        if self.distribution == "uniform" or (self.low is None and self.high is None):
+            return x
+        lo = -np.inf if self.low is None else self.low
+        hi = np.inf if self.high is None else self.high
+        if self.truncate == "clip":
+            return np.clip(x, lo, hi)
+        for _ in range(1000):
+            bad = (x < lo) | (x > hi)
+            if not bad.any():
+                return x
+            x[bad] = raw(int(bad.sum()))
+        raise ConfigError(f"montecarlo.param {self.path!r}: fewer than 1 in 1000 draws of {self.distribution}"
+                          f"{self.args} fall within low = {self.low}, high = {self.high}; widen the bounds")
+
+
+@dataclass
+class Run:
+    index: int
+    grid_index: int
+    mc_index: int
+    run_id: str
+    seed: int
+    params: Dict[str, Any]
+    scenario: Scenario
+
+
+@dataclass
+class SweepSpec:
+    """A parsed, validated sweep spec with its generated runs (``runs``)."""
+
+    name: str
+    text: str
+    base: Scenario
+    axes: List[Axis]
+    mc_samples: int
+    mc_params: List[MCParam]
+    seed: int
+    metrics: List[str]
+    keep_timeseries: bool
+    batch_size: Optional[int]
+    success_metric: str
+    success_percent: float
+    preset_case: Optional[str] = None
+    runs: List[Run] = field(default_factory=list)
+
+    @property
+    def axis_columns(self) -> List[str]:
+        return [a.path for a in self.axes]
+
+    @property
+    def mc_columns(self) -> List[str]:
+        return [p.column for p in self.mc_params]
+
+    @property
+    def use_run_metrics(self) -> bool:
+        """Whether some requested metric comes from flexjoint.analysis.metrics.run_metrics (it wins where it has
+        one)."""
+        return bool((set(self.metrics) - _ACC_NAMES) & _run_metrics_columns(self.base))
+
+    @property
+    def record(self) -> bool:
+        """Whether runs must record time series: for kept time series and for run_metrics (which reads them);
+        the accumulator metrics need no recording."""
+        return self.keep_timeseries or self.use_run_metrics
+
+    @property
+    def n_joints(self) -> int:
+        return self.base.plant.n
+
+
+def _num(v, where, integer=False):
+    ok = isinstance(v, int) if integer else isinstance(v, (int, float))
+    if isinstance(v, bool) or not ok or (isinstance(v, float) and not math.isfinite(v)):
+        raise ConfigError(f"{where} = {v!r}: must be a finite {'integer' if integer else 'number'}")
+    return v
+
+
+def _check_keys(d: dict, allowed: set, where: str):
+    if not isinstance(d, dict):
+        raise ConfigError(f"{where} = {d!r}: must be a table")
+    for k in d:
+        if k not in allowed:
+            raise ConfigError(f"{where}.{k}: unknown key; allowed: {', '.join(sorted(allowed))}")
+
+
+def _parse_base(base, base_dir: Path):
+    """The base scenario and, for the paper preset, its case."""
+    if base is None:
+        raise ConfigError("base: missing; give a scenario file path or { preset = \"paper\", case = \"a\", "
+                          "controller = \"dsmc\", ... }")
+    if isinstance(base, str):
+        base = {"file": base}
+    if not isinstance(base, dict):
+        raise ConfigError(f"base = {base!r}: must be a scenario file path or a table")
+    if "file" in base:
+        _check_keys(base, {"file", "settings"}, "base")
+        p = Path(base["file"])
+        p = p if p.is_absolute() else base_dir / p
+        sc = Scenario.load(p)
+        if base.get("settings"):
+            sc = sc.with_updates(settings=dict(sc.settings.model_dump(), **base["settings"]))
+        return sc, None
+    _check_keys(base, _PRESET_KEYS, "base")
+    if base.get("preset") != "paper":
+        raise ConfigError(f"base.preset = {base.get('preset')!r}: unknown; allowed: 'paper' (or give base.file)")
+
+    settings = base.get("settings", {}) or {}
+    _check_keys(settings, set(Settings.model_fields), "base.settings")
+    case = base.get("case", "a")
+    sc = paper_scenario(case, base.get("controller", "dsmc"),
+                        stiffness=_num(base.get("stiffness", 10000.0), "base.stiffness"),
+                        supply_voltage=_num(base.get("supply_voltage", 120.0), "base.supply_voltage"), **settings)
+    return sc, case
+
+
+def _parse_axis(a: dict, i: int) -> Axis:
+    where = f"axis[{i}]"
+    _check_keys(a, _AXIS_KEYS, where)
+    path = a.get("path")
+    check_path(path, f"{where}.path")
+    if "values" in a:
+        if any(k in a for k in ("start", "stop", "num", "spacing")):
+            raise ConfigError(f"{where}: give either values or start/stop/num, not both")
+        vals = a["values"]
+        if not isinstance(vals, list) or not vals:
+            raise ConfigError(f"{where}.values = {vals!r}: must be a non-empty list")
+        if path == _CASE_PATH:
+            for v in vals:
+                if v not in CASES:
+                    raise ConfigError(f"{where}.values: case {v!r} unknown; allowed: "
+                                      f"{', '.join(repr(c) for c in CASES)}")
+        return Axis(path, list(vals))
+    missing = [k for k in ("start", "stop", "num") if k not in a]
+    if missing:
+        raise ConfigError(f"{where} ({path}): missing {', '.join(missing)}; give values = [...] or start, stop, num")
+    start, stop = _num(a["start"], f"{where}.start"), _num(a["stop"], f"{where}.stop")
+    num = _num(a["num"], f"{where}.num", integer=True)
+    if num < 1 or num > MAX_RUNS:
+        raise ConfigError(f"{where}.num = {num}: must be an integer from 1 to {MAX_RUNS}")
+    spacing = a.get("spacing", "linear")
+    if spacing not in ("linear", "log"):
+        raise ConfigError(f"{where}.spacing = {spacing!r}: unknown; allowed: 'linear', 'log'")
+    if num > 1 and start == stop:
+        raise ConfigError(f"{where}: start = stop = {start} with num = {num}; give different start and stop")
+    if spacing == "log":
+        if start <= 0 or stop <= 0:
+            raise ConfigError(f"{where}: spacing = 'log' needs start > 0 and stop > 0; got start = {start}, "
+                              f"stop = {stop}")
+        vals = np.geomspace(start, stop, num)
+    else:
+        vals = np.linspace(start, stop, num)
+    return Axis(path, [float(v) for v in vals])
+
+
+def _parse_mc_param(p: dict, i: int) -> MCParam:
+    where = f"montecarlo.param[{i}]"
+    _check_keys(p, _MC_PARAM_KEYS, where)
+    path = p.get("path")
+    check_path(path, f"{where}.path")
+    if path == _CASE_PATH:
+        raise ConfigError(f"{where}.path = 'case': the case is categorical; make it an axis, not a random draw")
+    dist = p.get("distribution")
+    if dist not in _DIST_PARAMS:
+        raise ConfigError(f"{where}.distribution = {dist!r}: unknown; allowed: {', '.join(_DIST_PARAMS)}")
+    names = _DIST_PARAMS[dist]
+    for k in ("mean", "std", "median", "sigma"):
+        if k in p and k not in names:
+            raise ConfigError(f"{where}.{k}: not a parameter of {dist}; {dist} takes {', '.join(names)}")
+    missing = [k for k in names if k not in p]
+    if missing:
+        raise ConfigError(f"{where} ({path}): {dist} needs {', '.join(names)}; missing {', '.join(missing)}")
+    args = tuple(float(_num(p[k], f"{where}.{k}")) for k in names)
+    low = float(_num(p["low"], f"{where}.low")) if "low" in p else None
+    high = float(_num(p["high"], f"{where}.high")) if "high" in p else None
+    if low is not None and high is not None and low >= high:
+        raise ConfigError(f"{where} ({path}): low = {low} >= high = {high}; need low < high")
+    if dist == "normal" and args[1] <= 0:
+        raise ConfigError(f"{where}.std = {args[1]}: must be > 0")
+    if dist == "lognormal":
+        if args[0] <= 0:
+            raise ConfigError(f"{where}.median = {args[0]}: must be > 0")
+        if args[1] <= 0:
+            raise ConfigError(f"{where}.sigma = {args[1]}: must be > 0")
+    truncate = p.get("truncate", "resample")
+    if truncate not in ("resample", "clip"):
+        raise ConfigError(f"{where}.truncate = {truncate!r}: unknown; allowed: 'resample', 'clip'")
+    relative = p.get("relative", False)
+    if not isinstance(relative, bool):
+        raise ConfigError(f"{where}.relative = {relative!r}: must be true or false")
+    return MCParam(path, dist, args, low, high, truncate, relative)
+
+
+def read_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepSpec:
+    """Validate a spec dict (as read from TOML) into a :class:`SweepSpec` without its runs (see
+    :func:`flexjoint.sweep.plan.parse_spec`). ``base_dir``: where a relative base file path is resolved. Raises
+    ConfigError before anything runs."""
+    if not isinstance(data, dict):
+        raise ConfigError("sweep spec must be a table")
+    _check_keys(data, _TOP_KEYS, "spec")
+    base, preset_case = _parse_base(data.get("base"), Path(base_dir))
+
+    axes_raw = data.get("axis", [])
+    if isinstance(axes_raw, dict):
+        axes_raw = [axes_raw]
+    axes = [_parse_axis(a, i) for i, a in enumerate(axes_raw)]
+    seen = set()
+    for a in axes:
+        if a.path in seen:
+            raise ConfigError(f"axis path {a.path!r} appears twice; merge the values into one axis")
+        seen.add(a.path)
+
+    mc = data.get("montecarlo")
+    mc_samples, mc_params = 1, []
+    if mc is not None:
+        _check_keys(mc, _MC_KEYS, "montecarlo")
+        mc_samples = _num(mc.get("samples", 1), "montecarlo.samples", integer=True)
+        if mc_samples < 1 or mc_samples > MAX_RUNS:
+            raise ConfigError(f"montecarlo.samples = {mc_samples}: must be an integer from 1 to {MAX_RUNS}")
+        raw = mc.get("param", [])
+        if isinstance(raw, dict):
+            raw = [raw]
+        mc_params = [_parse_mc_param(p, i) for i, p in enumerate(raw)]
+        if len({p.path for p in mc_params}) != len(mc_params):
+            raise ConfigError("montecarlo.param: a path appears twice; give each path once")
+        if not mc_params and mc_samples > 1:
+            raise ConfigError(f"montecarlo.samples = {mc_samples} but no montecarlo.param is given; add "
+                              "[[montecarlo.param]] entries or drop [montecarlo]")
+        # a draw that replaces (not scales) a value an axis sets would silently undo the axis
+        base_data = base.to_dict()
+        axis_locs = {}
+        for i, a in enumerate(axes):
+            if a.path != _CASE_PATH:
+                for loc in _locations(base_data, a.path, f"axis[{i}].path"):
+                    axis_locs.setdefault(loc, a.path)
+        for k, p in enumerate(mc_params):
+            if p.relative:
+                continue
+            for loc in _locations(base_data, p.path, f"montecarlo.param[{k}].path"):
+                if loc in axis_locs:
+                    raise ConfigError(f"montecarlo.param[{k}].path = {p.path!r} sets a value that axis "
+                                      f"{axis_locs[loc]!r} also sets, so the draw would replace the axis value; "
+                                      "use relative = true (the draw scales the axis value) or another path")
+
+    seed = _num(data.get("seed", 0), "seed", integer=True)
+    if seed < 0:
+        raise ConfigError(f"seed = {seed}: must be an integer >= 0")
+    metrics = data.get("metrics", DEFAULT_METRICS)
+    if not isinstance(metrics, list) or not metrics or not all(isinstance(m, str) for m in metrics):
+        raise ConfigError(f"metrics = {metrics!r}: must be a non-empty list of metric names")
+    avail = set(available_metrics(base))
+    for m in metrics:
+        if m not in avail:
+            raise ConfigError(f"metrics: unknown metric {m!r}; allowed: {', '.join(sorted(avail))}")
+    keep = data.get("keep_timeseries", False)
+    if not isinstance(keep, bool):
+        raise ConfigError(f"keep_timeseries = {keep!r}: must be true or false")
+    batch = data.get("batch_size")
+    if batch is not None and _num(batch, "batch_size", integer=True) < 1:
+        raise ConfigError(f"batch_size = {batch}: must be an integer >= 1")
+    succ = data.get("success", {}) or {}
+    _check_keys(succ, {"metric", "within_percent"}, "success")
+    s_metric = succ.get("metric", "rms_error_steady")
+    if s_metric not in avail:
+        raise ConfigError(f"success.metric = {s_metric!r}: unknown metric; allowed: {', '.join(sorted(avail))}")
+    s_pct = _num(succ.get("within_percent", 5.0), "success.within_percent")
+    if s_pct <= 0:
+        raise ConfigError(f"success.within_percent = {s_pct}: must be > 0")
+    if s_metric not in metrics:
+        metrics = list(metrics) + [s_metric]
+
+    n_grid = 1
+    for a in axes:
+        n_grid *= max(1, len(a.values))
+    if n_grid * mc_samples > MAX_RUNS:
+        raise ConfigError(f"the sweep has {n_grid} grid points x {mc_samples} Monte Carlo samples = "
+                          f"{n_grid * mc_samples} runs; allowed at most {MAX_RUNS}: split it into several sweeps")
+    spec = SweepSpec(name=str(data.get("name", "sweep")), text=text, base=base, axes=axes, mc_samples=mc_samples,
+                     mc_params=mc_params, seed=seed, metrics=list(metrics), keep_timeseries=keep, batch_size=batch,
+                     success_metric=s_metric, success_percent=float(s_pct), preset_case=preset_case)
+    return spec
+
+
+def spec_to_toml(spec: SweepSpec) -> str:
+    """The spec as TOML, for a spec that was given as data rather than read from a file (base: the written
+    ``base_scenario.toml``)."""
+    import tomli_w
+
+    data = {"name": spec.name, "base": {"file": "base_scenario.toml"}, "seed": spec.seed, "metrics": spec.metrics,
+            "keep_timeseries": spec.keep_timeseries,
+            "axis": [{"path": a.path, "values": a.values} for a in spec.axes]}
+    if spec.mc_params:
+        data["montecarlo"] = {"samples": spec.mc_samples, "param": [
+            dict(path=p.path, distribution=p.distribution, relative=p.relative, truncate=p.truncate,
+                 **dict(zip(_DIST_PARAMS[p.distribution], p.args)),
+                 **({"low": p.low} if p.low is not None else {}), **({"high": p.high} if p.high is not None else {}))
+            for p in spec.mc_params]}
+    return tomli_w.dumps(data)
