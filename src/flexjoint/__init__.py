@@ -8,7 +8,7 @@ Quick start::
     res.dataset.tau.plot.line(x="time")
 """
 
-__version__ = "0.1.0"
+from ._version import __version__  # noqa: E402
 
 from .errors import ConfigError, FlexjointError, SimulationDiverged  # noqa: E402
 from .config import (  # noqa: E402
@@ -16,6 +16,7 @@ from .config import (  # noqa: E402
     Settings, Sine, Step, from_callable, paper_plant, paper_scenario,
 )
 from .sim import Result, simulate, simulate_many  # noqa: E402
+from . import analysis as _analysis  # noqa: E402,F401  (gives Result its .plot() and .metrics())
 
 __all__ = [
     "__version__", "ConfigError", "FlexjointError", "SimulationDiverged", "Arm", "InitialState", "Inverter",

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .._version import __version__
 from ..errors import FlexjointError
 from . import reproduce, run, study, sweep
 
@@ -25,8 +26,6 @@ _COMMANDS = {
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="flexjoint", description="Flexible-joint robot drive simulator")
-    from .. import __version__
-
     p.add_argument("--version", action="version", version=f"flexjoint {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     for name, (mod, help_) in _COMMANDS.items():

@@ -5,14 +5,17 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Callable, Dict
 
 import numpy as np
 import xarray as xr
 
 from .._atomic import atomic_path
+from .._version import __version__
 from ..config.scenario import Scenario
 from ..core.build import STATE_NAMES, _Built
 from ..core.enums import REC_VARS
+from ..errors import FlexjointError
 
 #: units and long names of the dataset variables
 VAR_INFO = {
@@ -70,15 +73,29 @@ class Result:
 
     def plot(self, **kw):
         """Joint torques and references, currents and voltages per joint; returns the matplotlib figure."""
-        from ..analysis.plotting import plot_result
-
-        return plot_result(self, **kw)
+        return _view("plot")(self, **kw)
 
     def metrics(self):
         """Per-joint metrics (see :mod:`flexjoint.analysis.metrics`) as a pandas DataFrame."""
-        from ..analysis.metrics import run_metrics
+        return _view("metrics")(self)
 
-        return run_metrics(self)
+
+#: the functions behind Result.plot() and Result.metrics(). They live in flexjoint.analysis, a layer above this
+#: one, which registers them when it is imported (flexjoint's __init__ does), so this layer does not import it.
+_VIEWS: Dict[str, Callable] = {}
+
+
+def register_view(name: str, fn: Callable) -> None:
+    """Make ``Result.<name>(...)`` call ``fn(result, ...)`` (``name``: 'plot' or 'metrics')."""
+    _VIEWS[name] = fn
+
+
+def _view(name: str) -> Callable:
+    try:
+        return _VIEWS[name]
+    except KeyError:
+        raise FlexjointError(f"Result.{name}() is provided by flexjoint.analysis, which is not loaded; "
+                             "import flexjoint (or flexjoint.analysis) first") from None
 
 
 def write_netcdf(ds: xr.Dataset, path) -> Path:
@@ -140,8 +157,6 @@ def _dataset(b: _Built) -> xr.Dataset:
     for v, (unit, long) in VAR_INFO.items():
         if v in ds:
             ds[v].attrs.update(units=unit, long_name=long)
-    from .. import __version__
-
     ds.attrs.update(
         scenario=sc.to_toml(),
         scenario_name=sc.name,

@@ -23,6 +23,7 @@ from typing import Dict, List, Optional
 
 import pandas as pd
 
+from .._version import __version__
 from ..analysis import metrics as _metrics
 from ..analysis import plotting as _plot
 from . import report as _report
@@ -130,8 +131,6 @@ def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: O
     _plot.close(fig)
     figures.append(("fig_emf", "Back-EMF |lambda0 omega_e| of joint 2 in case c (k = 10 000 N m/rad, U0 = 120 V) "
                                "against the available (4/3) U0 = 160 V"))
-
-    from .. import __version__
 
     st = runs[0]["scenario"].settings
     settings = dict(duration=duration, sample_time=sample_time, n_sub=st.n_sub, record_rate=st.record_rate,
