@@ -21,6 +21,7 @@ run: install
 
 # The full test suite: the C core's own tests (CMake + ctest), then pytest.
 test: install ctest
+	$(VENV)/bin/lint-imports
 	$(PY) -m pytest -q
 
 ctest:
