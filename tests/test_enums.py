@@ -10,7 +10,7 @@ import typing
 import pytest
 
 from flexjoint.config import references, sensing
-from flexjoint.config.params import Arm
+from flexjoint.config.plant import Arm
 from flexjoint.core._core import ffi, lib
 from flexjoint.core.enums import ALIASES, ENUMS, STATUS, code, constants
 from flexjoint.errors import FlexjointError

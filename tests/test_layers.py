@@ -43,12 +43,12 @@ def test_the_package_keeps_its_import_contracts(tmp_path):
 def test_a_config_module_importing_the_core_breaks_the_contracts(tmp_path):
     pkg = _copy(tmp_path)
     assert _lint(pkg.parent, tmp_path).returncode == 0  # the copy itself is clean
-    params = pkg / "config" / "params.py"
+    params = pkg / "config" / "plant.py"
     params.write_text(params.read_text() + "\nfrom flexjoint import core  # noqa: E402,F401  (injected violation)\n")
     p = _lint(pkg.parent, tmp_path)
     assert p.returncode != 0, p.stdout
     out = p.stdout
     assert "A layer imports only the layers below it BROKEN" in out
     assert "The config layer is pure data: it reaches neither cffi nor the C core BROKEN" in out
-    assert "flexjoint.config.params -> flexjoint.core" in out
+    assert "flexjoint.config.plant -> flexjoint.core" in out
     assert "2 broken" in out

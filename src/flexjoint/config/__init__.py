@@ -6,7 +6,8 @@ core), so a scenario can be built, checked and saved without the compiled librar
 """
 
 from .controllers import DSMC, PD, SME, Controller, OpenDQ, OpenSwitch
-from .params import Arm, InitialState, Inverter, Joint, Motor, Plant, Settings
+from .plant import Arm, Inverter, Joint, Motor, Plant
+from .settings import InitialState, Settings
 from .presets import paper_plant, paper_scenario
 from .references import Reference, Samples, Sine, Step, from_callable
 from .scenario import Scenario

@@ -14,7 +14,7 @@ from typing import Annotated, List, Literal, Optional, Union
 
 from pydantic import Field, model_validator
 
-from .params import _Strict
+from ._base import _Strict
 
 
 class PD(_Strict):

@@ -12,7 +12,7 @@ from typing import List, Optional
 
 from .controllers import DSMC, PD, SME
 from ..errors import ConfigError
-from .params import Plant
+from .plant import Plant
 from .scenario import Scenario, validate
 
 #: reference of each case of the paper's study (same on both joints)

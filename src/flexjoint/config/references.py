@@ -15,7 +15,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..errors import ConfigError
-from .params import _Strict
+from ._base import _Strict
 
 
 class Step(_Strict):

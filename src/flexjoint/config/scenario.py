@@ -17,7 +17,9 @@ from pydantic import Field, ValidationError, model_validator
 from .controllers import Controller
 from .._atomic import atomic_write_text  # noqa: F401  (re-exported: used by sweep, studies)
 from ..errors import ConfigError
-from .params import InitialState, Plant, Settings, _Strict
+from ._base import _Strict
+from .plant import Plant
+from .settings import InitialState, Settings
 from .references import Reference
 from .sensing import Sensing, check_controllers
 
@@ -25,10 +27,10 @@ from .sensing import Sensing, check_controllers
 class Scenario(_Strict):
     """One simulation run.
 
-    Fields: ``name``, ``description``, ``plant`` (:class:`~flexjoint.config.params.Plant`), ``controllers``
+    Fields: ``name``, ``description``, ``plant`` (:class:`~flexjoint.config.plant.Plant`), ``controllers``
     (one per joint: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``), ``references`` (one per joint:
-    ``step``, ``sine``, ``samples``), ``settings`` (:class:`~flexjoint.config.params.Settings`), ``initial``
-    (:class:`~flexjoint.config.params.InitialState`).
+    ``step``, ``sine``, ``samples``), ``settings`` (:class:`~flexjoint.config.settings.Settings`), ``initial``
+    (:class:`~flexjoint.config.settings.InitialState`).
     """
 
     name: str = "scenario"

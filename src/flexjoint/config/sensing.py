@@ -14,7 +14,8 @@ from typing import List, Literal, Optional
 
 from pydantic import Field, field_validator, model_validator
 
-from .params import Plant, _Strict
+from ._base import _Strict
+from .plant import Plant
 
 class TorqueSensing(_Strict):
     """Where the joint torque tau comes from.

@@ -14,7 +14,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..config.controllers import SME
-from ..config.params import Plant
+from ..config.plant import Plant
 from ..config.scenario import Scenario
 from ..config.sensing import Sensing
 from ..errors import ConfigError, FlexjointError, SimulationDiverged

@@ -11,7 +11,7 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
-from ..config.params import Settings
+from ..config.settings import Settings
 from ..config.presets import CASES, paper_scenario
 from ..config.scenario import Scenario
 from ..errors import ConfigError
