@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Dict, List, Optional, Sequence
 
+from ..analysis.metrics import emf_ratio
 from ..config.scenario import Scenario
 
 #: metric name -> variable of the Result dataset (per joint) that holds it; computed in the C core at every sample
@@ -104,7 +105,7 @@ def _extract_metrics(result, names: Sequence[str], use_rm: bool) -> Dict[str, Li
         if name == "emf_ratio":
             # emf_ratio = peak |lambda0 omega_e| / ((4/3) U0)   [-]  (model.md §5)
             u0 = [jp.inverter.U0 for jp in result.scenario.plant.joints]
-            out[name] = [float(e) / (4.0 / 3.0 * u) for e, u in zip(ds["peak_abs_emf"].values, u0)]
+            out[name] = [emf_ratio(float(e), u) for e, u in zip(ds["peak_abs_emf"].values, u0)]
         elif name in _ACC_NAMES:
             var = ACCUMULATOR_METRICS.get(name, name)
             out[name] = [float(v) for v in ds[var].values]

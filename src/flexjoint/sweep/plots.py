@@ -20,15 +20,16 @@ from typing import List, Optional
 
 import numpy as np
 
+from ..analysis.metrics import UNITS
+
 _LABELS = {
     "plant.joints.*.k": "joint stiffness k [N m/rad]",
     "plant.joints.*.inverter.U0": "supply U0 [V]",
     "controllers.*.type": "controller",
     "settings.sample_time": "sample time T_s [s]",
 }
-_UNITS = {"rms_error": "N m", "rms_error_steady": "N m", "max_error_steady": "N m", "peak_iq": "A",
-          "peak_emf": "V", "emf_ratio": "-", "sliding_lost_fraction": "-", "switching_rate": "1/s",
-          "emf_over_fraction": "-", "overshoot": "%", "settling_time": "s", "rise_time": "s", "delay": "s"}
+#: unit of each metric: those of the metrics table, and the sweep's name of the peak back-EMF
+_UNITS = {**UNITS, "peak_emf": UNITS["peak_abs_emf"]}
 
 
 def _label(col: str) -> str:
