@@ -165,7 +165,7 @@ def fig_case(runs: Mapping[str, object], title: Optional[str] = None, inset: Opt
 
 def fig_emf(runs: Mapping[str, object], joint: int = 2, title: Optional[str] = None, figsize=(8.0, 3.6)) -> Figure:
     """Back-EMF |lambda0 omega_e| [V] of one joint for every controller against the available voltage (4/3) U0
-    (the physical limit of paper-study.md). ``runs`` as in :func:`fig_case`."""
+    (the physical limit of docs/study.md). ``runs`` as in :func:`fig_case`."""
     fig = _new_figure(figsize)
     ax = fig.subplots()
     umax = None

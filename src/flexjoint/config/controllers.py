@@ -2,7 +2,7 @@
 
 The control laws themselves live in the C core (``csrc/src/fj_pd.c``, ``fj_dsmc.c``, ``fj_sme.c``,
 ``fj_switching.c``); these models only carry and validate their parameters. Defaults are the paper's gains
-(``shared/spec/controllers.md``). The sample time is not a controller field: every controller runs at the
+(``docs/controllers.md``). The sample time is not a controller field: every controller runs at the
 scenario's ``settings.sample_time``.
 
 A controller is chosen by its ``type`` tag: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``.
@@ -18,7 +18,7 @@ from ._base import _Strict
 
 
 class PD(_Strict):
-    """PD torque controller with the sliding-mode current loop (controllers.md §1-2, paper eq. 8).
+    """PD torque controller with the sliding-mode current loop (docs/controllers.md §1-2, paper eq. 8).
 
     v = k_p e + k_d e_dot,  i_q* = i_max tanh(v / i_max),  then the SM current loop on (i_d - 0, i_q - i_q*).
 
@@ -38,7 +38,7 @@ class PD(_Strict):
 
 
 class DSMC(_Strict):
-    """Direct sliding-mode control of the inverter switches (controllers.md §3, paper eq. 15, 30-32).
+    """Direct sliding-mode control of the inverter switches (docs/controllers.md §3, paper eq. 15, 30-32).
 
     s_tau = (tau_ddot - tau_d_ddot) + c1 (tau_dot - tau_d_dot) + c0 (tau - tau_d),  s_d = kappa i_d.
 
@@ -59,7 +59,7 @@ class DSMC(_Strict):
 
 
 class SME(_Strict):
-    """Sliding-mode estimator with the SM current loop (controllers.md §4, paper eq. 33-34, 39-41).
+    """Sliding-mode estimator with the SM current loop (docs/controllers.md §4, paper eq. 33-34, 39-41).
 
     ==========  ===========  ========  =======  ==========================================================
     field       unit         default   allowed  meaning

@@ -1,8 +1,8 @@
 """Physical parameters of the plant: arm, elastic joints, motors, inverters (pydantic models).
 
 Each model's docstring is its parameter sheet: symbol, unit, default, allowed range, source. Defaults are the
-seed paper's Tables 1-3 as corrected in ``shared/spec/model.md`` (§6); friction values, which the paper does not
-give, are the spec's assumption (§2). Every model rejects unknown fields, NaN and Inf.
+seed paper's Tables 1-3 as corrected in ``docs/model.md`` (§7: the inductance erratum); friction values, which the
+paper does not give, are an assumption (``docs/model.md`` §7). Every model rejects unknown fields, NaN and Inf.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from ._base import _Strict
 
 
 class Arm(_Strict):
-    """Planar two-link rigid arm with point masses at the distal link ends (model.md §2, paper eq. 36).
+    """Planar two-link rigid arm with point masses at the distal link ends (docs/model.md §2 "Rigid arm", paper eq. 36).
 
     ============  ======  ========  ============  ===========================================
     field         unit    default   allowed       meaning
@@ -47,7 +47,7 @@ class Arm(_Strict):
 
 
 class Motor(_Strict):
-    """Non-salient PMSM in the rotor dq frame (model.md §4, paper eq. 9-11, Table 2).
+    """Non-salient PMSM in the rotor dq frame (docs/model.md §2 "PMSM", paper eq. 9-11, Table 2).
 
     =============  ======  =========  =========  ==================================================
     field          unit    default    allowed    meaning
@@ -75,7 +75,7 @@ class Motor(_Strict):
 
 
 class Inverter(_Strict):
-    """Two-level three-phase inverter (model.md §5).
+    """Two-level three-phase inverter (docs/model.md §2 "Inverter and Park transform").
 
     ======  ====  =======  =======  ======================================================
     field   unit  default  allowed  meaning
@@ -90,7 +90,7 @@ class Inverter(_Strict):
 
 
 class Joint(_Strict):
-    """One elastic joint with its motor and inverter (model.md §3, paper eq. 1, 3, Table 3).
+    """One elastic joint with its motor and inverter (docs/model.md §2 "Elastic joint", paper eq. 1, 3, Table 3).
 
     =============  =========  ========  =======  ===============================================
     field          unit       default   allowed  meaning
@@ -99,8 +99,8 @@ class Joint(_Strict):
     ``J``          kg m^2     1.5       > 0      motor + gear inertia reflected to the link side
     ``gamma``      -          40        > 0      gear ratio
     ``k_omega``    N m s/rad  1.0       >= 0     motor-side disturbance tau_ds = k_omega theta_dot
-    ``k_v``        N m s/rad  1.0       >= 0     viscous link friction (assumption, model.md §2)
-    ``k_c``        N m        0.5       >= 0     Coulomb link friction (assumption, model.md §2)
+    ``k_v``        N m s/rad  1.0       >= 0     viscous link friction (assumption, docs/model.md §7)
+    ``k_c``        N m        0.5       >= 0     Coulomb link friction (assumption, docs/model.md §7)
     ``motor``      -          Motor()            PMSM parameters
     ``inverter``   -          Inverter()         inverter parameters
     =============  =========  ========  =======  ===============================================

@@ -1,5 +1,5 @@
-"""Built-in presets: the seed paper's plant (Tables 1-3, model.md §6) and its study scenarios
-(paper-study.md). These are data, built from the same pydantic models a user's TOML file fills.
+"""Built-in presets: the seed paper's plant (Tables 1-3, with the errata of docs/model.md §7) and its study
+scenarios (docs/study.md). These are data, built from the same pydantic models a user's TOML file fills.
 
 This module is the one definition of the paper's cases (:data:`CASES`, their text :data:`CASE_TEXT`), its
 controllers, stiffnesses and supply voltage; the studies, the sweeps and the metrics' case labels use these.
@@ -31,7 +31,7 @@ CASE_TEXT = {
 CONTROLLERS = {"pd": PD, "dsmc": DSMC, "sme": SME}
 #: the joint stiffnesses of the paper's study [N m/rad]: the nominal one and the very compliant one
 PAPER_STIFFNESSES = (10000.0, 1000.0)
-#: the paper's supply voltage U0 [V] (model.md §6); a paper case at another U0 is labelled e.g. ``c600``
+#: the paper's supply voltage U0 [V] (Table 2); a paper case at another U0 is labelled e.g. ``c600``
 PAPER_U0 = 120.0
 
 

@@ -3,7 +3,7 @@
 ``step`` and ``sine`` are evaluated analytically in the C core at every sample. Any other reference is given as
 uniform ``samples`` (linearly interpolated by the core), either directly or by evaluating a Python callable before
 the run (:func:`from_callable`). A step has zero derivatives (the impulses at the jump are dropped,
-controllers.md).
+docs/controllers.md).
 """
 
 from __future__ import annotations

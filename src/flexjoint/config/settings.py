@@ -12,7 +12,7 @@ from ._base import _Strict
 
 
 class Settings(_Strict):
-    """Simulation settings (model.md §8).
+    """Simulation settings (docs/model.md §3: sample -> compute -> hold).
 
     ===============  ====  =======  ===========  =======================================================
     field            unit  default  allowed      meaning
@@ -57,7 +57,7 @@ class Settings(_Strict):
 
 
 class InitialState(_Strict):
-    """Initial state (model.md §7). Any field left out takes the spec's default: at rest in the hanging
+    """Initial state (docs/model.md §1). Any field left out takes the default: at rest in the hanging
     equilibrium, q = (-pi/2, 0), theta = q (so tau = 0), all rates and currents zero.
 
     Fields (one value per joint): ``q`` [rad], ``q_dot`` [rad/s], ``theta`` [rad] (link side), ``theta_dot``

@@ -1,7 +1,7 @@
 """The study report (``report.md`` and a self-contained ``report.html``), generated from the metrics table alone.
 
-Nothing in the report is typed in: every verdict on the seed paper's six claims (paper-study.md, "What the paper
-reports" 1-6) is computed by :func:`claims` from the metrics with the explicit rules below, and the overall
+Nothing in the report is typed in: every verdict on the seed paper's six claims (docs/study.md, "Verdict rules",
+claims 1-6) is computed by :func:`claims` from the metrics with the explicit rules below, and the overall
 summary and the physical-limit section are generated from the same numbers. The rules and their thresholds are
 documented in ``docs/study.md``; they are module constants so that a reader can see (and change) them in one place.
 
@@ -50,14 +50,14 @@ AS_GOOD = 1.5
 #: physical limit: a drive is "at its voltage limit" when its peak back-EMF is at least this fraction of (4/3) U0
 EMF_LIMIT = 0.9
 
-#: the reference amplitude of each case [N m] (paper-study.md); c600 is case c at U0 = 600 V
+#: the reference amplitude of each case [N m] (docs/study.md); c600 is case c at U0 = 600 V
 AMPLITUDE = {**{c: abs(ref["amplitude"]) for c, ref in presets.CASES.items()},
              "c600": abs(presets.CASES["c"]["amplitude"])}
 CONTROLLERS = tuple(presets.CONTROLLERS)
 NAMES = {c: c.upper() for c in CONTROLLERS}
 K_HI, K_LO = presets.PAPER_STIFFNESSES
 
-#: the six claims as paper-study.md states them
+#: the six claims of the paper (docs/study.md)
 CLAIM_TEXT = {
     1: "k = 10 000, step: DSMC and SME converge fast and smoothly and look alike; PD is a little slower and not "
        "smooth during the transition.",
@@ -483,7 +483,7 @@ _CAVEAT = ("Note on 'sliding lost': the band is twice the largest change the swi
 
 
 def settings_note(settings: Mapping) -> List[str]:
-    """A warning line when the run's settings are not the study's (0.5 s at T_s = 1 us, paper-study.md): the
+    """A warning line when the run's settings are not the study's (0.5 s at T_s = 1 us, docs/study.md): the
     verdicts of a short or coarse check run are not the study's verdicts."""
     try:
         d, ts = float(settings.get("duration", 0.5)), float(settings.get("sample_time", 1e-6))

@@ -1,6 +1,6 @@
 """The seed paper's simulation study, reproduced by one command (``flexjoint reproduce --out DIR``).
 
-Runs (paper-study.md): cases a (10 N m step), b (10 sin(2 pi 4 t) N m), c (100 sin(2 pi 4 t) N m) x controllers PD,
+Runs (docs/study.md): cases a (10 N m step), b (10 sin(2 pi 4 t) N m), c (100 sin(2 pi 4 t) N m) x controllers PD,
 DSMC, SME x stiffness k = 10 000 and 1 000 N m/rad = 18 runs with the paper's U0 = 120 V, plus case c at
 U0 = 600 V for the three controllers at k = 10 000 (case ``c600``, where the drive is not the limit): 21 runs, run
 in parallel by :func:`flexjoint.simulate_many`. A run that fails (diverges) is recorded as failed with its message;
@@ -36,7 +36,7 @@ CONTROLLERS = tuple(presets.CONTROLLERS)
 STIFFNESSES = presets.PAPER_STIFFNESSES
 U0_PAPER = presets.PAPER_U0
 U0_STIFF = 600.0
-#: default start of the steady window [s] (paper-study.md: t >= 0.1 s)
+#: default start of the steady window [s] (docs/study.md: t >= 0.1 s)
 T_STEADY = 0.1
 
 #: figure stem -> (case, stiffness, caption); captions follow the paper's
@@ -55,7 +55,7 @@ FIGURES = {
 
 
 def steady_start(duration: float) -> float:
-    """Start [s] of the steady window: 0.1 s (paper-study.md) when the run lasts more than 0.2 s, else half the
+    """Start [s] of the steady window: 0.1 s (docs/study.md) when the run lasts more than 0.2 s, else half the
     duration (so that a short check run still has steady metrics)."""
     return T_STEADY if duration > 2 * T_STEADY else duration / 2
 
@@ -81,7 +81,7 @@ def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: O
               progress: bool = True) -> Dict:
     """Run the study and write metrics, figures and report into ``out_dir``.
 
-    ``duration`` [s] and ``sample_time`` T_s [s] of every run (paper-study.md: 0.5 s, 1e-6 s); ``jobs``: parallel
+    ``duration`` [s] and ``sample_time`` T_s [s] of every run (docs/study.md: 0.5 s, 1e-6 s); ``jobs``: parallel
     runs (default: the number of cores); ``progress``: a progress bar on stderr.
 
     Returns a dict: ``files`` (name -> Path of every file written), ``metrics`` (the DataFrame of metrics.csv),

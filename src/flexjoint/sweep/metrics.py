@@ -103,7 +103,7 @@ def _extract_metrics(result, names: Sequence[str], use_rm: bool) -> Dict[str, Li
                 rm = rm.sort_values("joint").reset_index(drop=True)
     for name in names:
         if name == "emf_ratio":
-            # emf_ratio = peak |lambda0 omega_e| / ((4/3) U0)   [-]  (model.md §5)
+            # emf_ratio = peak |lambda0 omega_e| / ((4/3) U0)   [-]  (docs/model.md §2, inverter)
             u0 = [jp.inverter.U0 for jp in result.scenario.plant.joints]
             out[name] = [emf_ratio(float(e), u) for e, u in zip(ds["peak_abs_emf"].values, u0)]
         elif name in _ACC_NAMES:
