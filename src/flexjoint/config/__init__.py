@@ -1,8 +1,9 @@
 """The configuration layer: validated, serializable descriptions of a run (pydantic models), TOML loading and the
 built-in presets (the seed paper's plant and cases).
 
-Pure data: this package imports nothing but :mod:`flexjoint.errors`, numpy and pydantic (never cffi, never the C
-core), so a scenario can be built, checked and saved without the compiled library.
+Pure data: this package imports nothing of flexjoint but :mod:`flexjoint.errors` (and the atomic file writer), and
+outside it numpy, pydantic and the TOML libraries; never cffi, never the C core (checked by the import contracts in
+pyproject.toml).
 """
 
 from .controllers import DSMC, PD, SME, Controller, OpenDQ, OpenSwitch
