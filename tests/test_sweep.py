@@ -361,7 +361,7 @@ def test_dask_cluster_gives_the_local_numbers(tmp_path):
 # ------------------------------------------------------------------------------------------------ outputs
 def test_timeseries_metrics_and_plots(tmp_path):
     metrics = ["rms_error_steady", "peak_iq", "switching_rate"]
-    have_rm = sweep._metrics_module() is not None
+    have_rm = sweep.metrics._metrics_module() is not None
     if have_rm:
         metrics.append("overshoot")
     spec = sweep.load_spec(write_spec(tmp_path, f"""
@@ -401,7 +401,7 @@ def test_timeseries_metrics_and_plots(tmp_path):
     assert ((frac >= 0) & (frac <= 1)).all()
     assert np.array_equal(sweep.tracks_within(df, spec).to_numpy(),
                           (np.maximum(df["rms_error_steady.j1"], df["rms_error_steady.j2"]) <= 5.0).to_numpy())
-    from flexjoint.sweep_plots import write_plots
+    from flexjoint.sweep.plots import write_plots
 
     files = write_plots(df, spec, out)
     names = {f.name for f in files}

@@ -11,7 +11,7 @@ pytest.importorskip("pyarrow.parquet")  # sweeps write Parquet
 import flexjoint as fj
 from conftest import part_run_ids
 from flexjoint import sweep
-from flexjoint.sensing import preset
+from flexjoint.config.sensing import preset
 
 SETTINGS = 'settings = { duration = 0.002, sample_time = 2e-6, t_steady = 0.001 }'
 
@@ -65,7 +65,7 @@ def _sensing_base(tmp_path):
 def test_monte_carlo_runs_get_their_own_sensor_noise(tmp_path):
     """docs/sweeps.md (Seeds): 'Every run also gets its own seed SeedSequence([seed, 2, index]) (column seed), for
     components with noise.' The only component with noise is the sensing layer, whose seed is Sensing.seed; but
-    sweep._generate writes the run seed into settings.seed only if Settings has a 'seed' field, which it does not.
+    sweep.plan._generate writes the run seed into settings.seed only if Settings has a 'seed' field, which it does not.
     So every Monte Carlo sample of a sweep with noisy sensors uses the base scenario's noise seed: the bands show
     the spread of the drawn parameters only, never of the noise, and the 'seed' column describes nothing."""
     base = _sensing_base(tmp_path)
@@ -132,7 +132,7 @@ def test_derived_lipschitz_constant_depends_on_the_order():
     that is ~2.8e9 used as a bound of |tau''| (N m/s^2; the paper plant's |tau''| stays below ~5e5 in case a):
     measured, SME case a k = 10 000 with order 1, steady RMS error 22.8 / 12.4 N m with the derived L against
     1.5 / 4.5 N m with L = 1e8. A derived L must depend on n (or be refused for n != 2)."""
-    from flexjoint.sensing import DerivativeSensing
+    from flexjoint.config.sensing import DerivativeSensing
 
     plant = fj.paper_scenario("a", "sme").plant
     try:

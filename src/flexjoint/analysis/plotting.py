@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from ._atomic import atomic_path  # noqa: E402
+from .._atomic import atomic_path  # noqa: E402
 
 #: drawing style of each controller in the study figures (colour-blind safe colours, distinct dashes)
 STYLE = {
@@ -28,12 +28,6 @@ STYLE = {
     "sme": dict(color="#009E73", ls="-.", lw=1.3, label="SME"),
 }
 REF_STYLE = dict(color="black", ls="--", lw=1.6, label=r"reference $\tau_d$")
-
-CASE_TEXT = {
-    "a": "step of 10 N m",
-    "b": "10 sin(2π·4t) N m (small sine)",
-    "c": "100 sin(2π·4t) N m (large sine)",
-}
 
 
 def _new_figure(figsize) -> Figure:
@@ -102,7 +96,7 @@ def fig_case(runs: Mapping[str, object], title: Optional[str] = None, inset: Opt
     """A study figure like the paper's Figures 1-6: panel (a) joint 1, panel (b) joint 2, each with the reference
     tau_d and the joint torque tau [N m] of every controller over time [s].
 
-    ``runs``: controller name ('pd', 'dsmc', 'sme') -> :class:`~flexjoint.simulate.Result`, or the exception of a
+    ``runs``: controller name ('pd', 'dsmc', 'sme') -> :class:`~flexjoint.sim.Result`, or the exception of a
     run that failed (shown in the legend with its failure time). ``inset``: for step references, the length [s]
     of the start-up window magnified in an inset (default 0.06 s for steps, none for sines). The y range covers the
     data up to 2.5 reference amplitudes (a runaway response is clipped and marked "clipped" in the legend).
@@ -171,7 +165,7 @@ def fig_case(runs: Mapping[str, object], title: Optional[str] = None, inset: Opt
 
 def fig_emf(runs: Mapping[str, object], joint: int = 2, title: Optional[str] = None, figsize=(8.0, 3.6)) -> Figure:
     """Back-EMF |lambda0 omega_e| [V] of one joint for every controller against the available voltage (4/3) U0
-    (the physical limit of paper-study.md). ``runs`` as in :func:`fig_case`."""
+    (the physical limit of docs/study.md). ``runs`` as in :func:`fig_case`."""
     fig = _new_figure(figsize)
     ax = fig.subplots()
     umax = None

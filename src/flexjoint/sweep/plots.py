@@ -20,15 +20,16 @@ from typing import List, Optional
 
 import numpy as np
 
+from ..analysis.metrics import UNITS
+
 _LABELS = {
     "plant.joints.*.k": "joint stiffness k [N m/rad]",
     "plant.joints.*.inverter.U0": "supply U0 [V]",
     "controllers.*.type": "controller",
     "settings.sample_time": "sample time T_s [s]",
 }
-_UNITS = {"rms_error": "N m", "rms_error_steady": "N m", "max_error_steady": "N m", "peak_iq": "A",
-          "peak_emf": "V", "emf_ratio": "-", "sliding_lost_fraction": "-", "switching_rate": "1/s",
-          "emf_over_fraction": "-", "overshoot": "%", "settling_time": "s", "rise_time": "s", "delay": "s"}
+#: unit of each metric: those of the metrics table, and the sweep's name of the peak back-EMF
+_UNITS = {**UNITS, "peak_emf": UNITS["peak_abs_emf"]}
 
 
 def _label(col: str) -> str:
@@ -194,7 +195,7 @@ def plot_heatmap(df, metric: str, x: str, y: str, facet: Optional[str] = "contro
 def plot_success_map(df, spec, x: str, y: str, facet: Optional[str] = "controller"):
     """Fraction of runs (over the Monte Carlo samples) that track within ``spec.success_percent`` % (see
     :func:`flexjoint.sweep.tracks_within`) on the (x, y) grid, one panel per ``facet`` value."""
-    from .sweep import tracks_within
+    from .summary import tracks_within
 
     t = tracks_within(df, spec).astype(float)
     fv, xv, yv, arrs = _grid(df, t, x, y, facet if facet in df else None)
@@ -214,7 +215,7 @@ def plot_success_map(df, spec, x: str, y: str, facet: Optional[str] = "controlle
 def _save(fig, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    from .plotting import savefig_atomic
+    from ..analysis.plotting import savefig_atomic
 
     try:
         return savefig_atomic(fig, path, dpi=110)

@@ -15,9 +15,11 @@ import tomli_w
 from pydantic import Field, ValidationError, model_validator
 
 from .controllers import Controller
-from ._atomic import atomic_write_text  # noqa: F401  (re-exported: used by sweep, studies)
-from .errors import ConfigError
-from .params import InitialState, Plant, Settings, _Strict
+from .._atomic import atomic_write_text  # noqa: F401  (re-exported: used by sweep, studies)
+from ..errors import ConfigError
+from ._base import _Strict
+from .plant import Plant
+from .settings import InitialState, Settings
 from .references import Reference
 from .sensing import Sensing, check_controllers
 
@@ -25,10 +27,10 @@ from .sensing import Sensing, check_controllers
 class Scenario(_Strict):
     """One simulation run.
 
-    Fields: ``name``, ``description``, ``plant`` (:class:`~flexjoint.params.Plant`), ``controllers`` (one per joint:
-    ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``), ``references`` (one per joint: ``step``, ``sine``,
-    ``samples``), ``settings`` (:class:`~flexjoint.params.Settings`), ``initial``
-    (:class:`~flexjoint.params.InitialState`).
+    Fields: ``name``, ``description``, ``plant`` (:class:`~flexjoint.config.plant.Plant`), ``controllers``
+    (one per joint: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``), ``references`` (one per joint:
+    ``step``, ``sine``, ``samples``), ``settings`` (:class:`~flexjoint.config.settings.Settings`), ``initial``
+    (:class:`~flexjoint.config.settings.InitialState`).
     """
 
     name: str = "scenario"
@@ -38,7 +40,7 @@ class Scenario(_Strict):
     references: List[Reference]
     settings: Settings = Field(default_factory=Settings)
     initial: InitialState = Field(default_factory=InitialState)
-    #: optional, one per joint (flexjoint.sensing.Sensing); None = ideal sensing on every joint
+    #: optional, one per joint (flexjoint.config.sensing.Sensing); None = ideal sensing on every joint
     sensing: Optional[List[Sensing]] = None
 
     @model_validator(mode="after")

@@ -2,11 +2,11 @@
 
 For each case (a step 10 N m, b 10 sin(8 pi t), c 100 sin(8 pi t)), stiffness (default 10 000 N m/rad) and controller
 (PD, DSMC, SME) the scenario of :func:`flexjoint.paper_scenario` is run twice, with ``sensing`` = the ``ideal`` and
-the ``realistic`` preset (:func:`flexjoint.sensing.preset`). Written to DIR (each file atomically):
+the ``realistic`` preset (:func:`flexjoint.config.sensing.preset`). Written to DIR (each file atomically):
 
 - ``sensing_metrics.csv``: one row per run and joint; the errors are those of the **true** torque
   k (theta - q) (the engine records and accumulates the true ``tau``; what the controller saw is ``tau_meas``),
-  computed by :func:`flexjoint.metrics.run_metrics`, plus the RMS errors of the measured torque and of the
+  computed by :func:`flexjoint.analysis.metrics.run_metrics`, plus the RMS errors of the measured torque and of the
   tau_dot estimate;
 - ``sensing_<case>_k<k>.png``: per controller (rows) and joint (columns), tau_d, tau with ideal and with
   realistic sensing;
@@ -16,46 +16,24 @@ the ``realistic`` preset (:func:`flexjoint.sensing.preset`). Written to DIR (eac
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-CASES = ("a", "b", "c")
-CONTROLLERS = ("pd", "dsmc", "sme")
+from ..config import presets
+
+CASES = tuple(presets.CASES)
+CONTROLLERS = tuple(presets.CONTROLLERS)
 SENSINGS = ("ideal", "realistic")
 
 
-def add_arguments(p):
-    sub = p.add_subparsers(dest="study", required=True)
-    s = sub.add_parser("sensing", help="the paper's cases with ideal vs realistic sensing",
-                       description="the paper's cases with ideal vs realistic sensing (docs/sensing.md)")
-    s.add_argument("--out", required=True, help="output directory")
-    s.add_argument("--duration", type=float, default=0.5, help="simulated time per run [s] (default 0.5)")
-    s.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
-    s.add_argument("--stiffness", type=float, nargs="+", default=[10000.0],
-                   help="joint stiffness values [N m/rad] (default 10000; the paper also uses 1000)")
-    s.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES, help="cases to run (default a b c)")
-    s.add_argument("--seed", type=int, default=0, help="noise seed of the realistic sensors (default 0)")
-    s.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
-
-
-def main(args) -> int:
-    if args.study == "sensing":
-        out = sensing_study(args.out, duration=args.duration, jobs=args.jobs, stiffness=args.stiffness,
-                            cases=args.cases, seed=args.seed, progress=not args.no_progress)
-        print(f"wrote {out['summary']}, {out['metrics']} and {len(out['figures'])} figures", file=sys.stderr)
-        return 0
-    raise SystemExit(f"unknown study {args.study!r}")  # pragma: no cover - argparse restricts it
-
-
 # ---------------------------------------------------------------------------------------------- runs
-def scenarios(duration=0.5, stiffness=(10000.0,), cases=CASES, seed=0):
+def scenarios(duration=0.5, stiffness=presets.PAPER_STIFFNESSES[:1], cases=CASES, seed=0):
     """The study's scenarios and their labels (case, stiffness, controller, sensing)."""
-    from .errors import ConfigError
-    from .presets import paper_scenario
-    from .sensing import preset
+    from ..errors import ConfigError
+    from ..config.presets import paper_scenario
+    from ..config.sensing import preset
 
     if not duration > 0 or not math.isfinite(duration):
         raise ConfigError(f"duration = {duration!r}: must be a finite number > 0 [s]")
@@ -76,7 +54,7 @@ def scenarios(duration=0.5, stiffness=(10000.0,), cases=CASES, seed=0):
 
 def _metrics(result, label):
     case, k, ctrl, sname = label
-    from .metrics import run_metrics
+    from ..analysis.metrics import run_metrics
 
     df = run_metrics(result)
     df = df[["joint", "rms_error", "rms_error_steady", "max_error_steady", "rise_time", "overshoot",
@@ -99,12 +77,12 @@ def _metrics(result, label):
     return df
 
 
-def sensing_study(out_dir, duration=0.5, jobs=None, stiffness=(10000.0,), cases=CASES, seed=0,
+def sensing_study(out_dir, duration=0.5, jobs=None, stiffness=presets.PAPER_STIFFNESSES[:1], cases=CASES, seed=0,
                   progress=False) -> dict:
     """Run the study and write its outputs into ``out_dir``; returns the paths written."""
-    from . import plotting
-    from .scenario import atomic_write_text
-    from .simulate import simulate_many
+    from ..analysis import plotting
+    from .._atomic import atomic_write_text
+    from ..sim.runner import simulate_many
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -139,7 +117,8 @@ def sensing_study(out_dir, duration=0.5, jobs=None, stiffness=(10000.0,), cases=
 
 
 def _figure(runs, case, k):
-    from .plotting import CASE_TEXT, REF_STYLE, _new_figure
+    from ..analysis.plotting import REF_STYLE, _new_figure
+    from ..config.presets import CASE_TEXT
 
     fig = _new_figure((11.0, 8.5))
     axes = fig.subplots(len(CONTROLLERS), 2, sharex=True, squeeze=False)
@@ -176,7 +155,8 @@ def summary(table: pd.DataFrame, duration: float) -> str:
     error of the true torque with ideal and realistic sensing and their ratio, then one sentence per controller."""
     ok = table[table["status"] == "ok"]
     lines = ["# Ideal vs realistic sensing", "",
-             f"Runs of {duration:g} s. Realistic sensing = `flexjoint.sensing.preset('realistic')`: torque from two "
+             f"Runs of {duration:g} s. Realistic sensing = `flexjoint.config.sensing.preset('realistic')`: torque "
+             "from two "
              "19-bit encoders, ±60 A 12-bit phase-current ADCs with 0.06 A (0.1 % of range) noise, rotor angle from "
              "the motor encoder, one-sample delay, τ̇ and τ̈ from a 2nd-order Levant differentiator (implicit scheme, "
              "L = 2 kγk_t(4/3)U0/(J L)). Errors are those of the true torque k(θ − q), RMS over t ≥ t_steady.", "",
@@ -200,7 +180,7 @@ def summary(table: pd.DataFrame, duration: float) -> str:
               "Per controller and stiffness: the median and the largest ratio realistic/ideal of the steady RMS "
               "error, and the runs where the realistic error exceeds 20 % of the reference amplitude "
               "(10 N m in cases a, b; 100 N m in case c), counted as lost tracking.", ""]
-    amp = {"a": 10.0, "b": 10.0, "c": 100.0}
+    amp = {c: abs(ref["amplitude"]) for c, ref in presets.CASES.items()}
     for ctrl in CONTROLLERS:
         for k in sorted({key[1] for key in piv}, reverse=True):
             items = {key: v for key, v in piv.items() if key[2] == ctrl and key[1] == k}

@@ -3,7 +3,7 @@
 ``step`` and ``sine`` are evaluated analytically in the C core at every sample. Any other reference is given as
 uniform ``samples`` (linearly interpolated by the core), either directly or by evaluating a Python callable before
 the run (:func:`from_callable`). A step has zero derivatives (the impulses at the jump are dropped,
-controllers.md).
+docs/controllers.md).
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from typing import Annotated, Callable, List, Literal, Optional, Union
 import numpy as np
 from pydantic import Field, model_validator
 
-from .errors import ConfigError
-from .params import _Strict
+from ..errors import ConfigError
+from ._base import _Strict
 
 
 class Step(_Strict):
@@ -77,8 +77,6 @@ class Samples(_Strict):
 
 
 Reference = Annotated[Union[Step, Sine, Samples], Field(discriminator="type")]
-
-KIND = {"step": 0, "sine": 1, "samples": 2}
 
 
 def from_callable(f: Callable, duration: float, dt: float, derivatives: Optional[Callable] = None) -> Samples:

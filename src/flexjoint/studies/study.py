@@ -1,6 +1,6 @@
 """The seed paper's simulation study, reproduced by one command (``flexjoint reproduce --out DIR``).
 
-Runs (paper-study.md): cases a (10 N m step), b (10 sin(2 pi 4 t) N m), c (100 sin(2 pi 4 t) N m) x controllers PD,
+Runs (docs/study.md): cases a (10 N m step), b (10 sin(2 pi 4 t) N m), c (100 sin(2 pi 4 t) N m) x controllers PD,
 DSMC, SME x stiffness k = 10 000 and 1 000 N m/rad = 18 runs with the paper's U0 = 120 V, plus case c at
 U0 = 600 V for the three controllers at k = 10 000 (case ``c600``, where the drive is not the limit): 21 runs, run
 in parallel by :func:`flexjoint.simulate_many`. A run that fails (diverges) is recorded as failed with its message;
@@ -8,34 +8,35 @@ it does not stop the study.
 
 Writes into DIR, each file atomically (temporary name, then rename):
 
-- ``metrics.csv``: :func:`flexjoint.metrics.run_metrics` of every run, one row per run and joint (42 rows);
+- ``metrics.csv``: :func:`flexjoint.analysis.metrics.run_metrics` of every run, one row per run and joint (42 rows);
 - ``fig1.png`` ... ``fig6.png`` (+ ``.svg``): the paper's Figures 1-6 (fig1 = a, fig2 = b, fig3 = c at k = 10 000;
   fig4-fig6 the same at k = 1 000), ``fig_c600.png`` (+ svg): case c at U0 = 600 V, k = 10 000, and
   ``fig_emf.png`` (+ svg): joint 2's back-EMF in case c at 120 V against the available (4/3) U0;
-- ``report.md`` and ``report.html``: :mod:`flexjoint.report`.
+- ``report.md`` and ``report.html``: :mod:`flexjoint.studies.report`.
 """
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 from typing import Dict, List, Optional
 
 import pandas as pd
 
-from . import metrics as _metrics
-from . import plotting as _plot
+from .._version import __version__
+from ..analysis import metrics as _metrics
+from ..analysis import plotting as _plot
 from . import report as _report
-from .errors import ConfigError
-from .presets import paper_scenario
+from ..errors import ConfigError
+from ..config import presets
+from ..config.presets import paper_scenario
 
-CASES = ("a", "b", "c")
-CONTROLLERS = ("pd", "dsmc", "sme")
-STIFFNESSES = (10000.0, 1000.0)
-U0_PAPER = 120.0
+CASES = tuple(presets.CASES)
+CONTROLLERS = tuple(presets.CONTROLLERS)
+STIFFNESSES = presets.PAPER_STIFFNESSES
+U0_PAPER = presets.PAPER_U0
 U0_STIFF = 600.0
-#: default start of the steady window [s] (paper-study.md: t >= 0.1 s)
+#: default start of the steady window [s] (docs/study.md: t >= 0.1 s)
 T_STEADY = 0.1
 
 #: figure stem -> (case, stiffness, caption); captions follow the paper's
@@ -54,7 +55,7 @@ FIGURES = {
 
 
 def steady_start(duration: float) -> float:
-    """Start [s] of the steady window: 0.1 s (paper-study.md) when the run lasts more than 0.2 s, else half the
+    """Start [s] of the steady window: 0.1 s (docs/study.md) when the run lasts more than 0.2 s, else half the
     duration (so that a short check run still has steady metrics)."""
     return T_STEADY if duration > 2 * T_STEADY else duration / 2
 
@@ -80,13 +81,13 @@ def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: O
               progress: bool = True) -> Dict:
     """Run the study and write metrics, figures and report into ``out_dir``.
 
-    ``duration`` [s] and ``sample_time`` T_s [s] of every run (paper-study.md: 0.5 s, 1e-6 s); ``jobs``: parallel
+    ``duration`` [s] and ``sample_time`` T_s [s] of every run (docs/study.md: 0.5 s, 1e-6 s); ``jobs``: parallel
     runs (default: the number of cores); ``progress``: a progress bar on stderr.
 
     Returns a dict: ``files`` (name -> Path of every file written), ``metrics`` (the DataFrame of metrics.csv),
     ``verdicts`` (claim number -> 'agrees' / 'differs'), ``failed`` (names of failed runs), ``settings``.
     """
-    from .simulate import simulate_many
+    from ..sim.runner import simulate_many
 
     for name, v in (("duration", duration), ("sample_time", sample_time)):
         if not isinstance(v, (int, float)) or not v > 0:
@@ -131,8 +132,6 @@ def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: O
     figures.append(("fig_emf", "Back-EMF |lambda0 omega_e| of joint 2 in case c (k = 10 000 N m/rad, U0 = 120 V) "
                                "against the available (4/3) U0 = 160 V"))
 
-    from . import __version__
-
     st = runs[0]["scenario"].settings
     settings = dict(duration=duration, sample_time=sample_time, n_sub=st.n_sub, record_rate=st.record_rate,
                     t_steady=st.t_steady, runs=len(runs), failed=len(failed), jobs=jobs or "all cores",
@@ -141,23 +140,3 @@ def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: O
     cl = _report.claims(df)
     return dict(files=files, metrics=df, verdicts={c.number: c.verdict for c in cl}, failed=failed,
                 settings=settings)
-
-
-# ---------------------------------------------------------------------------------------------- CLI
-def add_arguments(p) -> None:
-    p.add_argument("--out", required=True, help="output directory (created if missing)")
-    p.add_argument("--duration", type=float, default=0.5, help="simulated time of every run [s] (default 0.5)")
-    p.add_argument("--sample-time", type=float, default=1e-6, help="controller sample time T_s [s] (default 1e-6)")
-    p.add_argument("--jobs", type=int, default=None, help="parallel runs (default: the number of cores)")
-    p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
-
-
-def main(args) -> int:
-    res = reproduce(args.out, duration=args.duration, sample_time=args.sample_time, jobs=args.jobs,
-                    progress=not args.no_progress)
-    for n, v in res["verdicts"].items():
-        print(f"claim {n}: {v}", file=sys.stderr)
-    if res["failed"]:
-        print(f"{len(res['failed'])} run(s) failed: {', '.join(res['failed'])} (see report.md)", file=sys.stderr)
-    print(f"wrote {len(res['files'])} files to {args.out}", file=sys.stderr)
-    return 0

@@ -2,7 +2,7 @@
 
 The control laws themselves live in the C core (``csrc/src/fj_pd.c``, ``fj_dsmc.c``, ``fj_sme.c``,
 ``fj_switching.c``); these models only carry and validate their parameters. Defaults are the paper's gains
-(``shared/spec/controllers.md``). The sample time is not a controller field: every controller runs at the
+(``docs/controllers.md``). The sample time is not a controller field: every controller runs at the
 scenario's ``settings.sample_time``.
 
 A controller is chosen by its ``type`` tag: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``.
@@ -14,12 +14,11 @@ from typing import Annotated, List, Literal, Optional, Union
 
 from pydantic import Field, model_validator
 
-from .errors import ConfigError
-from .params import Plant, _Strict
+from ._base import _Strict
 
 
 class PD(_Strict):
-    """PD torque controller with the sliding-mode current loop (controllers.md §1-2, paper eq. 8).
+    """PD torque controller with the sliding-mode current loop (docs/controllers.md §1-2, paper eq. 8).
 
     v = k_p e + k_d e_dot,  i_q* = i_max tanh(v / i_max),  then the SM current loop on (i_d - 0, i_q - i_q*).
 
@@ -39,7 +38,7 @@ class PD(_Strict):
 
 
 class DSMC(_Strict):
-    """Direct sliding-mode control of the inverter switches (controllers.md §3, paper eq. 15, 30-32).
+    """Direct sliding-mode control of the inverter switches (docs/controllers.md §3, paper eq. 15, 30-32).
 
     s_tau = (tau_ddot - tau_d_ddot) + c1 (tau_dot - tau_d_dot) + c0 (tau - tau_d),  s_d = kappa i_d.
 
@@ -60,7 +59,7 @@ class DSMC(_Strict):
 
 
 class SME(_Strict):
-    """Sliding-mode estimator with the SM current loop (controllers.md §4, paper eq. 33-34, 39-41).
+    """Sliding-mode estimator with the SM current loop (docs/controllers.md §4, paper eq. 33-34, 39-41).
 
     ==========  ===========  ========  =======  ==========================================================
     field       unit         default   allowed  meaning
@@ -88,25 +87,6 @@ class SME(_Strict):
     k_n: float = Field(5000.0, gt=0)
     a_hat: Optional[float] = Field(None, ge=0)
     b_hat: Optional[float] = Field(None, gt=0)
-
-    def resolved(self, plant: Plant, j: int) -> dict:
-        """Concrete parameters for joint ``j`` of ``plant`` (fills k_t, a_hat, b_hat from the nominal model)."""
-        from ._core import ffi, lib
-
-        jp = plant.joints[j]
-        a_hat, b_hat = self.a_hat, self.b_hat
-        if a_hat is None or b_hat is None:
-            pa, pb = ffi.new("double *"), ffi.new("double *")
-            arm = plant.arm
-            st = lib.fj_sme_paper_nominal(self.k_n, jp.J, jp.gamma, arm.L1, arm.L2, arm.M1, arm.M2, j, pa, pb)
-            if st != 0:
-                raise ConfigError(f"controllers[{j}] (sme): the paper's nominal model (a_hat, b_hat) exists for joints 0 "
-                                  "and 1 of the planar arm only; give a_hat and b_hat explicitly")
-            a_hat = pa[0] if a_hat is None else a_hat
-            b_hat = pb[0] if b_hat is None else b_hat
-        k_t = self.k_t if self.k_t is not None else jp.motor.k_t
-        return dict(c0=self.c0, c1=self.c1, M_s=self.M_s, mu=self.mu, i_max=self.i_max, k_t=k_t, a_hat=a_hat,
-                    b_hat=b_hat)
 
 
 class OpenSwitch(_Strict):
@@ -162,6 +142,3 @@ def _check_table(rows, width, name, shape):
 
 
 Controller = Annotated[Union[PD, DSMC, SME, OpenSwitch, OpenDQ], Field(discriminator="type")]
-
-#: controller kind codes of the C core (fj_ctrl_kind)
-KIND = {"open_switch": 0, "open_dq": 1, "pd": 2, "dsmc": 3, "sme": 4}

@@ -1,0 +1,104 @@
+"""Running scenarios in the C core.
+
+``simulate(scenario)`` builds the C model (``fj_model``) once from the validated scenario, runs the fixed-step
+engine in chunks (so a progress bar can advance and Ctrl-C is honoured between chunks) and returns a
+:class:`~flexjoint.sim.result.Result` around an ``xarray.Dataset``. ``simulate_many`` runs several scenarios in
+parallel threads: cffi releases the GIL during each C call, so the runs use all cores without extra processes.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from typing import Callable, List, Optional, Sequence
+
+from ..config.scenario import Scenario
+from ..core.build import CHUNK as _CHUNK  # noqa: F401  (samples per C call: the unit of progress and cancellation)
+from ..core.build import _Built
+from ..errors import ConfigError
+from .result import Result, _dataset
+
+
+class _Cancelled(Exception):
+    """Raised inside a worker of simulate_many when the batch is being abandoned (Ctrl-C or another run's error)."""
+
+
+def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False, record: bool = True) -> Result:
+    """Run one scenario. ``progress``: True for a tqdm bar on stderr, or a callable receiving the number of
+    samples just done. Raises :class:`~flexjoint.errors.SimulationDiverged` if the state goes non-finite."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"simulate() takes a flexjoint.Scenario, not {type(scenario).__name__}")
+    b = _Built(scenario, record=record)
+    if progress is True:
+        from tqdm import tqdm
+
+        with tqdm(total=b.n_samples, unit="sample", unit_scale=True, desc=scenario.name) as bar:
+            b.run(bar.update)
+    else:
+        b.run(progress if callable(progress) else None)
+    return Result(_dataset(b), scenario)
+
+
+def simulate_many(scenarios: Sequence[Scenario], jobs: Optional[int] = None, progress: bool = False,
+                  return_exceptions: bool = False) -> List:
+    """Run scenarios in parallel threads (the C engine releases the GIL). Results keep the input order.
+
+    ``jobs``: number of threads (default: the number of cores). ``progress``: a tqdm bar over all samples.
+    ``return_exceptions``: put a run's exception in its slot instead of raising it.
+    """
+    scenarios = list(scenarios)
+    if jobs is None:
+        jobs = os.cpu_count() or 1
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ConfigError(f"jobs = {jobs!r}: must be an integer >= 1 (or None for the number of cores)")
+    for i, sc in enumerate(scenarios):
+        if not isinstance(sc, Scenario):
+            raise TypeError(f"simulate_many(): scenarios[{i}] is a {type(sc).__name__}, not a flexjoint.Scenario")
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=sum(s.settings.n_samples for s in scenarios), unit="sample", unit_scale=True,
+                   desc=f"{len(scenarios)} runs")
+    lock = threading.Lock()
+    stop = threading.Event()  # set on Ctrl-C or a run's error: running workers stop at their next chunk
+
+    def tick(k):
+        if stop.is_set():
+            raise _Cancelled()
+        if bar is not None:
+            with lock:
+                bar.update(k)
+
+    def one(sc):
+        if stop.is_set():
+            raise _Cancelled()
+        try:
+            return simulate(sc, progress=tick)
+        except _Cancelled:
+            raise
+        except Exception as e:  # noqa: BLE001
+            if return_exceptions:
+                return e
+            stop.set()
+            raise
+
+    ex = ThreadPoolExecutor(max_workers=jobs)
+    futures = [ex.submit(one, sc) for sc in scenarios]
+    try:
+        return [f.result() for f in futures]
+    except _Cancelled:
+        # an earlier run in the list was stopped because a later one failed: raise that failure
+        ex.shutdown(wait=True, cancel_futures=True)
+        for f in futures:
+            if f.done() and not f.cancelled() and not isinstance(f.exception(), (type(None), _Cancelled)):
+                raise f.exception() from None
+        raise
+    except BaseException:
+        stop.set()
+        raise
+    finally:
+        ex.shutdown(wait=True, cancel_futures=True)
+        if bar is not None:
+            bar.close()
