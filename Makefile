@@ -43,5 +43,5 @@ clean:
 dev: $(PY)
 	cmake -S . -B build/dev -DCMAKE_BUILD_TYPE=Release > /dev/null
 	cmake --build build/dev -j $(JOBS) > /dev/null
-	cp build/dev/libflexjoint.so src/flexjoint/
-	mkdir -p src/flexjoint/include && cp csrc/include/*.h src/flexjoint/include/
+	rm -rf src/flexjoint/include
+	cmake --install build/dev --prefix src > /dev/null

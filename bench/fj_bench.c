@@ -2,7 +2,7 @@
  * closed loop) on case (c) of the study (tau_d = 100 sin(2 pi 4 t) N m on both joints), k = 10 000 N m/rad,
  * U0 = 120 V, T_s = 1 us, one RK4 step per sample, recording one row every 100 samples (10 kHz) into a buffer.
  *
- *   usage: fj_bench [n_steps = 2e6] [repetitions = 5]
+ *   usage: fj_bench [n_steps = 2e6] [repetitions = 5] [dsmc|sme]
  *
  * For each controller (DSMC, SME) it runs n_steps samples `repetitions` times from the same initial state (each
  * repetition resets the data) and prints the best repetition as exactly one line per controller:
@@ -33,8 +33,8 @@ static double clock_s(clockid_t id) {
 }
 
 /* The paper's plant (tests/c/fj_paper_model.h) with case (c)'s reference, 100 sin(2 pi 4 t) N m. */
-static void paper_model(fj_model *m, int ctrl_kind) {
-    fj_paper_model(m, ctrl_kind);
+static void paper_model(fj_model *m, const char *ctrl) {
+    fj_paper_model(m, ctrl);
     for (int j = 0; j < 2; ++j) {
         m->ref[j].kind = FJ_REF_SINE;
         m->ref[j].a = 100.0;
@@ -50,10 +50,10 @@ static void fmt_rate(char *buf, size_t n, double v) {
     snprintf(buf, n, "%.2fe%d", mant, e);
 }
 
-static int bench(const char *name, int ctrl_kind, int64_t n_steps, int reps) {
+static int bench(const char *name, int64_t n_steps, int reps) {
     static fj_model m;
     static fj_data d;
-    paper_model(&m, ctrl_kind);
+    paper_model(&m, name);
     const int64_t cap = n_steps / m.record_every + 1;
     double *rec = malloc((size_t)cap * FJ_NREC * 2 * sizeof(double));
     if (!rec) { fprintf(stderr, "fj_bench: out of memory\n"); return 1; }
@@ -61,7 +61,7 @@ static int bench(const char *name, int ctrl_kind, int64_t n_steps, int reps) {
     d.rec = rec;
     d.rec_capacity = cap;
     if (fj_model_init(&m, &d) != FJ_OK) {
-        fprintf(stderr, "fj_bench: fj_model_init failed on %s = %g\n", d.err_field, d.err_value);
+        fprintf(stderr, "fj_bench: fj_model_init failed on %s = %g\n", d.err.field, d.err.value);
         return 1;
     }
     const double x0[12] = {-M_PI / 2, 0, 0, 0, -M_PI / 2, 0, 0, 0, 0, 0, 0, 0};
@@ -71,7 +71,7 @@ static int bench(const char *name, int ctrl_kind, int64_t n_steps, int reps) {
         d.rec_capacity = cap;
         if (fj_data_reset(&m, &d, x0, 12) != FJ_OK) { fprintf(stderr, "fj_bench: reset failed\n"); return 1; }
         const double t0 = clock_s(CLOCK_MONOTONIC), c0 = clock_s(CLOCK_THREAD_CPUTIME_ID);
-        const fj_status st = fj_run(&m, &d, n_steps);
+        const fj_status st = fj_step(&m, &d, n_steps);
         const double dt = clock_s(CLOCK_MONOTONIC) - t0, dc = clock_s(CLOCK_THREAD_CPUTIME_ID) - c0;
         if (st != FJ_OK) { fprintf(stderr, "fj_bench: %s run failed with status %d\n", name, st); return 1; }
         if (dt < best) best = dt;
@@ -85,7 +85,7 @@ static int bench(const char *name, int ctrl_kind, int64_t n_steps, int reps) {
     fflush(stdout);
     /* keep the result observable; goes to stderr so the stdout format stays one line per controller */
     fprintf(stderr, "fj_bench: %s %lld steps x %d reps, %lld records, best thread CPU time %.1f ns/step, "
-            "checksum %.9g\n", name, (long long)n_steps, reps, (long long)d.rec_count,
+            "checksum %.17g\n", name, (long long)n_steps, reps, (long long)d.rec_count,
             best_cpu / (double)n_steps * 1e9, checksum);
     free(rec);
     return 0;
@@ -110,7 +110,11 @@ int main(int argc, char **argv) {
             return 2;
         }
     }
-    if (bench("dsmc", FJ_CTRL_DSMC, n_steps, reps)) return 1;
-    if (bench("sme", FJ_CTRL_SME, n_steps, reps)) return 1;
+    /* optional third argument: one controller only (for instruction counts per controller) */
+    const char *only = argc > 3 ? argv[3] : NULL;
+    const char *names[] = {"dsmc", "sme"};
+    for (int i = 0; i < 2; ++i)
+        if (!only || strcmp(only, names[i]) == 0)
+            if (bench(names[i], n_steps, reps)) return 1;
     return 0;
 }

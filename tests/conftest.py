@@ -70,7 +70,7 @@ def deriv(b: _Built, x, u_d, u_q) -> np.ndarray:
     ud = np.ascontiguousarray(u_d, dtype=float)
     uq = np.ascontiguousarray(u_q, dtype=float)
     dx = np.zeros(8 * n)
-    lib.fj_deriv(b.m, dptr(xx), dptr(ud), dptr(uq), dptr(dx))
+    lib.fj_deriv(ffi.addressof(b.m.plant), dptr(xx), dptr(ud), dptr(uq), dptr(dx))
     return dx
 
 
@@ -79,7 +79,7 @@ def energy(b: _Built, x) -> tuple:
     xx = np.zeros(8 * b.n)
     xx[: len(x)] = x
     out = [ffi.new("double *") for _ in range(4)]
-    lib.fj_energy(b.m, dptr(xx), *out)
+    lib.fj_energy(ffi.addressof(b.m.plant), dptr(xx), *out)
     return tuple(o[0] for o in out)
 
 

@@ -1,4 +1,4 @@
-"""Rigid arm of model.md §2 (csrc/src/fj_arm.c) against an independent rigid-body library (Pinocchio).
+"""Rigid arm of model.md §2 (csrc/dyn/fj_planar2.c) against an independent rigid-body library (Pinocchio).
 
 The planar two-link arm is built in Pinocchio from first principles: two revolute joints about z, link 1 of
 length L1 from joint 1 to joint 2, point masses M1, M2 (zero rotational inertia) at the distal link ends, gravity
@@ -47,7 +47,7 @@ class CArm:
         b = self.bufs
         b["q"][:] = q
         b["qd"][:] = qd
-        st = lib.fj_arm_terms(ffi.addressof(self.b.m.arm), *(dptr(b[k]) for k in ("q", "qd", "M", "Cqd", "G", "F")))
+        st = lib.fj_arm_terms(ffi.addressof(self.b.m.plant.arm), *(dptr(b[k]) for k in ("q", "qd", "M", "Cqd", "G", "F")))
         assert st == 0
         return b["M"].reshape(2, 2).copy(), b["Cqd"].copy(), b["G"].copy(), b["F"].copy()
 

@@ -23,17 +23,17 @@ FJ_OK, FJ_EARG = 0, 1
 
 # ----------------------------------------------------------------------------------------------------- PD erratum
 class _PDHarness:
-    """The real engine and plant, with the real C PD (fj_pd_step) called from Python once per sample.
+    """The real engine and plant, with the real C PD (fjc_pd_step) called from Python once per sample.
 
     Why a harness: the C PD implements only the spec's law v = k_p e + k_d e_dot (e = tau_d - tau), and its
     validation rejects negative gains, so the paper's printed law i_q* = -(k_p e + k_d e_dot) (eq. 8, with the
     paper's continuous saturation) cannot be configured. But i_max tanh(.) is odd, so the paper's law is exactly the
-    spec's law applied to the negated error: feeding fj_pd_step a measurement with tau, tau_dot and the reference
+    spec's law applied to the negated error: feeding fjc_pd_step a measurement with tau, tau_dot and the reference
     tau_d, tau_d_dot negated (e -> -e, e_dot -> -e_dot), while i_d, i_q and theta_e are untouched, makes the same C
     code compute the paper's i_q* and run its sliding-mode current loop on it. No control law is re-implemented.
 
     The engine runs each joint in open_switch mode with a one-row table that this harness rewrites every sample
-    with the switch states fj_pd_step chose, then advances one sample with fj_run. With ``sign = +1`` this is the
+    with the switch states fjc_pd_step chose, then advances one sample with fj_run. With ``sign = +1`` this is the
     engine's own PD closed loop, and a test checks it reproduces fj_run with the PD slot bit for bit.
     """
 
@@ -43,14 +43,14 @@ class _PDHarness:
         self.b = _Built(fj.Scenario.build(data), record=False)
         self.m, self.d = self.b.m, self.b.d
         pd = fj.config.controllers.PD()
-        self.p = ffi.new("fj_pd_params *", dict(k_p=pd.k_p, k_d=pd.k_d, i_max=pd.i_max, T_s=self.m.T_s))
-        self.c = ffi.new("fj_pd_coeffs *")
-        assert lib.fj_pd_init(self.p, self.c) == FJ_OK
-        self.st = [ffi.new("fj_pd_state *") for _ in range(2)]
+        self.p = ffi.new("fjc_pd_params *", dict(k_p=pd.k_p, k_d=pd.k_d, i_max=pd.i_max, T_s=self.m.T_s))
+        self.c = ffi.new("fjc_pd_coeffs *")
+        assert lib.fjc_pd_init(self.p, self.c) == FJ_OK
+        self.st = [ffi.new("fjc_pd_state *") for _ in range(2)]
         for s in self.st:
-            lib.fj_pd_reset(s)
-        self.meas = ffi.new("fj_meas *")
-        self.out = ffi.new("fj_switch *")
+            lib.fjc_pd_reset(s)
+        self.meas = ffi.new("fjc_meas *")
+        self.out = ffi.new("fjc_out *")
         self.dx = ffi.new("double[]", DEFINES["FJ_MAX_STATE"])
         self.u0 = ffi.new("double[]", DEFINES["FJ_MAX_JOINTS"])
 
@@ -60,18 +60,18 @@ class _PDHarness:
         tau = np.empty((n_samples, 2))
         for kk in range(n_samples):
             t = d.k * m.T_s
-            lib.fj_deriv(m, d.x, self.u0, self.u0, self.dx)  # mechanical part: independent of the voltages
+            lib.fj_deriv(ffi.addressof(m.plant), d.x, self.u0, self.u0, self.dx)  # mechanical part: independent of the voltages
             for j in range(2):
-                lib.fj_measure_ideal(m, d.x, self.dx, j, meas)
+                lib.fj_measure_ideal(ffi.addressof(m.plant), d.x, self.dx, j, meas)
                 lib.fj_ref_eval(ffi.addressof(m.ref[j]), t, ffi.addressof(meas.ref))
                 tau[kk, j] = meas.tau
                 if sign < 0:
                     meas.tau, meas.tau_dot = -meas.tau, -meas.tau_dot
                     meas.ref.tau_d, meas.ref.tau_d_dot = -meas.ref.tau_d, -meas.ref.tau_d_dot
-                lib.fj_pd_step(self.p, self.c, self.st[j], meas, out)
-                tab = m.ctrl[j].table
+                lib.fjc_pd_step(self.p, self.c, self.st[j], meas, out)
+                tab = m.drive[j].p.open.table
                 tab[1], tab[2], tab[3] = out.s[0], out.s[1], out.s[2]
-            assert lib.fj_run(m, d, 1) == FJ_OK
+            assert lib.fj_step(m, d, 1) == FJ_OK
         return tau
 
     def state(self):
@@ -84,7 +84,7 @@ def test_pd_harness_is_the_engine_pd():
     h = _PDHarness()
     h.run(n, +1)
     b = _Built(fj.paper_scenario("a", "pd", 10000.0, duration=0.05), record=False)
-    assert lib.fj_run(b.m, b.d, n) == FJ_OK
+    assert lib.fj_step(b.m, b.d, n) == FJ_OK
     x_engine = np.array([b.d.x[i] for i in range(b.m.nx)])
     assert np.array_equal(h.state(), x_engine)
 
@@ -151,9 +151,9 @@ ZERO_OK = {("pd", "k_p"), ("pd", "k_d"), ("sme", "a_hat")}
 
 
 def _init(kind, params):
-    p = ffi.new(f"fj_{kind}_params *", params)
-    c = ffi.new(f"fj_{kind}_coeffs *")
-    return getattr(lib, f"fj_{kind}_init")(p, c), c
+    p = ffi.new(f"fjc_{kind}_params *", params)
+    c = ffi.new(f"fjc_{kind}_coeffs *")
+    return getattr(lib, f"fjc_{kind}_init")(p, c), c
 
 
 @pytest.mark.parametrize("kind", ["pd", "dsmc", "sme"])
@@ -184,7 +184,7 @@ def test_init_rejects_bad_values(kind, field, bad):
 def test_engine_names_the_rejected_controller():
     """Through the engine, a bad controller parameter is reported with the controller's field name."""
     b = _Built(fj.paper_scenario("a", "dsmc", duration=1e-5), record=False)
-    b.m.ctrl[1].dsmc.c1 = -1.0
+    b.m.drive[1].p.dsmc.c1 = -1.0
     d = ffi.new("fj_data *")
     assert lib.fj_model_init(b.m, d) == FJ_EARG
-    assert "dsmc" in ffi.string(d.err_field).decode()
+    assert "dsmc" in ffi.string(d.err.field).decode()

@@ -1,4 +1,4 @@
-"""The C differentiators (csrc/src/fj_diff.c), driven sample by sample through cffi.
+"""The C differentiators (csrc/ctrl/fjc_diff.c), driven sample by sample through cffi.
 
 - Levant (implicit scheme) of order n is exact, to rounding, on polynomials of degree <= n once converged;
 - on a noisy sine its error of the i-th derivative scales as eps^((n+1-i)/(n+1)) (Levant 2003, Theorem 5);
@@ -16,12 +16,12 @@ EPS = np.finfo(float).eps
 
 
 def make(order, L=1.0, T_s=1e-3, kind=1, scheme=0, T_f=0.0):
-    p = ffi.new("fj_diff_params *")
+    p = ffi.new("fjc_diff_params *")
     p.kind, p.order, p.scheme, p.L, p.T_f, p.T_s = kind, order, scheme, L, T_f, T_s
-    c = ffi.new("fj_diff_coeffs *")
-    assert lib.fj_diff_init(p, c) == 0
-    s = ffi.new("fj_diff_state *")
-    lib.fj_diff_reset(s)
+    c = ffi.new("fjc_diff_coeffs *")
+    assert lib.fjc_diff_init(p, c) == 0
+    s = ffi.new("fjc_diff_state *")
+    lib.fjc_diff_reset(s)
     return c, s
 
 
@@ -29,7 +29,7 @@ def drive(c, s, f, order):
     y = ffi.new("double[6]")
     out = np.empty((len(f), order + 1))
     for k, fk in enumerate(f):
-        lib.fj_diff_step(c, s, float(fk), y)
+        lib.fjc_diff_step(c, s, float(fk), y)
         for i in range(order + 1):
             out[k, i] = y[i]
     return out
@@ -129,8 +129,8 @@ def test_linear_ramp_and_filter():
 @pytest.mark.parametrize("field,value", [("order", 0), ("order", 6), ("L", 0.0), ("L", math.inf), ("T_s", 0.0),
                                          ("scheme", 7)])
 def test_init_rejects(field, value):
-    p = ffi.new("fj_diff_params *")
+    p = ffi.new("fjc_diff_params *")
     p.kind, p.order, p.scheme, p.L, p.T_f, p.T_s = 1, 2, 0, 1.0, 0.0, 1e-3
     setattr(p, field, value)
-    c = ffi.new("fj_diff_coeffs *")
-    assert lib.fj_diff_init(p, c) == 1
+    c = ffi.new("fjc_diff_coeffs *")
+    assert lib.fjc_diff_init(p, c) == 1

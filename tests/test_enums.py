@@ -33,6 +33,8 @@ CONFIG_NAMES = {
     "arm": (Arm().kind,),  # a validated str: 'planar2' is the only allowed value
     "sensing": ("ideal", "model"),  # chosen by Sensing.is_ideal, not a config field
 }
+#: constants no config field selects: the reference value set between steps by flexjoint.Simulator
+NOT_FROM_CONFIG = {"FJ_REF_EXTERNAL"}
 
 
 def test_every_enum_choice_is_covered():
@@ -50,7 +52,8 @@ def test_every_config_name_maps_to_a_constant_of_its_enum(choice):
         got[name] = code(choice, name)
         assert got[name] == consts[cname] == getattr(lib, cname)
     # one code per name, and no constant of the enum that the config cannot select
-    assert sorted(got.values()) == sorted(consts.values()), f"{ctype} has constants the config does not name"
+    selectable = [v for k, v in consts.items() if k not in NOT_FROM_CONFIG]
+    assert sorted(got.values()) == sorted(selectable), f"{ctype} has constants the config does not name"
 
 
 def test_reference_types_are_read_from_the_header():

@@ -1,15 +1,17 @@
-"""The controllers compile for a bare-metal target (docs/controllers.md "Embedded use").
+"""The controller library compiles for a bare-metal target, and each C layer builds with only the include paths it
+is allowed (docs/developing.md "Layers"; docs/controllers.md "Embedded use").
 
-Each controller source (fj_switching.c, fj_pd.c, fj_dsmc.c, fj_sme.c) must compile alone with
-``cc -std=c99 -Wall -Wextra -Werror -ffreestanding -c -Icsrc/include``, and the relocatable object linked from
-the four (``cc -r``) may leave undefined only libm functions: no allocator, no clock, no stdio, no other part of
-the core (plant, engine, sensing). Checked at -O0 and -O2 (an optimizer may introduce memcpy/memset calls).
-Skipped when no C compiler or no ``nm`` is available.
+Every source of ``csrc/ctrl/`` must compile alone with ``cc -std=c99 -Wall -Wextra -Werror -pedantic -ffreestanding
+-c -Icsrc/ctrl``, in double precision and with ``-DFJC_SINGLE_PRECISION``, and the relocatable object linked from
+them (``cc -r``) may leave undefined only libm functions: no allocator, no clock, no stdio, no other part of the
+simulator. Checked at -O0 and -O2 (an optimizer may introduce memcpy/memset calls). Skipped when no C compiler or
+no ``nm`` is available.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -17,24 +19,38 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SOURCES = ["fj_switching.c", "fj_pd.c", "fj_dsmc.c", "fj_sme.c"]
-#: C99 <math.h> functions a bare-metal libm provides (the allowed undefined symbols)
-LIBM = {
+CSRC = ROOT / "csrc"
+CTRL_SOURCES = sorted((CSRC / "ctrl").glob("*.c"))
+#: C99 <math.h> functions a bare-metal libm provides (the allowed undefined symbols), double and float
+_LIBM = {
     "acos", "asin", "atan", "atan2", "cos", "sin", "tan", "cosh", "sinh", "tanh", "exp", "exp2", "expm1", "log",
     "log2", "log10", "log1p", "pow", "sqrt", "cbrt", "hypot", "fabs", "floor", "ceil", "round", "trunc", "fmod",
     "fmin", "fmax", "copysign", "nan", "sincos",
 }
+LIBM = _LIBM | {f + "f" for f in _LIBM}
 FORBIDDEN = {"malloc", "calloc", "realloc", "free", "clock", "time", "gettimeofday", "clock_gettime", "printf",
              "fprintf", "snprintf", "abort", "exit"}
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+
+#: each layer's folder and the folders its sources may include (the CMake targets enforce the same)
+LAYERS = {
+    "ctrl": ["ctrl"],
+    "dyn": ["dyn"],
+    "plant": ["plant", "dyn", "ctrl"],
+    "sense": ["sense", "plant", "dyn", "ctrl"],
+    "engine": ["engine", "include", "sense", "plant", "dyn", "ctrl"],
+}
 
 CC = os.environ.get("CC", "cc")
 pytestmark = pytest.mark.skipif(shutil.which(CC) is None or shutil.which("nm") is None,
                                 reason="no C compiler or nm on PATH")
 
 
-def _cc(*args, cwd):
+def _cc(*args, cwd, ok=True):
     p = subprocess.run([CC, *args], cwd=cwd, capture_output=True, text=True)
-    assert p.returncode == 0, f"{CC} {' '.join(args)} failed:\n{p.stderr}"
+    if ok:
+        assert p.returncode == 0, f"{CC} {' '.join(map(str, args))} failed:\n{p.stderr}"
+    return p
 
 
 def _undefined(obj: Path) -> set:
@@ -42,35 +58,43 @@ def _undefined(obj: Path) -> set:
     return {ln.split()[-1] for ln in p.stdout.splitlines() if ln.strip()}
 
 
-@pytest.fixture(scope="module", params=["-O0", "-O2"])
+def _defined(obj: Path) -> set:
+    p = subprocess.run(["nm", "--defined-only", str(obj)], capture_output=True, text=True, check=True)
+    return {ln.split()[-1] for ln in p.stdout.splitlines() if ln.strip()}
+
+
+@pytest.fixture(scope="module", params=[("-O0", ""), ("-O2", ""), ("-O2", "-DFJC_SINGLE_PRECISION")],
+                ids=["O0-double", "O2-double", "O2-float"])
 def objects(request, tmp_path_factory):
-    opt = request.param
-    out = tmp_path_factory.mktemp(f"freestanding{opt}")
+    opt, prec = request.param
+    out = tmp_path_factory.mktemp("freestanding")
     objs = []
-    for src in SOURCES:
-        obj = out / src.replace(".c", ".o")
-        _cc("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-ffreestanding", opt,
-            f"-I{ROOT / 'csrc' / 'include'}", "-c", str(ROOT / "csrc" / "src" / src), "-o", str(obj), cwd=out)
+    for src in CTRL_SOURCES:
+        obj = out / src.name.replace(".c", ".o")
+        _cc(*STRICT, "-ffreestanding", opt, *([prec] if prec else []), f"-I{CSRC / 'ctrl'}", "-c", str(src),
+            "-o", str(obj), cwd=out)
         objs.append(obj)
-    combined = out / "fj_controllers.o"
+    combined = out / "fjc.o"
     _cc("-r", "-nostdlib", "-o", str(combined), *map(str, objs), cwd=out)
-    return objs, combined
+    return objs, combined, prec
 
 
-def test_each_source_compiles_alone(objects):
-    objs, _ = objects
-    assert all(o.exists() and o.stat().st_size > 0 for o in objs)
+def test_the_library_has_sources():
+    names = {p.name for p in CTRL_SOURCES}
+    assert {"fjc_switching.c", "fjc_pd.c", "fjc_dsmc.c", "fjc_sme.c", "fjc_diff.c"} <= names
 
 
 def test_only_libm_is_needed(objects):
-    """After linking the four controller objects together, only libm symbols remain undefined."""
-    _, combined = objects
+    """After linking the controller objects together, only libm symbols remain undefined."""
+    _, combined, prec = objects
     und = _undefined(combined)
     assert und <= LIBM, f"controllers need non-libm symbols: {sorted(und - LIBM)}"
+    if prec:  # the float build calls the float functions
+        assert not (und & _LIBM), f"the float build calls double libm functions: {sorted(und & _LIBM)}"
 
 
 def test_no_allocation_no_clock(objects):
-    objs, combined = objects
+    objs, combined, _ = objects
     for o in [*objs, combined]:
         bad = _undefined(o) & FORBIDDEN
         assert not bad, f"{o.name} calls {sorted(bad)}"
@@ -78,33 +102,52 @@ def test_no_allocation_no_clock(objects):
 
 def test_controllers_are_defined(objects):
     """The object really contains the controllers (so an empty object cannot pass the checks above)."""
-    _, combined = objects
-    p = subprocess.run(["nm", "--defined-only", str(combined)], capture_output=True, text=True, check=True)
-    defined = {ln.split()[-1] for ln in p.stdout.splitlines() if ln.strip()}
-    for name in ["fj_switching_law", "fj_pd_init", "fj_pd_reset", "fj_pd_step", "fj_dsmc_init", "fj_dsmc_reset",
-                 "fj_dsmc_step", "fj_sme_init", "fj_sme_reset", "fj_sme_step", "fj_sme_paper_nominal"]:
+    _, combined, _ = objects
+    defined = _defined(combined)
+    for name in ["fjc_switching_law", "fjc_pd_init", "fjc_pd_reset", "fjc_pd_step", "fjc_dsmc_init",
+                 "fjc_dsmc_reset", "fjc_dsmc_step", "fjc_sme_init", "fjc_sme_reset", "fjc_sme_step",
+                 "fjc_sme_nominal_planar2", "fjc_diff_init", "fjc_diff_reset", "fjc_diff_step"]:
         assert name in defined
 
 
-def test_the_embedded_example_in_the_docs_compiles_freestanding(tmp_path):
-    """docs/controllers.md shows an MCU integration (setup + ISR); it must compile with the freestanding flags and
-    link against the controller objects alone (plus libm), as the text says."""
-    import re
+@pytest.mark.parametrize("layer", list(LAYERS))
+def test_each_layer_builds_with_only_its_allowed_includes(layer, tmp_path):
+    """A layer's sources compile with the include paths of the layers below it that it may use, and no others."""
+    incs = [f"-I{CSRC / d}" for d in LAYERS[layer]]
+    srcs = sorted((CSRC / layer).glob("*.c"))
+    assert srcs, f"csrc/{layer} has no sources"
+    for src in srcs:
+        _cc(*STRICT, "-DFJ_VERSION_STRING=\"0\"", *incs, "-c", str(src), "-o", str(tmp_path / (src.stem + ".o")),
+            cwd=tmp_path)
 
+
+def test_a_wrong_include_is_caught(tmp_path):
+    """The check above can fail: a dyn/ source that includes a plant header does not compile with dyn's paths."""
+    bad = tmp_path / "bad.c"
+    bad.write_text('#include "fj_dyn.h"\n#include "fj_plant.h"\nint fj_bad(void) { return FJ_NX_PER_JOINT; }\n')
+    p = _cc(*STRICT, f"-I{CSRC / 'dyn'}", "-c", str(bad), "-o", str(tmp_path / "bad.o"), cwd=tmp_path, ok=False)
+    assert p.returncode != 0 and "fj_plant.h" in p.stderr
+
+
+@pytest.mark.parametrize("prec", ["", "-DFJC_SINGLE_PRECISION"], ids=["double", "float"])
+def test_the_embedded_example_in_the_docs_compiles_freestanding(prec, tmp_path):
+    """docs/controllers.md shows an MCU integration (setup + ISR); it must compile with the freestanding flags and
+    link against the controller objects alone (plus libm), as the text says, in both precisions."""
     text = (ROOT / "docs" / "controllers.md").read_text()
     blocks = re.findall(r"```c\n(.*?)```", text, flags=re.S)
     example = [b for b in blocks if "controller_isr" in b]
     assert example, "docs/controllers.md has no embedded example"
     src = tmp_path / "example.c"
     src.write_text(example[0])
+    extra = [prec] if prec else []
     obj = tmp_path / "example.o"
-    _cc("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-ffreestanding", "-O2",
-        f"-I{ROOT / 'csrc' / 'include'}", "-c", str(src), "-o", str(obj), cwd=tmp_path)
+    _cc(*STRICT, "-ffreestanding", "-O2", *extra, f"-I{CSRC / 'ctrl'}", "-c", str(src), "-o", str(obj),
+        cwd=tmp_path)
     objs = []
-    for name in SOURCES:
-        o = tmp_path / name.replace(".c", ".o")
-        _cc("-std=c99", "-ffreestanding", "-O2", f"-I{ROOT / 'csrc' / 'include'}", "-c",
-            str(ROOT / "csrc" / "src" / name), "-o", str(o), cwd=tmp_path)
+    for s in CTRL_SOURCES:
+        o = tmp_path / (s.stem + ".o")
+        _cc("-std=c99", "-ffreestanding", "-O2", *extra, f"-I{CSRC / 'ctrl'}", "-c", str(s), "-o", str(o),
+            cwd=tmp_path)
         objs.append(str(o))
     linked = tmp_path / "firmware.o"
     _cc("-r", "-nostdlib", "-o", str(linked), str(obj), *objs, cwd=tmp_path)

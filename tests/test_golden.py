@@ -149,7 +149,7 @@ def test_hot_path_sincos_accuracy():
 
     ffi = cffi.FFI()
     ffi.cdef("void fj_test_sincos(const double *x, int64_t n, double *s, double *c);")
-    lib = ffi.dlopen(str(_core._library_path()))
+    lib = ffi.dlopen(str(_core.LIBRARY_PATH))
     rng = np.random.default_rng(4)
     groups = {
         2.0: np.concatenate([rng.uniform(-4.0, 4.0, 100_000), rng.uniform(-2000.0, 2000.0, 100_000),

@@ -1,6 +1,6 @@
 """Error of the engine's dq-voltage hold (model.md §8) against a phase-voltage hold, with its bound.
 
-What the engine does (csrc/src/fj_engine.c): at t_k it turns the phase switch states s_k into
+What the engine does (csrc/engine/fj_step.c): at t_k it turns the phase switch states s_k into
 u_dq = Park(theta_e(t_k); s U0) once and holds u_dq over [t_k, t_k + T_s). What a real inverter does: it holds
 the PHASE voltages u_k = s_k U0, so u_dq(t) = Park(theta_e(t); s U0) turns with the rotor inside the sample.
 

@@ -1,4 +1,4 @@
-"""Observed convergence order of the engine's fixed-step RK4 (csrc/src/fj_engine.c, model.md §8).
+"""Observed convergence order of the engine's fixed-step RK4 (csrc/engine/fj_step.c, model.md §8).
 
 A smooth open-loop case: constant dq voltages (open_dq, well inside the voltage hexagon, so the averaged inverter
 never clips and the held input does not depend on the sample instants), Coulomb friction off (its tanh(q_dot /

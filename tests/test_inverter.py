@@ -1,4 +1,4 @@
-"""Inverter and voltage transformation of model.md §5 (fj_park, fj_avg_inverter in csrc/src/fj_plant.c).
+"""Inverter and voltage transformation of model.md §5 (fj_park, fj_avg_inverter in csrc/plant/fj_plant.c).
 
     u_d =  (2/3) sum_k u_k cos theta_k,   u_q = -(2/3) sum_k u_k sin theta_k,
     theta_1 = theta_e, theta_2 = theta_e - 2 pi/3, theta_3 = theta_e + 2 pi/3,   u_k = s_k U0, s_k in {-1, +1}.

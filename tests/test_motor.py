@@ -1,4 +1,4 @@
-"""PMSM electrics of model.md §4 (csrc/src/fj_plant.c) against closed-form solutions.
+"""PMSM electrics of model.md §4 (csrc/plant/fj_plant.c) against closed-form solutions.
 
     L di_d/dt = u_d - R i_d + L omega_e i_q
     L di_q/dt = u_q - R i_q - L omega_e i_d - lambda0 omega_e,      omega_e = P gamma theta_dot

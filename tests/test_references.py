@@ -13,7 +13,7 @@ from flexjoint.core.build import _Built
 
 def ref_eval(sc, t, j=0):
     b = _Built(sc, record=False)
-    out = ffi.new("fj_ref_sample *")
+    out = ffi.new("fjc_ref *")
     lib.fj_ref_eval(ffi.addressof(b.m.ref[j]), t, out)
     return np.array([out.tau_d, out.tau_d_dot, out.tau_d_ddot, out.tau_d_dddot])
 

@@ -1,4 +1,4 @@
-"""The sensing layer (csrc/src/fj_sensor.c, flexjoint.config.sensing): statistics of every sensor against its parameters
+"""The sensing layer (csrc/sense/fj_sensor.c, flexjoint.config.sensing): statistics of every sensor against its parameters
 (many readings through the C sensor functions), determinism per seed, the engine pipeline against independent
 oracles (encoder torque, delay), and bit-identity of ideal sensing with no sensing at all."""
 

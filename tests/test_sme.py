@@ -8,7 +8,7 @@ tau_ddot = b_hat tau_m - a_hat tau + tau_p defines the lumped perturbation
 
 which the low-pass output w must estimate (w -> tau_p, so that tau_r = -w / b_hat cancels it).
 
-* Oracle plant: the C controller (fj_sme_step) is driven from Python against a synthetic plant
+* Oracle plant: the C controller (fjc_sme_step) is driven from Python against a synthetic plant
   tau_ddot = b tau_m - a tau - d with known a, b, d != a_hat, b_hat, integrated exactly over each sample (zero-order
   hold of tau_m = k_t i_q*, an ideal current loop). There tau_p is known exactly at every sample.
 * Engine: in the closed loop of the paper's robot, the recorded w tracks tau_p estimated independently from the
@@ -35,7 +35,7 @@ K_T = 1.44
 
 def _nominal(j, k_n=5000.0, J=1.5, gamma=40.0, L1=0.5, L2=0.5, M1=4.0, M2=2.0):
     pa, pb = ffi.new("double *"), ffi.new("double *")
-    st = lib.fj_sme_paper_nominal(k_n, J, gamma, L1, L2, M1, M2, j, pa, pb)
+    st = lib.fjc_sme_nominal_planar2(k_n, J, gamma, L1, L2, M1, M2, j, pa, pb)
     return st, pa[0], pb[0]
 
 
@@ -81,24 +81,24 @@ class _OraclePlant:
 
 
 def _run_oracle(c0, c1, a, b, d, tau_d, n, tau0):
-    """Drive fj_sme_step against the oracle plant; returns per-sample w, tau_p, tau, z - tau_dot."""
+    """Drive fjc_sme_step against the oracle plant; returns per-sample w, tau_p, tau, z - tau_dot."""
     st0, a_hat, b_hat = _nominal(1)
-    p = ffi.new("fj_sme_params *", dict(c0=c0, c1=c1, M_s=M_S, mu=MU, i_max=60.0, k_t=K_T, a_hat=a_hat,
+    p = ffi.new("fjc_sme_params *", dict(c0=c0, c1=c1, M_s=M_S, mu=MU, i_max=60.0, k_t=K_T, a_hat=a_hat,
                                         b_hat=b_hat, T_s=T_S))
-    c = ffi.new("fj_sme_coeffs *")
-    assert lib.fj_sme_init(p, c) == 0
+    c = ffi.new("fjc_sme_coeffs *")
+    assert lib.fjc_sme_init(p, c) == 0
     plant = _OraclePlant(a, b, d, tau0=tau0)
-    meas, out, s = ffi.new("fj_meas *"), ffi.new("fj_switch *"), ffi.new("fj_sme_state *")
+    meas, out, s = ffi.new("fjc_meas *"), ffi.new("fjc_out *"), ffi.new("fjc_sme_state *")
     meas.cos_e = 1.0
     meas.tau, meas.tau_dot = plant.tau, plant.tau_dot
-    lib.fj_sme_reset(s, meas)
+    lib.fjc_sme_reset(s, meas)
     w, tp, tau, zerr = (np.empty(n) for _ in range(4))
     for k in range(n):
         t = k * T_S
         meas.tau, meas.tau_dot = plant.tau, plant.tau_dot
         meas.ref.tau_d = tau_d
         zerr[k] = s.z - plant.tau_dot
-        lib.fj_sme_step(p, c, s, meas, out)
+        lib.fjc_sme_step(p, c, s, meas, out)
         tau_m = K_T * out.i_q_ref  # the applied (possibly clipped) motor torque: tau_p is defined with it
         w[k], tau[k] = out.aux, plant.tau
         tp[k] = (b - b_hat) * tau_m - (a - a_hat) * plant.tau - d(t)  # the exact lumped perturbation

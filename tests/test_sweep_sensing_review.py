@@ -127,16 +127,17 @@ def test_resume_with_another_metrics_list_does_not_leave_holes(tmp_path):
 
 
 def test_derived_lipschitz_constant_depends_on_the_order():
-    """sensing.py DerivativeSensing.resolved_L: L bounds |tau^(n+1)| [N m/s^(n+1)], but the derived default is
+    """core.build.levant_L: L bounds |tau^(n+1)| [N m/s^(n+1)], but the derived default is
     the n = 2 bound of |tau'''| (docs/sensing.md §4.3) for every order. For order 1 (tau_dot only, enough for SME)
     that is ~2.8e9 used as a bound of |tau''| (N m/s^2; the paper plant's |tau''| stays below ~5e5 in case a):
     measured, SME case a k = 10 000 with order 1, steady RMS error 22.8 / 12.4 N m with the derived L against
     1.5 / 4.5 N m with L = 1e8. A derived L must depend on n (or be refused for n != 2)."""
     from flexjoint.config.sensing import DerivativeSensing
+    from flexjoint.core.build import levant_L
 
     plant = fj.paper_scenario("a", "sme").plant
     try:
-        vals = {n: DerivativeSensing(source="levant", order=n).resolved_L(plant, 0) for n in (1, 2, 3)}
+        vals = {n: levant_L(DerivativeSensing(source="levant", order=n), plant, 0) for n in (1, 2, 3)}
     except (fj.ConfigError, ValueError):
         return
     assert len(set(vals.values())) == 3, vals

@@ -35,7 +35,7 @@ R3 = 0.86602540378443864676  # sqrt(3)/2
 def _law(sigma_d, sigma_q, theta_e):
     """Switch states chosen by the C law at electrical angle theta_e [rad]."""
     s = ffi.new("int8_t[3]")
-    lib.fj_switching_law(sigma_d, sigma_q, math.cos(theta_e), math.sin(theta_e), s)
+    lib.fjc_switching_law(sigma_d, sigma_q, math.cos(theta_e), math.sin(theta_e), s)
     return np.array([s[0], s[1], s[2]], dtype=float)
 
 
@@ -93,7 +93,7 @@ class _Plant:
         self.m = self.b.m
         self.n = self.m.n
         self.nx = self.m.nx
-        jp = self.m.joint[0]
+        jp = self.m.plant.joint[0]
         self.k, self.J, self.gamma, self.L, self.U0 = jp.k, jp.J, jp.gamma, jp.L, jp.U0
         self.P, self.lambda0, self.theta_e0 = jp.P, jp.lambda0, jp.theta_e0
         self.k_t = 1.5 * jp.P * jp.lambda0  # oracle: k_t = (3/2) P lambda0
@@ -108,7 +108,7 @@ class _Plant:
         self._uq[:] = 0.0
         if j is not None:
             self._ud[j], self._uq[j] = ud, uq
-        lib.fj_deriv(self.m, ffi.cast("double *", ffi.from_buffer(self._x)),
+        lib.fj_deriv(ffi.addressof(self.m.plant), ffi.cast("double *", ffi.from_buffer(self._x)),
                      ffi.cast("double *", ffi.from_buffer(self._ud)), ffi.cast("double *", ffi.from_buffer(self._uq)),
                      ffi.cast("double *", ffi.from_buffer(self._dx)))
         return self._dx.copy()

@@ -148,11 +148,11 @@ def test_divergence_time_is_the_first_non_finite_sample():
     b = built(sc, record=False)
     T_s = sc.settings.sample_time
     k_fail = int(round(ei.value.t / T_s))
-    assert lib.fj_run(b.m, b.d, k_fail - 1) == 0
+    assert lib.fj_step(b.m, b.d, k_fail - 1) == 0
     x = np.array([b.d.x[i] for i in range(12)])
     assert np.all(np.isfinite(x))
     np.testing.assert_array_equal(x[10:12], ei.value.last_finite_state["i_q"])
-    assert lib.fj_run(b.m, b.d, 1) == 2
+    assert lib.fj_step(b.m, b.d, 1) == 2
     assert b.d.fail_t == ei.value.t
 
 

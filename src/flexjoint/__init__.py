@@ -15,11 +15,11 @@ from .config import (  # noqa: E402
     DSMC, PD, SME, Arm, InitialState, Inverter, Joint, Motor, OpenDQ, OpenSwitch, Plant, Samples, Scenario,
     Settings, Sine, Step, from_callable, paper_plant, paper_scenario,
 )
-from .sim import Result, simulate, simulate_many  # noqa: E402
+from .sim import Result, Simulator, simulate, simulate_many  # noqa: E402
 from . import analysis as _analysis  # noqa: E402,F401  (gives Result its .plot() and .metrics())
 
 __all__ = [
     "__version__", "ConfigError", "FlexjointError", "SimulationDiverged", "Arm", "InitialState", "Inverter",
     "Joint", "Motor", "Plant", "Settings", "DSMC", "PD", "SME", "OpenDQ", "OpenSwitch", "Samples", "Sine", "Step",
-    "from_callable", "Scenario", "paper_plant", "paper_scenario", "Result", "simulate", "simulate_many",
+    "from_callable", "Scenario", "paper_plant", "paper_scenario", "Result", "Simulator", "simulate", "simulate_many",
 ]

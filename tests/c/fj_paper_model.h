@@ -1,30 +1,31 @@
-/* The seed paper's robot (shared/spec/model.md §6, friction defaults of §2) as a filled fj_model, for the C-only
+/* The seed paper's robot (docs/model.md §6, friction defaults of §2) as a filled fj_model, for the C-only
  * tools (tests/c/test_core.c, bench/fj_bench.c); Python builds the same plant from its presets. The caller sets
- * the references. Every controller slot carries the paper's PD, DSMC and SME gains; ctrl_kind selects one. */
+ * the references. ctrl selects the drive by its table name ("pd", "dsmc", "sme") with the paper's gains. */
 #ifndef FJ_PAPER_MODEL_H
 #define FJ_PAPER_MODEL_H
 #include "fj.h"
 #include <string.h>
 
-static void fj_paper_model(fj_model *m, int ctrl_kind) {
+static void fj_paper_model(fj_model *m, const char *ctrl) {
     memset(m, 0, sizeof *m);
-    m->n = 2;
-    m->arm.kind = FJ_ARM_PLANAR2;
-    m->arm.n = 2;
-    m->arm.M1 = 4.0;
-    m->arm.M2 = 2.0;
-    m->arm.L1 = 0.5;
-    m->arm.L2 = 0.5;
-    m->arm.g = 9.81;
-    m->arm.eps_c = 0.01;
+    fj_arm *arm = &m->plant.arm;
+    m->plant.n = 2;
+    arm->kind = FJ_ARM_PLANAR2;
+    arm->n = 2;
+    arm->M1 = 4.0;
+    arm->M2 = 2.0;
+    arm->L1 = 0.5;
+    arm->L2 = 0.5;
+    arm->g = 9.81;
+    arm->eps_c = 0.01;
     m->T_s = 1e-6;
     m->n_sub = 1;
     m->record_every = 100;
     m->t_steady = 0.1;
     for (int j = 0; j < 2; ++j) {
-        m->arm.k_v[j] = 1.0;
-        m->arm.k_c[j] = 0.5;
-        fj_joint *jp = &m->joint[j];
+        arm->k_v[j] = 1.0;
+        arm->k_c[j] = 0.5;
+        fj_joint *jp = &m->plant.joint[j];
         jp->k = 10000.0;
         jp->J = 1.5;
         jp->gamma = 40.0;
@@ -35,22 +36,27 @@ static void fj_paper_model(fj_model *m, int ctrl_kind) {
         jp->P = 4.0;
         jp->theta_e0 = 0.0;
         jp->U0 = 120.0;
-        fj_ctrl_slot *c = &m->ctrl[j];
-        c->kind = ctrl_kind;
-        c->pd.k_p = 4.0;
-        c->pd.k_d = 0.05;
-        c->pd.i_max = 60.0;
-        c->dsmc.c0 = 20000.0;
-        c->dsmc.c1 = 200.0;
-        c->dsmc.kappa = 3.84e5;
-        c->sme.c0 = 20000.0;
-        c->sme.c1 = 200.0;
-        c->sme.M_s = 2e6;
-        c->sme.mu = 1e-3;
-        c->sme.i_max = 60.0;
-        c->sme.k_t = 1.5 * jp->P * jp->lambda0;
-        fj_sme_paper_nominal(5000.0, jp->J, jp->gamma, m->arm.L1, m->arm.L2, m->arm.M1, m->arm.M2, j,
-                             &c->sme.a_hat, &c->sme.b_hat);
+        fj_drive *c = &m->drive[j];
+        c->kind = fj_drive_find(ctrl);
+        if (strcmp(ctrl, "pd") == 0) {
+            c->p.pd.k_p = 4.0;
+            c->p.pd.k_d = 0.05;
+            c->p.pd.i_max = 60.0;
+        } else if (strcmp(ctrl, "dsmc") == 0) {
+            c->p.dsmc.c0 = 20000.0;
+            c->p.dsmc.c1 = 200.0;
+            c->p.dsmc.kappa = 3.84e5;
+        } else if (strcmp(ctrl, "sme") == 0) {
+            fjc_sme_params *q = &c->p.sme;
+            q->c0 = 20000.0;
+            q->c1 = 200.0;
+            q->M_s = 2e6;
+            q->mu = 1e-3;
+            q->i_max = 60.0;
+            q->k_t = 1.5 * jp->P * jp->lambda0;
+            fjc_sme_nominal_planar2(5000.0, jp->J, jp->gamma, arm->L1, arm->L2, arm->M1, arm->M2, j, &q->a_hat,
+                                    &q->b_hat);
+        }
     }
 }
 #endif

@@ -20,7 +20,7 @@ static int failures = 0;
     } while (0)
 
 /* the paper's robot with a 10 N m step on both joints */
-static void paper_model(fj_model *m, int ctrl) {
+static void paper_model(fj_model *m, const char *ctrl) {
     fj_paper_model(m, ctrl);
     for (int j = 0; j < 2; ++j) {
         m->ref[j].kind = FJ_REF_STEP;
@@ -59,6 +59,16 @@ static void test_arm(void) {
     double qh[2] = {-M_PI / 2, 0.0};
     fj_arm_terms(&a, qh, z, M, Cqd, G, F);
     CHECK(fabs(G[0]) < 1e-12 && fabs(G[1]) < 1e-12, "G hanging = %g %g", G[0], G[1]);
+    /* forward dynamics solves M qdd = tau - C qd - G - F */
+    {
+        double q[2] = {0.4, -1.1}, qd[2] = {0.7, -0.3}, tau[2] = {3.0, -2.0}, qdd[2];
+        CHECK(fj_arm_forward(&a, q, qd, tau, qdd) == FJ_OK, "forward");
+        fj_arm_terms(&a, q, qd, M, Cqd, G, F);
+        for (int i = 0; i < 2; ++i) {
+            const double lhs = M[2 * i] * qdd[0] + M[2 * i + 1] * qdd[1], rhs = tau[i] - Cqd[i] - G[i] - F[i];
+            CHECK(fabs(lhs - rhs) < 1e-12 * (1 + fabs(rhs)), "forward row %d: %g vs %g", i, lhs, rhs);
+        }
+    }
     a.kind = 7;
     CHECK(fj_arm_terms(&a, q0, z, M, Cqd, G, F) == FJ_EKIND, "unknown arm kind accepted");
 }
@@ -97,32 +107,61 @@ int main(void) {
     static fj_model m;
     static fj_data d;
     /* DSMC tracks a 10 N m step on both joints within 2 % after 0.1 s */
-    paper_model(&m, FJ_CTRL_DSMC);
-    CHECK(fj_model_init(&m, &d) == FJ_OK, "init: %s", d.err_field);
+    paper_model(&m, "dsmc");
+    CHECK(fj_model_init(&m, &d) == FJ_OK, "init: %s", d.err.field);
     double x0[12] = {-M_PI / 2, 0, 0, 0, -M_PI / 2, 0, 0, 0, 0, 0, 0, 0};
     CHECK(fj_data_reset(&m, &d, x0, 12) == FJ_OK, "reset");
-    CHECK(fj_run(&m, &d, 150000) == FJ_OK, "run");
+    CHECK(fj_step(&m, &d, 150000) == FJ_OK, "run");
     for (int j = 0; j < 2; ++j) {
-        double tau = m.joint[j].k * (d.x[4 + j] - d.x[j]);
+        double tau = m.plant.joint[j].k * (d.x[4 + j] - d.x[j]);
         CHECK(fabs(tau - 10.0) < 0.2, "joint %d tau = %g", j, tau);
     }
     /* a negative stiffness is rejected and named */
-    paper_model(&m, FJ_CTRL_DSMC);
-    m.joint[1].k = -5.0;
+    paper_model(&m, "dsmc");
+    m.plant.joint[1].k = -5.0;
     CHECK(fj_model_init(&m, &d) == FJ_EARG, "negative k accepted");
-    CHECK(strcmp(d.err_field, "joint[1].k (must be a finite number > 0)") == 0, "err_field = %s", d.err_field);
-    CHECK(d.err_value == -5.0, "err_value = %g", d.err_value);
+    CHECK(strcmp(d.err.field, "joint[1].k (must be a finite number > 0)") == 0, "err_field = %s", d.err.field);
+    CHECK(d.err.value == -5.0, "err_value = %g", d.err.value);
     /* a bad controller parameter is named with its joint, controller and allowed range */
-    paper_model(&m, FJ_CTRL_DSMC);
-    m.ctrl[1].dsmc.c1 = -2.0;
+    paper_model(&m, "dsmc");
+    m.drive[1].p.dsmc.c1 = -2.0;
     CHECK(fj_model_init(&m, &d) == FJ_EARG, "negative c1 accepted");
-    CHECK(strcmp(d.err_field, "ctrl[1].dsmc.c1 (must be a finite number > 0)") == 0, "err_field = %s", d.err_field);
-    CHECK(d.err_value == -2.0, "err_value = %g", d.err_value);
+    CHECK(strcmp(d.err.field, "ctrl[1].dsmc.c1 (must be a finite number > 0)") == 0, "err_field = %s", d.err.field);
+    CHECK(d.err.value == -2.0, "err_value = %g", d.err.value);
     /* an unknown controller kind is rejected */
-    paper_model(&m, 99);
+    paper_model(&m, "dsmc");
+    m.drive[0].kind = 99;
     CHECK(fj_model_init(&m, &d) == FJ_EKIND, "unknown controller accepted");
+    CHECK(fj_drive_find("no such drive") == -1 && fj_drive_find("dsmc") >= 0, "fj_drive_find");
+    /* every public entry point refuses a model whose init failed */
+    CHECK(fj_data_reset(&m, &d, x0, 12) == FJ_EINIT, "reset after a failed init accepted");
+    CHECK(fj_step(&m, &d, 10) == FJ_EINIT, "step after a failed init accepted");
+    /* the n-joint path gives the planar fast path's result on the paper's robot (open loop: same rounding up to
+     * the stage trig, which the fast path shares between stages) */
+    {
+        static fj_model m2;
+        static fj_data d2;
+        static const double tab[4] = {0.0, 5.0, 20.0, 0.0};
+        for (int path = 0; path < 2; ++path) {
+            fj_model *mm = path ? &m2 : &m;
+            fj_data *dd = path ? &d2 : &d;
+            paper_model(mm, "dsmc");
+            for (int j = 0; j < 2; ++j) {
+                mm->drive[j].kind = fj_drive_find("open_dq");
+                mm->drive[j].p.open.table = tab;
+                mm->drive[j].p.open.n_table = 1;
+            }
+            mm->path = path ? FJ_PATH_GENERIC : FJ_PATH_AUTO;
+            CHECK(fj_model_init(mm, dd) == FJ_OK, "init open_dq: %s", dd->err.field);
+            CHECK(fj_data_reset(mm, dd, x0, 12) == FJ_OK, "reset open_dq");
+            CHECK(fj_step(mm, dd, 20000) == FJ_OK, "step open_dq");
+        }
+        for (int i = 0; i < 12; ++i)
+            CHECK(fabs(d.x[i] - d2.x[i]) <= 1e-9 * (1.0 + fabs(d.x[i])), "generic path x[%d] = %.17g vs %.17g", i,
+                  d2.x[i], d.x[i]);
+    }
     /* a NaN in the state stops the run with the time */
-    paper_model(&m, FJ_CTRL_DSMC);
+    paper_model(&m, "dsmc");
     fj_model_init(&m, &d);
     fj_data_reset(&m, &d, x0, 12);
     fj_run(&m, &d, 10);

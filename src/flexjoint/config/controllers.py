@@ -1,7 +1,7 @@
 """Per-joint drive configurations: the three joint-torque controllers of the seed paper and two open-loop drives.
 
-The control laws themselves live in the C core (``csrc/src/fj_pd.c``, ``fj_dsmc.c``, ``fj_sme.c``,
-``fj_switching.c``); these models only carry and validate their parameters. Defaults are the paper's gains
+The control laws themselves live in the C core (``csrc/ctrl/fjc_pd.c``, ``fjc_dsmc.c``, ``fjc_sme.c``,
+``fjc_switching.c``); these models only carry and validate their parameters. Defaults are the paper's gains
 (``docs/controllers.md``). The sample time is not a controller field: every controller runs at the
 scenario's ``settings.sample_time``.
 
@@ -10,7 +10,7 @@ A controller is chosen by its ``type`` tag: ``pd``, ``dsmc``, ``sme``, ``open_sw
 
 from __future__ import annotations
 
-from typing import Annotated, List, Literal, Optional, Union
+from typing import Annotated, ClassVar, List, Literal, Optional, Union
 
 from pydantic import Field, model_validator
 
@@ -32,9 +32,15 @@ class PD(_Strict):
     """
 
     type: Literal["pd"] = "pd"
+    #: the member of the C union fj_drive_params this drive fills (see c_params)
+    c_union: ClassVar[str] = "pd"
     k_p: float = Field(4.0, ge=0, description="proportional gain [A/(N m)]")
     k_d: float = Field(0.05, ge=0, description="derivative gain [A s/(N m)]")
     i_max: float = Field(60.0, gt=0, description="current limit [A]")
+
+    def c_params(self) -> dict:
+        """The values of the C params struct (``fjc_pd_params``; T_s comes from the settings)."""
+        return dict(k_p=self.k_p, k_d=self.k_d, i_max=self.i_max)
 
 
 class DSMC(_Strict):
@@ -53,9 +59,14 @@ class DSMC(_Strict):
     """
 
     type: Literal["dsmc"] = "dsmc"
+    c_union: ClassVar[str] = "dsmc"
     c0: float = Field(20000.0, gt=0, description="error stiffness [1/s^2]")
     c1: float = Field(200.0, gt=0, description="error damping [1/s]")
     kappa: float = Field(3.84e5, gt=0, description="d-axis surface scale")
+
+    def c_params(self) -> dict:
+        """The values of the C params struct (``fjc_dsmc_params``; T_s comes from the settings)."""
+        return dict(c0=self.c0, c1=self.c1, kappa=self.kappa)
 
 
 class SME(_Strict):
@@ -78,6 +89,7 @@ class SME(_Strict):
     """
 
     type: Literal["sme"] = "sme"
+    c_union: ClassVar[str] = "sme"
     c0: float = Field(20000.0, gt=0)
     c1: float = Field(200.0, gt=0)
     M_s: float = Field(2e6, gt=0)
@@ -88,6 +100,11 @@ class SME(_Strict):
     a_hat: Optional[float] = Field(None, ge=0)
     b_hat: Optional[float] = Field(None, gt=0)
 
+    def c_params(self) -> dict:
+        """The values of the C params struct (``fjc_sme_params``) that need no plant data; k_t, a_hat and b_hat,
+        when not given, are derived from the plant by the core (``flexjoint.core.build.sme_params``)."""
+        return dict(c0=self.c0, c1=self.c1, M_s=self.M_s, mu=self.mu, i_max=self.i_max)
+
 
 class OpenSwitch(_Strict):
     """Open-loop drive: phase switch states from a table.
@@ -97,12 +114,17 @@ class OpenSwitch(_Strict):
     """
 
     type: Literal["open_switch"] = "open_switch"
+    c_union: ClassVar[str] = "open"
     table: List[List[float]] = Field(default_factory=lambda: [[0.0, 1.0, 1.0, 1.0]])
 
     @model_validator(mode="after")
     def _check(self):
         _check_table(self.table, 4, "table", "[t, s1, s2, s3]")
         return self
+
+    def c_params(self) -> dict:
+        """``fj_open_params``: the table, rows (t, s1, s2, s3)."""
+        return dict(table=[list(r) for r in self.table])
 
 
 class OpenDQ(_Strict):
@@ -113,6 +135,7 @@ class OpenDQ(_Strict):
     """
 
     type: Literal["open_dq"] = "open_dq"
+    c_union: ClassVar[str] = "open"
     u_d: float = Field(0.0, description="constant d-axis voltage [V]")
     u_q: float = Field(0.0, description="constant q-axis voltage [V]")
     profile: Optional[List[List[float]]] = None
@@ -127,6 +150,10 @@ class OpenDQ(_Strict):
         if self.profile is None:
             return [[0.0, self.u_d, self.u_q, 0.0]]
         return [list(r) + [0.0] for r in self.profile]
+
+    def c_params(self) -> dict:
+        """``fj_open_params``: the table, rows (t, u_d, u_q, 0)."""
+        return dict(table=self.rows())
 
 
 def _check_table(rows, width, name, shape):

@@ -1,5 +1,5 @@
 """Sensing of each joint: what the controller measures (pydantic models; the sensor models run in C,
-``csrc/src/fj_sensor.c``, the differentiators in ``csrc/src/fj_diff.c``; see ``docs/sensing.md``).
+``csrc/sense/fj_sensor.c``, the differentiators in ``csrc/ctrl/fjc_diff.c``; see ``docs/sensing.md``).
 
 A scenario's optional ``sensing`` list holds one :class:`Sensing` per joint; without it every joint has ideal
 sensing (docs/model.md §3), exactly as before the sensing layer existed. Two presets: :func:`preset` ``("ideal")`` and
@@ -15,7 +15,6 @@ from typing import List, Literal, Optional
 from pydantic import Field, field_validator, model_validator
 
 from ._base import _Strict
-from .plant import Plant
 
 class TorqueSensing(_Strict):
     """Where the joint torque tau comes from.
@@ -139,16 +138,6 @@ class DerivativeSensing(_Strict):
                              "for order 2 only (a bound of |tau'''|); give derivatives.L, the bound of "
                              f"|tau^({self.order + 1})| [N m/s^{self.order + 1}]")
         return self
-
-    def resolved_L(self, plant: Plant, j: int) -> float:
-        """The Lipschitz constant used for joint ``j`` [N m/s^(n+1)]: ``L`` if given, else
-        L_factor * k gamma k_t (4/3) U0 / (J L_motor)."""
-        if self.L is not None:
-            return self.L
-        jp = plant.joints[j]
-        b = jp.k * jp.gamma * jp.motor.k_t / (jp.J * jp.motor.L)
-        return self.L_factor * b * (4.0 / 3.0) * jp.inverter.U0
-
 
 class Sensing(_Strict):
     """Sensing of one joint: the sensors and the differentiator between the plant and its controller.

@@ -19,7 +19,7 @@ from ..config.scenario import Scenario
 from ..config.sensing import Sensing
 from ..errors import ConfigError, FlexjointError, SimulationDiverged
 from ._core import NREC, ffi, lib
-from .enums import CTRL_KIND, STATUS, code
+from .enums import STATUS, code, drive_kind
 
 #: names of the physical state, in the order of the state layout x[i n + j] (docs/model.md §1)
 STATE_NAMES = ["q", "q_dot", "theta", "theta_dot", "i_d", "i_q"]
@@ -31,22 +31,81 @@ CHUNK = 100_000
 MAX_RECORD_BYTES = 4 * 2**30
 
 
-def sme_params(c: SME, plant: Plant, j: int) -> dict:
-    """Concrete parameters of the SME ``c`` for joint ``j`` of ``plant`` (fills k_t, a_hat, b_hat from the nominal
-    model)."""
+def sme_params(c: SME, plant: Plant, j: int, k_t: Optional[float] = None) -> dict:
+    """Concrete parameters of the SME ``c`` for joint ``j`` of ``plant``: k_t defaults to the joint motor's (``k_t``,
+    as the core derives it), a_hat and b_hat to the paper's nominal model (computed by the core)."""
     jp = plant.joints[j]
     a_hat, b_hat = c.a_hat, c.b_hat
     if a_hat is None or b_hat is None:
         pa, pb = ffi.new("double *"), ffi.new("double *")
         arm = plant.arm
-        st = lib.fj_sme_paper_nominal(c.k_n, jp.J, jp.gamma, arm.L1, arm.L2, arm.M1, arm.M2, j, pa, pb)
-        if st != lib.FJ_OK:
+        st = lib.fjc_sme_nominal_planar2(c.k_n, jp.J, jp.gamma, arm.L1, arm.L2, arm.M1, arm.M2, j, pa, pb)
+        if st != lib.FJC_OK:
             raise ConfigError(f"controllers[{j}] (sme): the paper's nominal model (a_hat, b_hat) exists for joints 0 "
                               "and 1 of the planar arm only; give a_hat and b_hat explicitly")
         a_hat = pa[0] if a_hat is None else a_hat
         b_hat = pb[0] if b_hat is None else b_hat
-    k_t = c.k_t if c.k_t is not None else jp.motor.k_t
-    return dict(c0=c.c0, c1=c.c1, M_s=c.M_s, mu=c.mu, i_max=c.i_max, k_t=k_t, a_hat=a_hat, b_hat=b_hat)
+    if c.k_t is not None:
+        k_t = c.k_t
+    elif k_t is None:
+        k_t = derived_plant(plant)["k_t"][j]
+    return dict(c.c_params(), k_t=k_t, a_hat=a_hat, b_hat=b_hat)
+
+
+#: drive types whose C parameters need plant data (the rest come from the config class's c_params())
+RESOLVE = {"sme": sme_params}
+
+
+def fill_plant(cp, plant: Plant) -> None:
+    """Write ``plant`` into the C struct ``fj_plant`` ``cp``."""
+    n = plant.n
+    cp.n = n
+    arm = plant.arm
+    a = cp.arm
+    a.kind = code("arm", arm.kind)
+    a.n = n
+    a.M1, a.M2, a.L1, a.L2, a.g, a.eps_c = arm.M1, arm.M2, arm.L1, arm.L2, arm.g, arm.eps_c
+    for j, jp in enumerate(plant.joints):
+        a.k_v[j] = jp.k_v
+        a.k_c[j] = jp.k_c
+        cj = cp.joint[j]
+        cj.k, cj.J, cj.gamma, cj.k_omega = jp.k, jp.J, jp.gamma, jp.k_omega
+        mo = jp.motor
+        cj.R, cj.L, cj.lambda0, cj.P, cj.theta_e0 = mo.R, mo.L, mo.lambda0, mo.P, mo.theta_e0
+        cj.U0 = jp.inverter.U0
+
+
+def _raise_rejected(err, st, what="scenario") -> None:
+    field = ffi.string(err.field).decode()
+    raise ConfigError(f"invalid {what}: the core rejected {field} = {err.value!r} (status {st}, "
+                      f"{STATUS.get(st, 'unknown')})")
+
+
+def derived_plant(plant: Plant) -> dict:
+    """What the core derives from ``plant`` (``fj_plant_init``): per joint the torque constant ``k_t`` = (3/2) P
+    lambda0 [N m/A] and the largest dq voltage of an active switching vector ``u_max`` = (4/3) U0 [V]."""
+    cp = ffi.new("fj_plant *")
+    fill_plant(cp, plant)
+    err = ffi.new("fj_error *")
+    st = lib.fj_plant_init(cp, err)
+    if st != lib.FJ_OK:
+        _raise_rejected(err, st, "plant")
+    return {"k_t": [cp.k_t[j] for j in range(plant.n)], "u_max": [cp.u_max[j] for j in range(plant.n)]}
+
+
+def levant_L(dv, plant: Plant, j: int) -> float:
+    """The Lipschitz constant of joint ``j``'s Levant differentiator [N m/s^(n+1)]: ``dv.L`` if given, else
+    ``dv.L_factor`` times the bound of |tau'''| the inverter can cause, k gamma k_t (4/3) U0 / (J L_motor), as the
+    core computes it (``fj_levant_bound``)."""
+    if dv.L is not None:
+        return dv.L
+    cp = ffi.new("fj_plant *")
+    fill_plant(cp, plant)
+    err = ffi.new("fj_error *")
+    st = lib.fj_plant_init(cp, err)
+    if st != lib.FJ_OK:
+        _raise_rejected(err, st, "plant")
+    return dv.L_factor * lib.fj_levant_bound(cp, j)
 
 
 def fill_sensing(cs, s: Sensing, plant: Plant, j: int) -> None:
@@ -74,7 +133,7 @@ def fill_sensing(cs, s: Sensing, plant: Plant, j: int) -> None:
     cs.diff.kind = code("deriv", dv.source)
     cs.diff.order = dv.order
     cs.diff.scheme = code("scheme", dv.scheme)
-    cs.diff.L = dv.resolved_L(plant, j) if dv.source == "levant" else 0.0
+    cs.diff.L = levant_L(dv, plant, j) if dv.source == "levant" else 0.0
     cs.diff.T_f = dv.T_f
 
 
@@ -89,24 +148,16 @@ class _Built:
         m = ffi.new("fj_model *")
         d = ffi.new("fj_data *")
         s = sc.settings
-        m.n = n
-        arm = sc.plant.arm
-        m.arm.kind = code("arm", arm.kind)
-        m.arm.n = n
-        m.arm.M1, m.arm.M2, m.arm.L1, m.arm.L2, m.arm.g, m.arm.eps_c = arm.M1, arm.M2, arm.L1, arm.L2, arm.g, arm.eps_c
+        fill_plant(m.plant, sc.plant)
+        st = lib.fj_plant_init(ffi.addressof(m.plant), ffi.addressof(d.err))
+        if st != lib.FJ_OK:
+            _raise_rejected(d.err, st)
         m.T_s = s.sample_time
         m.n_sub = s.n_sub
         m.record_every = s.record_every
         m.t_steady = s.t_steady
-        for j, jp in enumerate(sc.plant.joints):
-            m.arm.k_v[j] = jp.k_v
-            m.arm.k_c[j] = jp.k_c
-            cj = m.joint[j]
-            cj.k, cj.J, cj.gamma, cj.k_omega = jp.k, jp.J, jp.gamma, jp.k_omega
-            mo = jp.motor
-            cj.R, cj.L, cj.lambda0, cj.P, cj.theta_e0 = mo.R, mo.L, mo.lambda0, mo.P, mo.theta_e0
-            cj.U0 = jp.inverter.U0
-            self._set_ctrl(m.ctrl[j], sc.controllers[j], j)
+        for j in range(n):
+            self._set_drive(m.drive[j], sc.controllers[j], j, m.plant.k_t[j])
             self._set_ref(m.ref[j], sc.references[j])
             if sc.sensing is not None:
                 fill_sensing(m.sensing[j], sc.sensing[j], sc.plant, j)
@@ -118,35 +169,53 @@ class _Built:
                 f"settings: duration = {s.duration:g} s recorded at record_rate = {s.record_rate:g} Hz gives "
                 f"{self.n_rec} record rows ({nbytes / 2**30:.3g} GiB); allowed at most {MAX_RECORD_BYTES / 2**30:g} GiB "
                 "of records per run: lower settings.record_rate or settings.duration")
+        self.record = record
         self.rec = np.zeros((max(self.n_rec, 1), NREC, n))
         if record:
             d.rec = ffi.cast("double *", ffi.from_buffer(self.rec))
             d.rec_capacity = self.n_rec
         st = lib.fj_model_init(m, d)
         if st != lib.FJ_OK:
-            field = ffi.string(d.err_field).decode()
-            raise ConfigError(f"invalid scenario: the core rejected {field} = {d.err_value!r} (status {st})")
-        x0 = np.asarray(sc.initial.vector(n), dtype=float)
-        st = lib.fj_data_reset(m, d, ffi.cast("double *", ffi.from_buffer(x0)), len(x0))
-        if st != lib.FJ_OK:
-            raise ConfigError(f"invalid initial state: {ffi.string(d.err_field).decode()} = {d.err_value!r}")
+            _raise_rejected(d.err, st)
         self.m, self.d = m, d
+        self.x0 = np.asarray(sc.initial.vector(n), dtype=float)
+        self.reset()
 
-    def _set_ctrl(self, slot, c, j):
-        slot.kind = CTRL_KIND[c.type]
-        if c.type == "pd":
-            slot.pd.k_p, slot.pd.k_d, slot.pd.i_max = c.k_p, c.k_d, c.i_max
-        elif c.type == "dsmc":
-            slot.dsmc.c0, slot.dsmc.c1, slot.dsmc.kappa = c.c0, c.c1, c.kappa
-        elif c.type == "sme":
-            for k, v in sme_params(c, self.sc.plant, j).items():
-                setattr(slot.sme, k, v)
-        else:
-            rows = c.table if c.type == "open_switch" else c.rows()
-            tab = np.ascontiguousarray(np.asarray(rows, dtype=float).reshape(-1, 4))
-            self.keep.append(tab)
-            slot.table = ffi.cast("double *", ffi.from_buffer(tab))
-            slot.n_table = tab.shape[0]
+    def reset(self) -> None:
+        """Back to the scenario's initial state (``fj_data_reset``; the record buffer is kept and rewritten)."""
+        x0 = self.x0
+        st = lib.fj_data_reset(self.m, self.d, ffi.cast("double *", ffi.from_buffer(x0)), len(x0))
+        if st != lib.FJ_OK:
+            raise ConfigError(f"invalid initial state: {ffi.string(self.d.err.field).decode()} = "
+                              f"{self.d.err.value!r}")
+
+    def advance(self, k: int) -> None:
+        """``k`` more samples (``fj_step``); raises SimulationDiverged with the time and state where the run went
+        non-finite."""
+        st = lib.fj_step(self.m, self.d, k)
+        if st == lib.FJ_ENONFINITE:
+            raise SimulationDiverged(self.d.fail_t, self.state_dict(self.d.fail_x),
+                                     self.state_dict(self.d.fail_x_prev))
+        if st != lib.FJ_OK:  # pragma: no cover
+            raise FlexjointError(f"core returned status {st} ({STATUS.get(st, 'unknown')})")
+
+    def _set_drive(self, slot, c, j, k_t):
+        """Fill drive slot ``j`` from the controller config ``c``: its table index by name, then the members of its
+        params struct (``c_params()``, or the resolver of :data:`RESOLVE` where plant data is needed). A list of
+        rows becomes a table pointer plus ``n_<name>``, kept alive with this object."""
+        slot.kind = drive_kind(c.type)
+        params = RESOLVE[c.type](c, self.sc.plant, j, k_t) if c.type in RESOLVE else c.c_params()
+        if not params:
+            return
+        target = getattr(slot.p, c.c_union)
+        for k, v in params.items():
+            if isinstance(v, (list, tuple, np.ndarray)):
+                tab = np.ascontiguousarray(np.asarray(v, dtype=float).reshape(-1, 4))
+                self.keep.append(tab)
+                setattr(target, k, ffi.cast("double *", ffi.from_buffer(tab)))
+                setattr(target, f"n_{k}", tab.shape[0])
+            else:
+                setattr(target, k, v)
 
     def _set_ref(self, r, ref):
         r.kind = code("reference", ref.type)
@@ -161,6 +230,37 @@ class _Built:
             r.n_table = tab.shape[0]
             r.t0, r.dt = ref.t0, ref.dt
 
+    def set_external(self, j: int, tau_d: float, tau_d_dot: float, tau_d_ddot: float, tau_d_dddot: float) -> None:
+        """From the next sample on, joint ``j``'s reference is this value (``FJ_REF_EXTERNAL``), held until set
+        again."""
+        self.m.ref[j].kind = lib.FJ_REF_EXTERNAL
+        e = self.d.ref_ext[j]
+        e.tau_d, e.tau_d_dot, e.tau_d_ddot, e.tau_d_dddot = tau_d, tau_d_dot, tau_d_ddot, tau_d_dddot
+
+    def restore_references(self) -> None:
+        """The scenario's references again on every joint."""
+        for j in range(self.n):
+            self._set_ref(self.m.ref[j], self.sc.references[j])
+
+    def ensure_record_room(self, rows: int) -> Optional[np.ndarray]:
+        """Make room for ``rows`` more record rows: if the buffer cannot take them, return the filled part and
+        continue in a new buffer (of at least ``rows`` rows). Returns None when the buffer had room."""
+        d = self.d
+        if not self.record or d.rec_count + rows <= d.rec_capacity:
+            return None
+        done = self.rec[: d.rec_count].copy()
+        cap = max(rows, self.rec.shape[0], 1)
+        self.rec = np.zeros((cap, NREC, self.n))
+        d.rec = ffi.cast("double *", ffi.from_buffer(self.rec))
+        d.rec_capacity = cap
+        d.rec_count = 0
+        return done
+
+    @property
+    def state(self) -> dict:
+        """The physical state now, by name, one entry per joint."""
+        return self.state_dict(self.d.x)
+
     def state_dict(self, x) -> dict:
         n = self.n
         return {name: np.array([x[i * n + j] for j in range(n)]) for i, name in enumerate(STATE_NAMES)}
@@ -169,12 +269,7 @@ class _Built:
         done = 0
         while done < self.n_samples:
             k = min(chunk, self.n_samples - done)
-            st = lib.fj_run(self.m, self.d, k)
-            if st == lib.FJ_ENONFINITE:
-                raise SimulationDiverged(self.d.fail_t, self.state_dict(self.d.fail_x),
-                                         self.state_dict(self.d.fail_x_prev))
-            if st != lib.FJ_OK:  # pragma: no cover
-                raise FlexjointError(f"core returned status {st} ({STATUS.get(st, 'unknown')})")
+            self.advance(k)
             done += k
             if progress is not None:
                 progress(k)

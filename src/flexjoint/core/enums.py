@@ -3,14 +3,14 @@
 The config layer names every choice by a string (``"sine"``, ``"encoders"``, ``"levant"``, ...); :func:`code` turns
 such a string into the code of the C enum constant of the same name, read from the header through cffi: the
 constant is ``PREFIX + NAME.upper()`` of the enum in :data:`ENUMS` (``"encoders"`` of the torque source is
-``FJ_TORQUE_ENCODERS`` of ``fj_torque_source`` in ``include/fj_sensor.h``). So the numbers exist once, in the
+``FJ_TORQUE_ENCODERS`` of ``fj_torque_source`` in ``fj_sense.h``). So the numbers exist once, in the
 header; a config name without a constant fails loudly instead of sending a wrong code.
 """
 
 from __future__ import annotations
 
 from ..errors import FlexjointError
-from ._core import NREC, ffi
+from ._core import NREC, ffi, lib
 
 #: what a config choice selects in C: choice -> (C enum type, prefix of its constants)
 ENUMS = {
@@ -21,7 +21,7 @@ ENUMS = {
     "current": ("fj_current_source", "FJ_CURRENT_"),  # CurrentSensing.source
     "angle": ("fj_angle_source", "FJ_ANGLE_"),        # Sensing.angle
     "deriv": ("fj_deriv_source", "FJ_DERIV_"),        # DerivativeSensing.source
-    "scheme": ("fj_levant_scheme", "FJ_LEVANT_"),     # DerivativeSensing.scheme
+    "scheme": ("fjc_levant_scheme", "FJC_LEVANT_"),   # DerivativeSensing.scheme
 }
 
 #: config names whose C constant is named otherwise: (choice, name) -> constant name without the prefix
@@ -48,17 +48,37 @@ def code(choice: str, name: str) -> int:
 #: status codes of the C core (fj_status), code -> name, for messages
 STATUS = dict(ffi.typeof("fj_status").elements)
 
-# Two tables the C side is reworking (a drive table; record names exported by the header); plain Python until then.
 
-#: controller kind codes of the C core (fj_ctrl_kind)
-CTRL_KIND = {"open_switch": 0, "open_dq": 1, "pd": 2, "dsmc": 3, "sme": 4}
 
-#: names of the recorded variables, in the order of the fj_rec_var enum
-REC_VARS = [
-    "q", "q_dot", "theta", "theta_dot", "i_d", "i_q",
-    "tau", "tau_dot", "tau_ddot", "tau_ref", "tau_ref_dot",
-    "u_d", "u_q", "sigma_d", "sigma_q", "i_q_ref", "aux",
-    "s1", "s2", "s3", "i_a", "i_b", "i_c", "emf",
-    "tau_meas", "tau_dot_meas", "tau_ddot_meas",
-]
+def drive_kind(name: str) -> int:
+    """The drive-table index of the drive kind ``name`` (a controller's ``type``), from the C table itself
+    (``fj_drive_find``). Raises FlexjointError if the table has no such kind."""
+    kind = lib.fj_drive_find(name.encode())
+    if kind < 0:
+        names = ", ".join(repr(n) for n in DRIVE_KINDS)
+        raise FlexjointError(f"controller type {name!r}: the C core's drive table has no such kind (it has {names}); "
+                             "the config layer and the core disagree (rebuild the core: make dev)")
+    return kind
+
+
+#: the drive table of the C core, in index order: name -> (output kind, closed-loop torque controller)
+DRIVE_KINDS = {ffi.string(lib.fj_drive_name(i)).decode(): (lib.fj_drive_output_of(i), bool(lib.fj_drive_closed_loop(i)))
+               for i in range(lib.fj_drive_count())}
+
+
+
+def drive_switches(name: str) -> bool:
+    """The drive kind sets the phase switches (FJ_OUT_SWITCH), rather than dq voltages through the averaged
+    inverter."""
+    return DRIVE_KINDS[name][0] == lib.FJ_OUT_SWITCH
+
+
+def drive_closed_loop(name: str) -> bool:
+    """The drive kind is a closed-loop torque controller (its sliding surfaces are diagnosed)."""
+    return DRIVE_KINDS[name][1]
+
+
+#: names of the recorded variables, in the order of the fj_rec_var enum: FJ_REC_TAU_REF -> "tau_ref"
+REC_VARS = [name[len("FJ_REC_"):].lower()
+            for _, name in sorted(ffi.typeof("fj_rec_var").elements.items())]
 assert len(REC_VARS) == NREC

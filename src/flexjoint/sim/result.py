@@ -14,7 +14,7 @@ from .._atomic import atomic_path
 from .._version import __version__
 from ..config.scenario import Scenario
 from ..core.build import STATE_NAMES, _Built
-from ..core.enums import REC_VARS
+from ..core.enums import REC_VARS, drive_closed_loop, drive_switches
 from ..errors import FlexjointError
 
 #: units and long names of the dataset variables
@@ -124,8 +124,8 @@ def _dataset(b: _Built) -> xr.Dataset:
     ns = max(b.n_samples, 1)
     acc = [d.acc[j] for j in range(n)]
     duration = b.n_samples * T_s
-    switched = [sc.controllers[j].type != "open_dq" for j in range(n)]
-    closed = [sc.controllers[j].type in ("pd", "dsmc", "sme") for j in range(n)]
+    switched = [drive_switches(sc.controllers[j].type) for j in range(n)]
+    closed = [drive_closed_loop(sc.controllers[j].type) for j in range(n)]
     per_joint = {
         "peak_abs_iq": ([a.peak_abs_iq for a in acc], "A", "max |i_q| over all samples"),
         "peak_abs_emf": ([a.peak_abs_emf for a in acc], "V", "max |lambda0 omega_e| over all samples"),
@@ -143,6 +143,8 @@ def _dataset(b: _Built) -> xr.Dataset:
                                   "max |tau_d - tau| for t >= t_steady, every sample"),
         "dq_clipped_fraction": ([a.n_dq_clipped / ns if not sw else np.nan for a, sw in zip(acc, switched)], "",
                                 "averaged inverter: fraction of samples clipped to the voltage hexagon"),
+        "k_t": ([m.plant.k_t[j] for j in range(n)], "N m/A", "motor torque constant (3/2) P lambda0"),
+        "u_max": ([m.plant.u_max[j] for j in range(n)], "V", "largest dq voltage of an active switching vector, (4/3) U0"),
         "band_d": ([m.band_d[j] for j in range(n)], "", "quasi-sliding band of sigma_d"),
         "band_q": ([m.band_q[j] for j in range(n)], "", "quasi-sliding band of sigma_q"),
         "energy_in": ([d.x[6 * n + j] for j in range(n)], "J", "electrical energy delivered by the inverter"),

@@ -8,10 +8,11 @@
  *                encoders tau_m = k (Q_motor(theta) - Q_link(q)),  Q(x) = floor(x / s) s, s = 2 pi / 2^bits
  *   3. currents: i_k = i_d cos theta_k - i_q sin theta_k (true angle), read by the ADCs, then
  *                i_d,m = (2/3) sum_k i_k,m cos theta_k,m,  i_q,m = -(2/3) sum_k i_k,m sin theta_k,m (measured angle)
- *   4. tau_dot, tau_ddot: exact, or a differentiator (fj_diff.c) of order >= 1 fed with tau_m
+ *   4. tau_dot, tau_ddot: exact, or a differentiator (fjc_diff.c) of order >= 1 fed with tau_m
  *   5. delay:    the controller receives the measurement of t_{k-1} (at t_0: that of t_0).
  * No allocation, no globals: the noise generator is a splitmix64 counter in the joint's state. */
-#include "fj_internal.h"
+#include "fj_sense.h"
+#include "fj_plant_impl.h"
 #include <stdio.h>
 #include <string.h>
 
@@ -84,95 +85,89 @@ double fj_phase_current_read(const fj_sensing *p, fj_sensor_state *s, int k, dou
 
 void fj_current_measure(const fj_sensing *p, fj_sensor_state *s, double i_d, double i_q, double cos_e, double sin_e,
                         double cos_m, double sin_m, double *i_d_m, double *i_q_m) {
-    /* true phase currents, theta_1 = theta_e, theta_{2,3} = theta_e -/+ 2 pi/3 */
-    const double ce = cos_e, se = sin_e;
-    const double ia = i_d * ce - i_q * se;
-    const double ib_ = i_d * se + i_q * ce;
-    const double i1 = ia;
-    const double i2 = -0.5 * ia + FJ_SQRT3_2 * ib_;
-    const double i3 = -0.5 * ia - FJ_SQRT3_2 * ib_;
-    const double m1 = fj_phase_current_read(p, s, 0, i1);
-    const double m2 = fj_phase_current_read(p, s, 1, i2);
-    const double m3 = fj_phase_current_read(p, s, 2, i3);
-    /* amplitude-invariant Park with the measured angle: i_d = (2/3) sum i_k cos theta_k,
-     * i_q = -(2/3) sum i_k sin theta_k; cos(theta -/+ 2pi/3) = -c/2 +/- (sqrt3/2) s, sin(...) = -s/2 -/+ (sqrt3/2) c */
-    const double c = cos_m, sn = sin_m;
-    const double c2 = -0.5 * c + FJ_SQRT3_2 * sn, c3 = -0.5 * c - FJ_SQRT3_2 * sn;
-    const double s2 = -0.5 * sn - FJ_SQRT3_2 * c, s3 = -0.5 * sn + FJ_SQRT3_2 * c;
-    *i_d_m = (2.0 / 3.0) * (m1 * c + m2 * c2 + m3 * c3);
-    *i_q_m = -(2.0 / 3.0) * (m1 * sn + m2 * s2 + m3 * s3);
+    /* true phase currents i_k = i_d cos theta_k - i_q sin theta_k (true angle), read by the ADCs */
+    double ia, ib, i[3];
+    fjc_inv_park(cos_e, sin_e, i_d, i_q, &ia, &ib);
+    fjc_inv_clarke(ia, ib, i);
+    const double m1 = fj_phase_current_read(p, s, 0, i[0]);
+    const double m2 = fj_phase_current_read(p, s, 1, i[1]);
+    const double m3 = fj_phase_current_read(p, s, 2, i[2]);
+    /* amplitude-invariant Park with the measured angle */
+    fjc_park(cos_m, sin_m, m1, m2, m3, i_d_m, i_q_m);
+}
+
+double fj_levant_bound(const fj_plant *p, int j) {
+    const fj_joint *jp = &p->joint[j];
+    return jp->k * jp->gamma * p->k_t[j] / (jp->J * jp->L) * p->u_max[j];
 }
 
 /* ------------------------------------------------------------------ hooks */
-static fj_status bad(fj_data *d, int j, const char *field, double value) {
-    snprintf(d->err_field, sizeof d->err_field, "sensing[%d].%s", j, field);
-    d->err_value = value;
+static fj_status bad(fj_error *err, int j, const char *field, double value) {
+    snprintf(err->field, sizeof err->field, "sensing[%d].%s", j, field);
+    err->value = value;
     return FJ_EARG;
 }
 
-fj_status fj_sensing_init(const fj_model *m, fj_data *d, int j) {
-    const fj_sensing *p = &m->sensing[j];
+fj_status fj_sensing_check(const fj_sensing *p, int j, double T_s, fj_error *err) {
     if (p->kind == FJ_SENSE_IDEAL) return FJ_OK;
     if (p->kind != FJ_SENSE_MODEL) {
-        snprintf(d->err_field, sizeof d->err_field, "sensing[%d].kind", j);
-        d->err_value = p->kind;
+        snprintf(err->field, sizeof err->field, "sensing[%d].kind", j);
+        err->value = p->kind;
         return FJ_EKIND;
     }
-    if (p->torque < FJ_TORQUE_IDEAL || p->torque > FJ_TORQUE_ENCODERS) return bad(d, j, "torque", p->torque);
-    if (p->current < FJ_CURRENT_IDEAL || p->current > FJ_CURRENT_PHASE) return bad(d, j, "current", p->current);
-    if (p->angle < FJ_ANGLE_IDEAL || p->angle > FJ_ANGLE_ENCODER) return bad(d, j, "angle", p->angle);
-    if (p->deriv < FJ_DERIV_IDEAL || p->deriv > FJ_DERIV_LINEAR) return bad(d, j, "deriv", p->deriv);
-    if (p->delay != 0 && p->delay != 1) return bad(d, j, "delay", p->delay);
+    if (p->torque < FJ_TORQUE_IDEAL || p->torque > FJ_TORQUE_ENCODERS) return bad(err, j, "torque", p->torque);
+    if (p->current < FJ_CURRENT_IDEAL || p->current > FJ_CURRENT_PHASE) return bad(err, j, "current", p->current);
+    if (p->angle < FJ_ANGLE_IDEAL || p->angle > FJ_ANGLE_ENCODER) return bad(err, j, "angle", p->angle);
+    if (p->deriv < FJ_DERIV_IDEAL || p->deriv > FJ_DERIV_LINEAR) return bad(err, j, "deriv", p->deriv);
+    if (p->delay != 0 && p->delay != 1) return bad(err, j, "delay", p->delay);
     if (p->torque == FJ_TORQUE_SENSOR) {
-        if (!(p->tau_std >= 0.0) || !isfinite(p->tau_std)) return bad(d, j, "tau_std", p->tau_std);
-        if (!isfinite(p->tau_bias)) return bad(d, j, "tau_bias", p->tau_bias);
-        if (!(p->tau_res >= 0.0) || !isfinite(p->tau_res)) return bad(d, j, "tau_res", p->tau_res);
+        if (!(p->tau_std >= 0.0) || !isfinite(p->tau_std)) return bad(err, j, "tau_std", p->tau_std);
+        if (!isfinite(p->tau_bias)) return bad(err, j, "tau_bias", p->tau_bias);
+        if (!(p->tau_res >= 0.0) || !isfinite(p->tau_res)) return bad(err, j, "tau_res", p->tau_res);
     }
     if (p->torque == FJ_TORQUE_ENCODERS && (p->link_bits < 1 || p->link_bits > 40))
-        return bad(d, j, "link_bits", p->link_bits);
+        return bad(err, j, "link_bits", p->link_bits);
     if ((p->torque == FJ_TORQUE_ENCODERS || p->angle == FJ_ANGLE_ENCODER) && (p->motor_bits < 1 || p->motor_bits > 40))
-        return bad(d, j, "motor_bits", p->motor_bits);
+        return bad(err, j, "motor_bits", p->motor_bits);
     if (p->current == FJ_CURRENT_PHASE) {
-        if (!(p->i_std >= 0.0) || !isfinite(p->i_std)) return bad(d, j, "i_std", p->i_std);
-        if (!(p->i_range > 0.0) || !isfinite(p->i_range)) return bad(d, j, "i_range", p->i_range);
-        if (p->i_bits < 1 || p->i_bits > 32) return bad(d, j, "i_bits", p->i_bits);
+        if (!(p->i_std >= 0.0) || !isfinite(p->i_std)) return bad(err, j, "i_std", p->i_std);
+        if (!(p->i_range > 0.0) || !isfinite(p->i_range)) return bad(err, j, "i_range", p->i_range);
+        if (p->i_bits < 1 || p->i_bits > 32) return bad(err, j, "i_bits", p->i_bits);
         for (int k = 0; k < 3; ++k) {
-            if (!isfinite(p->i_offset[k])) return bad(d, j, "i_offset", p->i_offset[k]);
-            if (!(p->i_gain[k] > -1.0) || !isfinite(p->i_gain[k])) return bad(d, j, "i_gain", p->i_gain[k]);
+            if (!isfinite(p->i_offset[k])) return bad(err, j, "i_offset", p->i_offset[k]);
+            if (!(p->i_gain[k] > -1.0) || !isfinite(p->i_gain[k])) return bad(err, j, "i_gain", p->i_gain[k]);
         }
     }
     if (p->deriv != FJ_DERIV_IDEAL) {
-        fj_diff_params dp = p->diff;
-        fj_diff_coeffs dc;
+        fjc_diff_params dp = p->diff;
+        fjc_diff_coeffs dc;
         dp.kind = p->deriv;
-        dp.T_s = m->T_s;
-        if (dp.order < 1 || dp.order > FJ_DIFF_MAX_ORDER) return bad(d, j, "diff.order", dp.order);
-        if (p->deriv == FJ_DERIV_LEVANT && (!(dp.L > 0.0) || !isfinite(dp.L))) return bad(d, j, "diff.L", dp.L);
+        dp.T_s = T_s;
+        if (dp.order < 1 || dp.order > FJC_DIFF_MAX_ORDER) return bad(err, j, "diff.order", dp.order);
+        if (p->deriv == FJ_DERIV_LEVANT && (!(dp.L > 0.0) || !isfinite(dp.L))) return bad(err, j, "diff.L", dp.L);
         if (p->deriv == FJ_DERIV_LEVANT && (dp.scheme < 0 || dp.scheme > 2))
-            return bad(d, j, "diff.scheme", dp.scheme);
+            return bad(err, j, "diff.scheme", dp.scheme);
         if (p->deriv == FJ_DERIV_LINEAR && (!(dp.T_f >= 0.0) || !isfinite(dp.T_f)))
-            return bad(d, j, "diff.T_f", dp.T_f);
-        if (fj_diff_init(&dp, &dc) != 0) return bad(d, j, "diff", 0.0);
+            return bad(err, j, "diff.T_f", dp.T_f);
+        if (fjc_diff_init(&dp, &dc) != FJC_OK) return bad(err, j, "diff", 0.0);
     }
     return FJ_OK;
 }
 
-void fj_sensing_reset(const fj_model *m, fj_data *d, int j) {
-    const fj_sensing *p = &m->sensing[j];
-    fj_sensor_state *s = &d->sens[j];
+void fj_sensing_reset(const fj_sensing *p, int j, double T_s, fj_sensor_state *s) {
     memset(s, 0, sizeof *s);
     /* joint j draws from stream seed + (j + 1) golden gammas, so joints are independent for any seed */
     fj_rng_seed(s, p->seed + 0x9E3779B97F4A7C15ULL * (uint64_t)(j + 1));
     if (p->kind == FJ_SENSE_MODEL && p->deriv != FJ_DERIV_IDEAL) {
-        fj_diff_params dp = p->diff;
+        fjc_diff_params dp = p->diff;
         dp.kind = p->deriv;
-        dp.T_s = m->T_s;
-        fj_diff_init(&dp, &s->dc); /* validated by fj_sensing_init */
-        fj_diff_reset(&s->ds);
+        dp.T_s = T_s;
+        fjc_diff_init(&dp, &s->dc); /* validated by fj_sensing_check */
+        fjc_diff_reset(&s->ds);
     }
 }
 
-static void put(fj_meas *meas, const double *v) {
+static void put(fjc_meas *meas, const double *v) {
     meas->tau = v[0];
     meas->tau_dot = v[1];
     meas->tau_ddot = v[2];
@@ -183,20 +178,19 @@ static void put(fj_meas *meas, const double *v) {
     meas->sin_e = v[7];
 }
 
-void fj_sense(const fj_model *m, fj_data *d, int j, const double *x, const fj_meas *truth, fj_meas *meas) {
-    const fj_sensing *p = &m->sensing[j];
+void fj_sense(const fj_sensing *p, const fj_plant *pl, int j, fj_sensor_state *s, int64_t k, const double *x,
+              const fjc_meas *truth, fjc_meas *meas) {
     if (p->kind == FJ_SENSE_IDEAL) {
         *meas = *truth;
         return;
     }
-    fj_sensor_state *s = &d->sens[j];
-    if (s->have && s->k_last == d->k) { /* this sample was read already (reset, then the first step) */
+    if (s->have && s->k_last == k) { /* this sample was read already (reset, then the first step) */
         put(meas, p->delay ? s->prev : s->cur);
         return;
     }
-    const int n = m->n;
-    const fj_joint *jp = &m->joint[j];
-    const fj_meas ideal = *truth;
+    const int n = pl->n;
+    const fj_joint *jp = &pl->joint[j];
+    const fjc_meas ideal = *truth;
     double v[8];
     /* 1. angle */
     const double th = x[2 * n + j];
@@ -228,8 +222,8 @@ void fj_sense(const fj_model *m, fj_data *d, int j, const double *x, const fj_me
         v[1] = ideal.tau_dot;
         v[2] = ideal.tau_ddot;
     } else {
-        double y[FJ_DIFF_NS];
-        fj_diff_step(&s->dc, &s->ds, v[0], y);
+        double y[FJC_DIFF_NS];
+        fjc_diff_step(&s->dc, &s->ds, v[0], y);
         v[1] = y[1];
         v[2] = s->dc.order >= 2 ? y[2] : 0.0; /* order 1 estimates tau_dot only: tau_ddot = 0 */
     }
@@ -238,6 +232,6 @@ void fj_sense(const fj_model *m, fj_data *d, int j, const double *x, const fj_me
     else memcpy(s->prev, s->cur, sizeof v);
     memcpy(s->cur, v, sizeof v);
     s->have = 1;
-    s->k_last = d->k;
+    s->k_last = k;
     put(meas, p->delay ? s->prev : s->cur);
 }

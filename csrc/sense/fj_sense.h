@@ -1,18 +1,14 @@
-/* flexjoint sensing layer: sensor models and differentiators between the plant state and the controllers.
- * Included by fj.h before fj_model (the model holds one fj_sensing per joint, the data one fj_sensor_state).
- * Same cffi rules as fj.h: plain C99 declarations, integer #defines only. Because this header comes before
- * fj.h's fj_status, its functions return int status codes with the same values (0 = FJ_OK, 1 = FJ_EARG).
+/* flexjoint sensing layer (csrc/sense/): sensor models between the plant state and the controllers; the
+ * differentiators they use are the controller library's (fjc_diff.h). The model holds one fj_sensing per joint,
+ * the data one fj_sensor_state. cffi rules as in fj.h.
  *
  * The models and their parameters are described in docs/sensing.md. SI units throughout. */
-#ifndef FJ_SENSOR_H
-#define FJ_SENSOR_H
+#ifndef FJ_SENSE_H
+#define FJ_SENSE_H
 
 #include <stdint.h>
-
-#define FJ_DIFF_MAX_ORDER 5
-/* FJ_DIFF_NS = FJ_DIFF_MAX_ORDER + 1 states, FJ_DIFF_NP = FJ_DIFF_MAX_ORDER + 2 polynomial coefficients */
-#define FJ_DIFF_NS 6
-#define FJ_DIFF_NP 7
+#include "fj_plant.h"
+#include "fjc_diff.h"
 
 typedef enum {
     FJ_SENSE_IDEAL = 0,  /* model.md §8: tau, tau_dot, tau_ddot exact from the plant state (fj_measure_ideal) */
@@ -41,56 +37,9 @@ typedef enum {
 /* where tau_dot and tau_ddot come from */
 typedef enum {
     FJ_DERIV_IDEAL = 0,   /* exact, from the plant state and its derivative */
-    FJ_DERIV_LEVANT = 1,  /* Levant's robust exact differentiator of the measured torque */
-    FJ_DERIV_LINEAR = 2   /* cascaded backward differences with first-order low-pass filters */
+    FJ_DERIV_LEVANT = 1,  /* Levant's robust exact differentiator of the measured torque (= FJC_DIFF_LEVANT) */
+    FJ_DERIV_LINEAR = 2   /* cascaded backward differences with first-order low-pass filters (= FJC_DIFF_LINEAR) */
 } fj_deriv_source;
-
-/* discretization of the Levant differentiator (docs/sensing.md §4) */
-typedef enum {
-    FJ_LEVANT_IMPLICIT = 0,  /* implicit Euler with set-valued sign + backward-difference output map (default) */
-    FJ_LEVANT_EULER = 1,     /* explicit Euler of the recursive form (reference only: chatters) */
-    FJ_LEVANT_TAYLOR = 2     /* explicit Euler + Taylor terms (Livne & Levant 2014) */
-} fj_levant_scheme;
-
-/* ------------------------------------------------------------------ differentiators (fj_diff.c)
- * A differentiator of order n estimates f, f', ..., f^(n) from the samples f_k = f(k T_s).
- * params: what the user sets; coeffs: derived and validated by fj_diff_init; state: zeroed by fj_diff_reset. */
-typedef struct {
-    int kind;      /* FJ_DERIV_LEVANT or FJ_DERIV_LINEAR */
-    int order;     /* n, 1 .. FJ_DIFF_MAX_ORDER */
-    int scheme;    /* fj_levant_scheme (Levant only) */
-    double L;      /* Levant: Lipschitz constant of f^(n), i.e. a bound of |f^(n+1)| [unit of f / s^(n+1)] */
-    double T_f;    /* linear: time constant of each first-order low-pass stage [s], >= 0 */
-    double T_s;    /* sample time [s], > 0 */
-} fj_diff_params;
-
-typedef struct {
-    int kind, order, scheme;
-    double tau;                                   /* T_s */
-    double mu[FJ_DIFF_NS];             /* recursive gains mu_i = lambda_{n-i} L^(1/(n-i+1)), i < n */
-    double alpha[FJ_DIFF_NS];          /* recursive exponents (n-i)/(n-i+1), i < n */
-    double lam0L;                                 /* lambda_0 L (last stage) */
-    double kappa[FJ_DIFF_NS];          /* equivalent non-recursive gains (implicit scheme) */
-    double poly[FJ_DIFF_NP];           /* implicit: coefficients of h(w), see fj_diff.c */
-    double thresh;                                /* implicit: tau^(n+1) lambda_0 L */
-    double taylor[FJ_DIFF_NS];         /* tau^s / s! */
-    double out[FJ_DIFF_NS][FJ_DIFF_NS]; /* implicit: output map y = out z */
-    double a_lp;                                  /* linear: T_s / (T_f + T_s) */
-} fj_diff_coeffs;
-
-typedef struct {
-    double z[FJ_DIFF_NS];     /* Levant states / linear filter outputs */
-    double prev[FJ_DIFF_NS];  /* linear: previous stage inputs */
-    double w;                            /* implicit: last Newton root (warm start) */
-    int started;                         /* the first sample has been taken */
-    int64_t n_newton;                    /* implicit: Newton iterations so far (diagnostic) */
-} fj_diff_state;
-
-/* Returns 0 (FJ_OK) or 1 (FJ_EARG) when a parameter is out of range. */
-int fj_diff_init(const fj_diff_params *p, fj_diff_coeffs *c);
-void fj_diff_reset(fj_diff_state *s);
-/* One sample f_k; writes y[0..n] = estimates of f, f', ..., f^(n) at t_k. */
-void fj_diff_step(const fj_diff_coeffs *c, fj_diff_state *s, double f, double *y);
 
 /* ------------------------------------------------------------------ sensors */
 /* Sensing parameters of one joint (what the user sets). */
@@ -112,7 +61,7 @@ typedef struct {
     int angle;           /* fj_angle_source */
     int delay;           /* 0 or 1: the controller sees the measurement of t_{k-1} (at t_0: that of t_0) */
     int deriv;           /* fj_deriv_source */
-    fj_diff_params diff; /* the differentiator (its T_s is set from the model's T_s) */
+    fjc_diff_params diff; /* the differentiator (its kind and T_s are set from deriv and the model's T_s) */
 } fj_sensing;
 
 /* Sensing state of one joint (set by fj_sensing_reset). The differentiator's coefficients live here because
@@ -121,8 +70,8 @@ typedef struct {
     uint64_t rng;          /* splitmix64 counter */
     int have_spare;        /* Box-Muller: a second normal deviate is cached */
     double spare;
-    fj_diff_coeffs dc;
-    fj_diff_state ds;
+    fjc_diff_coeffs dc;
+    fjc_diff_state ds;
     int have;              /* a measurement for sample k_last is cached in cur */
     int64_t k_last;
     double cur[8];         /* tau, tau_dot, tau_ddot, i_d, i_q, theta_e, cos_e, sin_e at t_k_last */
@@ -146,5 +95,18 @@ double fj_phase_current_read(const fj_sensing *p, fj_sensor_state *s, int k, dou
  * currents) and of the measured angle (which the amplitude-invariant Park transform uses). */
 void fj_current_measure(const fj_sensing *p, fj_sensor_state *s, double i_d, double i_q, double cos_e, double sin_e,
                         double cos_m, double sin_m, double *i_d_m, double *i_q_m);
+
+/* The sensing hooks the engine calls. fj_sensing_check validates joint j's parameters (FJ_EARG / FJ_EKIND with
+ * err naming "sensing[j].<field>"); fj_sensing_reset sets its state; fj_sense fills the measurement joint j's
+ * controller receives at sample k from the plant state x and the true signals `truth` (fj_measure_ideal at t_k,
+ * computed once by the engine). FJ_SENSE_IDEAL: meas = truth. A second call at the same k returns the cached
+ * reading and draws no new noise. */
+/* The bound of |tau'''| the inverter can cause on joint j, b u_max with b = k gamma k_t / (J L) and u_max = (4/3) U0
+ * (docs/sensing.md): the Levant differentiator's L for order 2 is a safety factor times this. @pre fj_plant_init(p). */
+double fj_levant_bound(const fj_plant *p, int j);
+fj_status fj_sensing_check(const fj_sensing *p, int j, double T_s, fj_error *err);
+void fj_sensing_reset(const fj_sensing *p, int j, double T_s, fj_sensor_state *s);
+void fj_sense(const fj_sensing *p, const fj_plant *pl, int j, fj_sensor_state *s, int64_t k, const double *x,
+              const fjc_meas *truth, fjc_meas *meas);
 
 #endif

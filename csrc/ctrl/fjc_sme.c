@@ -1,0 +1,60 @@
+/* docs/controllers.md §4: sliding-mode estimator (paper eq. 33-34, 39-41, appendix 1A-1M, Fig. A3) with the
+ * §1 sliding-mode current loop. Design model: tau_ddot + a tau + d = b tau_m. */
+#include "fjc_sme.h"
+#include "fjc_math.h"
+#include "fjc_switching.h"
+
+fjc_status fjc_sme_init(const fjc_sme_params *p, fjc_sme_coeffs *c) {
+    if (!FJC_POS(p->c0) || !FJC_POS(p->c1) || !FJC_POS(p->M_s) || !FJC_POS(p->mu) || !FJC_POS(p->i_max) ||
+        !FJC_POS(p->k_t) || !FJC_NONNEG(p->a_hat) || !FJC_POS(p->b_hat) || !FJC_POS(p->T_s))
+        return FJC_EARG;
+    c->inv_b_hat = FJC_R(1.0) / p->b_hat;
+    c->inv_k_t = FJC_R(1.0) / p->k_t;
+    c->Ts_over_mu = p->T_s / p->mu;
+    return FJC_OK;
+}
+
+void fjc_sme_reset(fjc_sme_state *s, const fjc_meas *in0) {
+    s->z = in0->tau_dot; /* z(0) = tau_dot(0) */
+    s->w = FJC_R(0.0);   /* w(0) = 0 */
+}
+
+fjc_status fjc_sme_step(const fjc_sme_params *p, const fjc_sme_coeffs *c, fjc_sme_state *s, const fjc_meas *in,
+                        fjc_out *out) {
+    const fjc_real e = in->ref.tau_d - in->tau;
+    const fjc_real e_dot = in->ref.tau_d_dot - in->tau_dot;
+    /* nu = tau_d_ddot + c1 e_dot + c0 e: desired tau_ddot (feed-forward + pole placement) */
+    const fjc_real nu = in->ref.tau_d_ddot + p->c1 * e_dot + p->c0 * e;
+    /* tau_f = (a_hat tau + nu) / b_hat;  tau_r = -w / b_hat */
+    const fjc_real tau_f = (p->a_hat * in->tau + nu) * c->inv_b_hat;
+    const fjc_real tau_r = -s->w * c->inv_b_hat;
+    /* v = -M_s sign(z - tau_dot), sign(0) = -1 as in §0 */
+    const fjc_real v = (s->z - in->tau_dot > FJC_R(0.0)) ? -p->M_s : p->M_s;
+    /* tau_m = tau_f + tau_r;  i_q* = clip(tau_m / k_t, -i_max, i_max) */
+    fjc_real iq_ref = (tau_f + tau_r) * c->inv_k_t;
+    if (iq_ref > p->i_max) iq_ref = p->i_max;
+    if (iq_ref < -p->i_max) iq_ref = -p->i_max;
+    /* §1 current loop */
+    out->sigma_d = in->i_d;
+    out->sigma_q = in->i_q - iq_ref;
+    out->i_q_ref = iq_ref;
+    out->aux = s->w;
+    fjc_switching_law(out->sigma_d, out->sigma_q, in->cos_e, in->sin_e, out->s);
+    /* forward Euler over T_s, after the output (explicit, no algebraic loop):
+     *   z_dot = nu + b_hat tau_r + v,   mu w_dot = v - w */
+    s->z += p->T_s * (nu + p->b_hat * tau_r + v);
+    s->w += c->Ts_over_mu * (v - s->w);
+    return FJC_OK;
+}
+
+fjc_status fjc_sme_nominal_planar2(fjc_real k_n, fjc_real J, fjc_real gamma, fjc_real L1, fjc_real L2, fjc_real M1,
+                                   fjc_real M2, int j, fjc_real *a_hat, fjc_real *b_hat) {
+    if (!FJC_POS(k_n) || !FJC_POS(J) || !FJC_POS(gamma) || (j != 0 && j != 1)) return FJC_EARG;
+    const fjc_real jm = FJC_R(1.3) * J;
+    const fjc_real jl = (j == 0) ? FJC_R(1.5) * (L1 * L1 * M1 + (L1 + L2) * (L1 + L2) * M2)
+                                 : FJC_R(1.5) * L2 * L2 * M2;
+    if (!FJC_POS(jl)) return FJC_EARG;
+    *a_hat = k_n / jm + k_n / jl;
+    *b_hat = k_n * gamma / jm;
+    return FJC_OK;
+}

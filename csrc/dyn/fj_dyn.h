@@ -1,0 +1,59 @@
+/* flexjoint rigid-body dynamics (csrc/dyn/): the arm interface, link side only (no motors, no electrics).
+ *
+ *   M(q) q_ddot + C(q, q_dot) q_dot + G(q) + F(q_dot) = tau        (docs/model.md §2)
+ *
+ * An arm is a kind plus its parameters; each kind is one source file in dyn/ and one entry of the arm table
+ * (fj_dyn.c). This header is also the base of the simulator's other layers: it defines the status codes and the
+ * error report every layer fills. cffi rules as in fj.h. */
+#ifndef FJ_DYN_H
+#define FJ_DYN_H
+
+#include <stdint.h>
+
+#define FJ_MAX_JOINTS 8
+
+/* ------------------------------------------------------------------ status codes and error report */
+typedef enum {
+    FJ_OK = 0,
+    FJ_EARG = 1,        /* invalid argument / parameter (see fj_error) */
+    FJ_ENONFINITE = 2,  /* state became NaN or Inf: fj_data.fail_t / fail_x hold where */
+    FJ_ESIZE = 3,       /* buffer too small or size mismatch */
+    FJ_EKIND = 4,       /* unknown kind (drive, arm, reference, sensing) */
+    FJ_EINIT = 5        /* the model was not initialised by a successful fj_model_init */
+} fj_status;
+
+/* The offending field after FJ_EARG / FJ_EKIND: "<field> (must be <range>)" and the value given. */
+typedef struct {
+    char field[96];
+    double value;
+} fj_error;
+
+/* ------------------------------------------------------------------ arms */
+typedef enum {
+    FJ_ARM_PLANAR2 = 0  /* planar two-link arm, point masses at the distal link ends (fj_planar2.c) */
+} fj_arm_kind;
+
+typedef struct {
+    int kind;                     /* fj_arm_kind */
+    int n;                        /* number of joints (2 for FJ_ARM_PLANAR2) */
+    /* FJ_ARM_PLANAR2 */
+    double M1, M2;                /* point masses at the distal ends of link 1, 2 [kg] */
+    double L1, L2;                /* link lengths [m] */
+    double g;                     /* gravity [m/s^2], acting in the plane, angles from the horizontal */
+    /* every kind: link friction F_i = k_v,i q_dot_i + k_c,i tanh(q_dot_i / eps_c) */
+    double k_v[FJ_MAX_JOINTS];    /* viscous link friction [N m s/rad] */
+    double k_c[FJ_MAX_JOINTS];    /* Coulomb link friction [N m] */
+    double eps_c;                 /* smoothing rate of tanh Coulomb friction [rad/s] */
+} fj_arm;
+
+/* Validates the arm's parameters for its kind (FJ_EKIND for an unknown kind, FJ_EARG with err naming the field). */
+fj_status fj_arm_check(const fj_arm *a, fj_error *err);
+/* M (n x n, row-major), C(q, q_dot) q_dot, G(q) and the friction F(q_dot), for the arm's kind. */
+fj_status fj_arm_terms(const fj_arm *a, const double *q, const double *qd, double *M, double *Cqd, double *G,
+                       double *F);
+/* Gravity potential V(q) [J]. */
+double fj_arm_potential(const fj_arm *a, const double *q);
+/* q_ddot = M(q)^-1 (tau - C(q, q_dot) q_dot - G(q) - F(q_dot)). */
+fj_status fj_arm_forward(const fj_arm *a, const double *q, const double *qd, const double *tau, double *qdd);
+
+#endif

@@ -1,0 +1,38 @@
+/* The arm table (internal): one entry per fj_arm_kind, so that the engine dispatches on the kind once per run.
+ * A new arm kind is a new source file in dyn/ that defines its entry, plus one line in fj_dyn.c's table. */
+#ifndef FJ_DYN_IMPL_H
+#define FJ_DYN_IMPL_H
+#include "fj_dyn.h"
+#include "fj_math.h"
+#include <stdio.h>
+
+typedef struct {
+    const char *name;
+    /* parameter check of this kind (the friction fields are checked by fj_arm_check for every kind) */
+    fj_status (*check)(const fj_arm *a, fj_error *err);
+    /* M, C q_dot, G (no friction) */
+    void (*terms)(const fj_arm *a, const double *q, const double *qd, double *M, double *Cqd, double *G);
+    /* q_ddot = M^-1 (tau - C q_dot - G - F), the friction F given */
+    void (*forward)(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
+                    double *qdd);
+    double (*potential)(const fj_arm *a, const double *q);
+} fj_arm_def;
+
+/* the entry of a kind, NULL if unknown */
+const fj_arm_def *fj_arm_def_of(int kind);
+
+extern const fj_arm_def fj_arm_planar2;
+
+/* Link friction F_i = k_v q_dot + k_c tanh(q_dot / eps_c)   [assumption: smooth Coulomb], th = tanh(q_dot/eps_c). */
+static inline double fj_friction(const fj_arm *a, int i, double qd, double th) {
+    return a->k_v[i] * qd + a->k_c[i] * th;
+}
+
+/* Error report helper: "<field> (must be <range>)" with the value; returns FJ_EARG. */
+static inline fj_status fj_err_set(fj_error *err, const char *field, const char *range, double value) {
+    if (range) snprintf(err->field, sizeof err->field, "%s (must be %s)", field, range);
+    else snprintf(err->field, sizeof err->field, "%s", field);
+    err->value = value;
+    return FJ_EARG;
+}
+#endif

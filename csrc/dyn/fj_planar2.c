@@ -1,0 +1,41 @@
+/* Arm kind FJ_ARM_PLANAR2: planar two-link arm, point masses at the distal link ends, angles from the horizontal
+ * (paper eq. 36). The equations are in fj_planar2.h, shared with the engine's fast path. */
+#include "fj_dyn_impl.h"
+#include "fj_planar2.h"
+
+static fj_status check(const fj_arm *a, fj_error *err) {
+    if (a->n != 2) return fj_err_set(err, "arm.n", "2: the planar two-link arm", a->n);
+    const char *pos = "a finite number > 0";
+    if (!(a->M1 > 0.0 && isfinite(a->M1))) return fj_err_set(err, "arm.M1", pos, a->M1);
+    if (!(a->M2 > 0.0 && isfinite(a->M2))) return fj_err_set(err, "arm.M2", pos, a->M2);
+    if (!(a->L1 > 0.0 && isfinite(a->L1))) return fj_err_set(err, "arm.L1", pos, a->L1);
+    if (!(a->L2 > 0.0 && isfinite(a->L2))) return fj_err_set(err, "arm.L2", pos, a->L2);
+    if (!(a->g >= 0.0 && isfinite(a->g))) return fj_err_set(err, "arm.g", "a finite number >= 0", a->g);
+    return FJ_OK;
+}
+
+static void terms(const fj_arm *a, const double *q, const double *qd, double *M, double *Cqd, double *G) {
+    fj_planar2_consts p;
+    fj_planar2_consts_init(a, &p);
+    double s1, c1, s2, c2;
+    fj_sincos_rr(q[0], &s1, &c1);
+    fj_sincos_rr(q[1], &s2, &c2);
+    fj_planar2_terms_cs(&p, s1, c1, s2, c2, qd, M, Cqd, G);
+}
+
+static void forward(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
+                    double *qdd) {
+    fj_planar2_consts p;
+    fj_planar2_consts_init(a, &p);
+    double s1, c1, s2, c2;
+    fj_sincos_rr(q[0], &s1, &c1);
+    fj_sincos_rr(q[1], &s2, &c2);
+    fj_planar2_forward_cs(&p, s1, c1, s2, c2, qd, tau, F, qdd);
+}
+
+/* V = M1 g L1 sin q1 + M2 g (L1 sin q1 + L2 sin(q1+q2)); q = (-pi/2, 0) hangs straight down. */
+static double potential(const fj_arm *a, const double *q) {
+    return a->g * ((a->M1 + a->M2) * a->L1 * sin(q[0]) + a->M2 * a->L2 * sin(q[0] + q[1]));
+}
+
+const fj_arm_def fj_arm_planar2 = {"planar2", check, terms, forward, potential};

@@ -1,0 +1,151 @@
+/* The drive table: every drive kind a joint's slot can hold, one entry each (fj_engine_impl.h describes an entry).
+ * The engine calls only these entries; there is no per-kind switch anywhere else. The order of the table is the
+ * kind index the Python front looks up by name (fj_drive_find). */
+#include "fj_engine_impl.h"
+#include <stdio.h>
+
+/* band = 2 b (4/3) U0 T_s: twice the largest change the control can make to sigma in one sample, with
+ * b = d sigma_dot / d u of the plant (1/L for a current surface, k gamma k_t/(J L) for s_tau, kappa/L for DSMC's s_d)
+ * (docs/metrics.md). umax2 = 2 (4/3) U0 T_s. */
+static double umax2(const fj_model *m, int j) { return m->plant.u_max[j] * m->T_s * 2.0; }
+
+static fj_status named(fj_error *err, int j, const char *kind, const fj_param_ref *ps, int np) {
+    char prefix[32];
+    snprintf(prefix, sizeof prefix, "ctrl[%d].%s", j, kind);
+    return fj_bad_param(err, prefix, ps, np);
+}
+
+/* ------------------------------------------------------------------ PD + SM current loop */
+static fj_status pd_init(fj_model *m, int j, fj_error *err) {
+    fjc_pd_params *p = &m->drive[j].p.pd;
+    p->T_s = m->T_s;
+    if (fjc_pd_init(p, &m->drive_c[j].pd) != FJC_OK) {
+        const fj_param_ref ps[] = {{"k_p", p->k_p, 1}, {"k_d", p->k_d, 1}, {"i_max", p->i_max, 0}, {"T_s", p->T_s, 0}};
+        return named(err, j, "pd", ps, 4);
+    }
+    m->band_d[j] = m->band_q[j] = umax2(m, j) / m->plant.joint[j].L;
+    return FJ_OK;
+}
+static void pd_reset(const fj_model *m, fj_data *d, int j, const fjc_meas *in0) {
+    (void)m, (void)in0;
+    fjc_pd_reset(&d->drive[j].pd);
+}
+static void pd_step(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *in) {
+    (void)t;
+    fjc_pd_step(&m->drive[j].p.pd, &m->drive_c[j].pd, &d->drive[j].pd, in, &d->out[j]);
+}
+static const fj_drive_def pd = {"pd", FJ_OUT_SWITCH, 1, pd_init, pd_reset, pd_step};
+
+/* ------------------------------------------------------------------ DSMC */
+static fj_status dsmc_init(fj_model *m, int j, fj_error *err) {
+    fjc_dsmc_params *p = &m->drive[j].p.dsmc;
+    p->T_s = m->T_s;
+    if (fjc_dsmc_init(p, &m->drive_c[j].dsmc) != FJC_OK) {
+        const fj_param_ref ps[] = {{"c0", p->c0, 0}, {"c1", p->c1, 0}, {"kappa", p->kappa, 0}, {"T_s", p->T_s, 0}};
+        return named(err, j, "dsmc", ps, 4);
+    }
+    const fj_joint *jp = &m->plant.joint[j];
+    m->band_d[j] = umax2(m, j) * p->kappa / jp->L;
+    m->band_q[j] = umax2(m, j) * jp->k * jp->gamma * m->plant.k_t[j] / (jp->J * jp->L);
+    return FJ_OK;
+}
+static void dsmc_reset(const fj_model *m, fj_data *d, int j, const fjc_meas *in0) {
+    (void)m, (void)in0;
+    fjc_dsmc_reset(&d->drive[j].dsmc);
+}
+static void dsmc_step(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *in) {
+    (void)t;
+    fjc_dsmc_step(&m->drive[j].p.dsmc, &m->drive_c[j].dsmc, &d->drive[j].dsmc, in, &d->out[j]);
+}
+static const fj_drive_def dsmc = {"dsmc", FJ_OUT_SWITCH, 1, dsmc_init, dsmc_reset, dsmc_step};
+
+/* ------------------------------------------------------------------ SME + SM current loop */
+static fj_status sme_init(fj_model *m, int j, fj_error *err) {
+    fjc_sme_params *q = &m->drive[j].p.sme;
+    q->T_s = m->T_s;
+    if (fjc_sme_init(q, &m->drive_c[j].sme) != FJC_OK) {
+        const fj_param_ref ps[] = {{"c0", q->c0, 0}, {"c1", q->c1, 0}, {"M_s", q->M_s, 0}, {"mu", q->mu, 0},
+                                   {"i_max", q->i_max, 0}, {"k_t", q->k_t, 0}, {"a_hat", q->a_hat, 1},
+                                   {"b_hat", q->b_hat, 0}, {"T_s", q->T_s, 0}};
+        return named(err, j, "sme", ps, 9);
+    }
+    m->band_d[j] = m->band_q[j] = umax2(m, j) / m->plant.joint[j].L;
+    return FJ_OK;
+}
+static void sme_reset(const fj_model *m, fj_data *d, int j, const fjc_meas *in0) {
+    (void)m;
+    fjc_sme_reset(&d->drive[j].sme, in0);
+}
+static void sme_step(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *in) {
+    (void)t;
+    fjc_sme_step(&m->drive[j].p.sme, &m->drive_c[j].sme, &d->drive[j].sme, in, &d->out[j]);
+}
+static const fj_drive_def sme = {"sme", FJ_OUT_SWITCH, 1, sme_init, sme_reset, sme_step};
+
+/* ------------------------------------------------------------------ open loop: tables */
+static fj_status open_init(fj_model *m, int j, fj_error *err) {
+    const fj_open_params *p = &m->drive[j].p.open;
+    char f[64];
+    if (!p->table || p->n_table < 1) {
+        snprintf(f, sizeof f, "ctrl[%d].table", j);
+        return fj_err_set(err, f, "at least 1 row", (double)p->n_table);
+    }
+    for (int64_t r = 0; r < 4 * p->n_table; ++r)
+        if (!isfinite(p->table[r])) {
+            snprintf(f, sizeof f, "ctrl[%d].table", j);
+            return fj_err_set(err, f, "finite values", p->table[r]);
+        }
+    for (int64_t r = 1; r < p->n_table; ++r)
+        if (!(p->table[4 * r] >= p->table[4 * (r - 1)])) {
+            snprintf(f, sizeof f, "ctrl[%d].table times", j);
+            return fj_err_set(err, f, "ascending", p->table[4 * r]);
+        }
+    m->band_d[j] = m->band_q[j] = INFINITY;
+    return FJ_OK;
+}
+static void open_reset(const fj_model *m, fj_data *d, int j, const fjc_meas *in0) {
+    (void)m, (void)in0;
+    d->drive[j].cursor = 0;
+}
+/* the row holding at t (last row with t_i <= t; the first row before it) */
+static const double *table_row(const fj_open_params *p, int64_t *cursor, double t) {
+    int64_t i = *cursor;
+    while (i + 1 < p->n_table && p->table[4 * (i + 1)] <= t) ++i;
+    *cursor = i;
+    return p->table + 4 * i;
+}
+static void quiet(fjc_out *o) { o->sigma_d = o->sigma_q = o->i_q_ref = o->aux = 0.0; }
+
+/* open_switch: s_k = +1 where the row's value is > 0, else -1 */
+static void open_switch_step(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *in) {
+    (void)in;
+    const double *row = table_row(&m->drive[j].p.open, &d->drive[j].cursor, t);
+    fjc_out *out = &d->out[j];
+    for (int k = 0; k < 3; ++k) out->s[k] = (int8_t)(row[1 + k] > 0.0 ? 1 : -1);
+    quiet(out);
+}
+static const fj_drive_def open_switch = {"open_switch", FJ_OUT_SWITCH, 0, open_init, open_reset, open_switch_step};
+
+/* open_dq: (u_d, u_q) linearly interpolated between rows, held outside the table */
+static void open_dq_step(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *in) {
+    (void)in;
+    const fj_open_params *p = &m->drive[j].p.open;
+    const double *row = table_row(p, &d->drive[j].cursor, t);
+    double ud = row[1], uq = row[2];
+    if (d->drive[j].cursor + 1 < p->n_table && t >= row[0] && row[4] > row[0]) {
+        const double *nx = row + 4;
+        const double f = (t - row[0]) / (nx[0] - row[0]);
+        ud += f * (nx[1] - row[1]);
+        uq += f * (nx[2] - row[2]);
+    }
+    d->u_d[j] = ud;
+    d->u_q[j] = uq;
+    fjc_out *out = &d->out[j];
+    out->s[0] = out->s[1] = out->s[2] = 0;
+    quiet(out);
+}
+static const fj_drive_def open_dq = {"open_dq", FJ_OUT_DQ, 0, open_init, open_reset, open_dq_step};
+
+/* ------------------------------------------------------------------ the table */
+const fj_drive_def *const fj_drive_table[] = {&open_switch, &open_dq, &pd, &dsmc, &sme};
+const int fj_drive_table_size = (int)(sizeof fj_drive_table / sizeof fj_drive_table[0]);

@@ -1,0 +1,60 @@
+/* Per-sample bookkeeping of one joint, internal: the full-rate accumulators and the record row. */
+#ifndef FJ_RECORD_H
+#define FJ_RECORD_H
+#include "fj_engine_impl.h"
+
+/* Accumulators of joint j at t_k (true signals `truth`, the drive's output `out`, the reference tau_d), and the
+ * record row `r` when not NULL (layout fj_rec_var; meas: what the controller saw). */
+static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *truth,
+                                               const fjc_meas *meas, const fjc_out *out, double *r, const int n) {
+    const fj_joint *jp = &m->plant.joint[j];
+    fj_accum *a = &d->acc[j];
+    const double iq = d->x[5 * n + j];
+    const double emf = jp->lambda0 * jp->P * jp->gamma * d->x[3 * n + j];
+    const double abs_iq = fabs(iq), abs_emf = fabs(emf);
+    a->peak_abs_iq = abs_iq > a->peak_abs_iq ? abs_iq : a->peak_abs_iq;
+    a->peak_abs_emf = abs_emf > a->peak_abs_emf ? abs_emf : a->peak_abs_emf;
+    a->n_emf_over += abs_emf > m->plant.u_max[j];
+    a->n_out_band += (fabs(out->sigma_d) > m->band_d[j]) | (fabs(out->sigma_q) > m->band_q[j]);
+    const double e = meas->ref.tau_d - truth->tau;
+    a->sum_e2 += e * e;
+    if (t >= m->t_steady) {
+        a->sum_e2_steady += e * e;
+        if (fabs(e) > a->max_abs_e_steady) a->max_abs_e_steady = fabs(e);
+        a->n_steady += 1;
+    }
+    if (!r) return;
+    const double id = d->x[4 * n + j];
+    r[FJ_REC_Q * n + j] = d->x[j];
+    r[FJ_REC_Q_DOT * n + j] = d->x[n + j];
+    r[FJ_REC_THETA * n + j] = d->x[2 * n + j];
+    r[FJ_REC_THETA_DOT * n + j] = d->x[3 * n + j];
+    r[FJ_REC_I_D * n + j] = id;
+    r[FJ_REC_I_Q * n + j] = iq;
+    r[FJ_REC_TAU * n + j] = truth->tau;
+    r[FJ_REC_TAU_DOT * n + j] = truth->tau_dot;
+    r[FJ_REC_TAU_DDOT * n + j] = truth->tau_ddot;
+    r[FJ_REC_TAU_MEAS * n + j] = meas->tau;
+    r[FJ_REC_TAU_DOT_MEAS * n + j] = meas->tau_dot;
+    r[FJ_REC_TAU_DDOT_MEAS * n + j] = meas->tau_ddot;
+    r[FJ_REC_TAU_REF * n + j] = meas->ref.tau_d;
+    r[FJ_REC_TAU_REF_DOT * n + j] = meas->ref.tau_d_dot;
+    r[FJ_REC_U_D * n + j] = d->u_d[j];
+    r[FJ_REC_U_Q * n + j] = d->u_q[j];
+    r[FJ_REC_SIGMA_D * n + j] = out->sigma_d;
+    r[FJ_REC_SIGMA_Q * n + j] = out->sigma_q;
+    r[FJ_REC_I_Q_REF * n + j] = out->i_q_ref;
+    r[FJ_REC_AUX * n + j] = out->aux;
+    r[FJ_REC_S1 * n + j] = out->s[0];
+    r[FJ_REC_S2 * n + j] = out->s[1];
+    r[FJ_REC_S3 * n + j] = out->s[2];
+    /* phase currents i_k = i_d cos theta_k - i_q sin theta_k */
+    double ia, ib, ip[3];
+    fjc_inv_park(truth->cos_e, truth->sin_e, id, iq, &ia, &ib);
+    fjc_inv_clarke(ia, ib, ip);
+    r[FJ_REC_I_A * n + j] = ip[0];
+    r[FJ_REC_I_B * n + j] = ip[1];
+    r[FJ_REC_I_C * n + j] = ip[2];
+    r[FJ_REC_EMF * n + j] = emf;
+}
+#endif

@@ -1,0 +1,55 @@
+/* flexjoint plant (csrc/plant/): elastic joints with motor-side mechanics, PMSM dq electrics and the inverter
+ * models, on top of an arm of csrc/dyn/ (docs/model.md §2-5). cffi rules as in fj.h.
+ *
+ * State layout of an n-joint plant, x[]:  x[i] = q_i, x[n+i] = q_dot_i, x[2n+i] = theta_i, x[3n+i] = theta_dot_i,
+ * x[4n+i] = i_d,i, x[5n+i] = i_q,i  (the 6 n physical states), then x[6n+i] = E_in,i (electrical energy delivered,
+ * (3/2)(u_d i_d + u_q i_q)) and x[7n+i] = E_loss,i (energy dissipated: copper, motor-side viscous, link friction). */
+#ifndef FJ_PLANT_H
+#define FJ_PLANT_H
+
+#include "fj_dyn.h"
+#include "fjc.h"
+
+#define FJ_NX_PER_JOINT 6
+#define FJ_NE_PER_JOINT 2
+#define FJ_MAX_STATE 64
+
+/* One elastic joint with its motor and inverter (docs/model.md §3-5). */
+typedef struct {
+    double k;        /* joint stiffness [N m/rad] */
+    double J;        /* motor+gear inertia reflected to the link side [kg m^2] */
+    double gamma;    /* gear ratio [-] */
+    double k_omega;  /* motor-side viscous disturbance coefficient tau_ds = k_omega theta_dot [N m s/rad] */
+    double R;        /* stator resistance [ohm] */
+    double L;        /* stator inductance L_d = L_q [H] */
+    double lambda0;  /* permanent-magnet flux linkage [Wb] */
+    double P;        /* pole pairs [-] */
+    double theta_e0; /* electrical angle offset [rad] */
+    double U0;       /* inverter phase voltage: u_k in {-U0, +U0} [V] */
+} fj_joint;
+
+/* The robot: an arm and one joint + motor + inverter per link. */
+typedef struct {
+    int n;                         /* joints (= arm.n) */
+    fj_arm arm;
+    fj_joint joint[FJ_MAX_JOINTS];
+    /* derived by fj_plant_init, do not set */
+    double k_t[FJ_MAX_JOINTS];     /* torque constant (3/2) P lambda0 [N m/A] */
+    double u_max[FJ_MAX_JOINTS];   /* largest dq voltage an active switching vector gives, (4/3) U0 [V] */
+} fj_plant;
+
+/* Validates the arm and the joints (FJ_EARG / FJ_EKIND with err naming the field) and derives k_t, u_max. */
+fj_status fj_plant_init(fj_plant *p, fj_error *err);
+/* Full derivative dx = f(x, u_dq) of the 8 n states, with dq voltages held. */
+void fj_deriv(const fj_plant *p, const double *x, const double *u_d, const double *u_q, double *dx);
+/* Energies of the conservative part: kinetic (links + motors), spring, gravity, magnetic [J]. */
+void fj_energy(const fj_plant *p, const double *x, double *kinetic, double *spring, double *gravity,
+               double *magnetic);
+/* Park transform of phase voltages (docs/model.md §5) at electrical angle theta_e. */
+void fj_park(double theta_e, double u1, double u2, double u3, double *u_d, double *u_q);
+/* Averaged inverter: clip (u_d, u_q) to the voltage hexagon of circumradius (4/3) U0. Returns 1 if clipped. */
+int fj_avg_inverter(double theta_e, double U0, double *u_d, double *u_q);
+/* True signals of joint j from the state x and its derivative xdot (docs/model.md §8). */
+void fj_measure_ideal(const fj_plant *p, const double *x, const double *xdot, int j, fjc_meas *meas);
+
+#endif
