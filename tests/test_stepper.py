@@ -103,4 +103,4 @@ def test_divergence_reports_time_and_state():
     with pytest.raises(fj.SimulationDiverged) as e:
         sim.step(10)
     assert e.value.t == pytest.approx(10e-6)  # the state was already non-finite at t_10
-    assert np.isnan(e.value.state["i_d"][1])
+    assert np.isnan(e.value.state["theta"][1])  # x[5] of two joints is theta_2
