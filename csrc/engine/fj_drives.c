@@ -146,6 +146,22 @@ static void open_dq_step(const fj_model *m, fj_data *d, int j, double t, const f
 }
 static const fj_drive_def open_dq = {"open_dq", FJ_OUT_DQ, 0, open_init, open_reset, open_dq_step};
 
+/* ------------------------------------------------------------------ zero voltage */
+/* short: u_d = u_q = 0, all three phases on the same rail (short-circuit braking); no parameters */
+static fj_status short_init(fj_model *m, int j, fj_error *err) {
+    (void)err;
+    m->band_d[j] = m->band_q[j] = INFINITY;
+    return FJ_OK;
+}
+static void short_step(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *in) {
+    (void)m, (void)t, (void)in;
+    d->u_d[j] = d->u_q[j] = 0.0;
+    fjc_out *out = &d->out[j];
+    out->s[0] = out->s[1] = out->s[2] = 0;
+    quiet(out);
+}
+static const fj_drive_def short_ = {"short", FJ_OUT_DQ, 0, short_init, NULL, short_step};
+
 /* ------------------------------------------------------------------ the table */
-const fj_drive_def *const fj_drive_table[] = {&open_switch, &open_dq, &pd, &dsmc, &sme};
+const fj_drive_def *const fj_drive_table[] = {&open_switch, &open_dq, &pd, &dsmc, &sme, &short_};
 const int fj_drive_table_size = (int)(sizeof fj_drive_table / sizeof fj_drive_table[0]);

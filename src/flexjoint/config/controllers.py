@@ -156,6 +156,17 @@ class OpenDQ(_Strict):
         return dict(table=self.rows())
 
 
+class Short(_Strict):
+    """Zero voltage: u_d = u_q = 0, all three phases on the same rail (short-circuit braking: the back-EMF drives
+    the current through R and L only). No parameters."""
+
+    type: Literal["short"] = "short"
+    c_union: ClassVar[str] = ""
+
+    def c_params(self) -> dict:
+        return {}
+
+
 def _check_table(rows, width, name, shape):
     if len(rows) == 0:
         raise ValueError(f"{name} is empty; give at least one row {shape}")
@@ -168,4 +179,4 @@ def _check_table(rows, width, name, shape):
                              "times must be ascending")
 
 
-Controller = Annotated[Union[PD, DSMC, SME, OpenSwitch, OpenDQ], Field(discriminator="type")]
+Controller = Annotated[Union[PD, DSMC, SME, OpenSwitch, OpenDQ, Short], Field(discriminator="type")]
