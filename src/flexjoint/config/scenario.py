@@ -160,7 +160,16 @@ def format_validation_error(exc: ValidationError, source: Optional[str] = None, 
     return head + "\n  " + "\n  ".join(lines)
 
 
-_TAGS_OF = {"controllers": ("pd", "dsmc", "sme", "open_switch", "open_dq"), "references": ("step", "sine", "samples")}
+def _tags(union) -> tuple:
+    """The ``type`` tags of a discriminated union of models (Controller, Reference), in declaration order."""
+    import typing
+
+    members = typing.get_args(typing.get_args(union)[0])
+    return tuple(m.model_fields["type"].default for m in members)
+
+
+#: the allowed ``type`` tags of each list, from the unions themselves
+_TAGS_OF = {"controllers": _tags(Controller), "references": _tags(Reference)}
 _TAGS = {t for tags in _TAGS_OF.values() for t in tags}
 _BOUND_TYPES = {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}
 _OPS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
