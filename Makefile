@@ -6,20 +6,25 @@ PY := $(VENV)/bin/python
 OUT ?= results
 JOBS ?= 2
 
-.PHONY: run test install bench ctest clean dev
+.PHONY: run test install install-run bench ctest clean dev
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
 
+# What the main job needs: the package and its run-time dependencies only.
+install-run: $(PY)
+	$(PY) -m pip install .
+
+# Everything: the package with the test tools (Pinocchio, import-linter) and the sweep tools (Dask, Parquet).
 install: $(PY)
 	$(PY) -m pip install ".[test,sweep]"
 
 # The main job: reproduce the seed paper's study (figures, metrics table, report) into $(OUT)/.
-run: install
+run: install-run
 	$(VENV)/bin/flexjoint reproduce --out $(OUT) --jobs $(JOBS)
 
-# The full test suite: the C core's own tests (CMake + ctest), then pytest.
+# The full test suite: the C core's own tests (CMake + ctest), the import contracts, then pytest.
 test: install ctest
 	$(VENV)/bin/lint-imports
 	$(PY) -m pytest -q
