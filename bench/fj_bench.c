@@ -2,7 +2,9 @@
  * closed loop) on case (c) of the study (tau_d = 100 sin(2 pi 4 t) N m on both joints), k = 10 000 N m/rad,
  * U0 = 120 V, T_s = 1 us, one RK4 step per sample, recording one row every 100 samples (10 kHz) into a buffer.
  *
- *   usage: fj_bench [n_steps = 2e6] [repetitions = 5] [dsmc|sme]
+ *   usage: fj_bench [n_steps = 2e6] [repetitions = 5] [dsmc|sme] [generic]
+ *
+ * (a fourth argument `generic` runs the n-joint engine path instead of the planar fast path, for comparison)
  *
  * For each controller (DSMC, SME) it runs n_steps samples `repetitions` times from the same initial state (each
  * repetition resets the data) and prints the best repetition as exactly one line per controller:
@@ -50,10 +52,13 @@ static void fmt_rate(char *buf, size_t n, double v) {
     snprintf(buf, n, "%.2fe%d", mant, e);
 }
 
+static int generic_path = 0;
+
 static int bench(const char *name, int64_t n_steps, int reps) {
     static fj_model m;
     static fj_data d;
     paper_model(&m, name);
+    m.path = generic_path ? FJ_PATH_GENERIC : FJ_PATH_AUTO;
     const int64_t cap = n_steps / m.record_every + 1;
     double *rec = malloc((size_t)cap * FJ_NREC * 2 * sizeof(double));
     if (!rec) { fprintf(stderr, "fj_bench: out of memory\n"); return 1; }
@@ -112,6 +117,7 @@ int main(int argc, char **argv) {
     }
     /* optional third argument: one controller only (for instruction counts per controller) */
     const char *only = argc > 3 ? argv[3] : NULL;
+    generic_path = argc > 4 && strcmp(argv[4], "generic") == 0;
     const char *names[] = {"dsmc", "sme"};
     for (int i = 0; i < 2; ++i)
         if (!only || strcmp(only, names[i]) == 0)

@@ -35,3 +35,14 @@ def test_readme_commands_are_the_makefile_targets():
         assert f"make {target}" in text
         assert re.search(rf"^{target}:", make, flags=re.M), target
     assert "make test" in (README.parent / ".ci" / "run").read_text()
+
+
+def test_readme_stepping_example_runs():
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    code = [b for b in blocks if "fj.Simulator(" in b]
+    assert code, "README.md has no Simulator example"
+    ns = {"fj": __import__("flexjoint")}
+    exec(compile(code[0], "README.md", "exec"), ns)
+    assert abs(ns["sim"].time - 0.02) < 1e-12
+    ds = ns["res"].dataset
+    assert float(ds.tau_ref.sel(joint=2).values[-1]) == -5.0 and float(ds.tau_ref.sel(joint=1).values[-1]) == 10.0
