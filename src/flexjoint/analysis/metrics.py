@@ -256,25 +256,33 @@ def peak_abs_emf(ds, joint: int) -> float:
     return float(np.max(np.abs(ds["emf"].sel(joint=joint).values)))
 
 
-def emf_ratio(peak_emf: float, U0: float) -> float:
+def emf_ratio(peak_emf: float, u_max: float) -> float:
     """Back-EMF ratio [-]: peak |lambda0 omega_e| over the largest voltage an active switching vector can apply,
-    |u_dq| = (4/3) U0 (model.md §5):
+    u_max = |u_dq| = (4/3) U0 (model.md §5; the core derives it, the dataset's ``u_max``):
 
         emf_ratio = peak |lambda0 omega_e| / ((4/3) U0)
 
     At 1 or more the back-EMF alone uses all of the inverter's voltage: the q current can no longer be driven in
     the direction that opposes the motion, whatever the controller does; well below 1 leaves the margin needed for
     R i_q and L di_q/dt."""
-    return float(peak_emf / (4.0 / 3.0 * U0))
+    return float(peak_emf / u_max)
 
 
-def emf_over_fraction(ds, joint: int, U0: float) -> float:
+def u_max(ds, joint: int, U0: float) -> float:
+    """The largest dq voltage of an active switching vector, (4/3) U0 [V], as the core derived it for the run (the
+    dataset's ``u_max``); for a dataset without it (written by flexjoint 0.1 or built by hand) from its U0."""
+    if "u_max" in ds:
+        return float(ds["u_max"].sel(joint=joint))
+    return 4.0 / 3.0 * U0
+
+
+def emf_over_fraction(ds, joint: int, u_max: float) -> float:
     """Voltage-saturation time fraction [-]: the fraction of samples (every T_s) in which the back-EMF exceeds the
     available voltage, |lambda0 omega_e| > (4/3) U0. From the accumulator ``emf_over_fraction``, else from the
     recorded ``emf``."""
     if "emf_over_fraction" in ds:
         return float(ds["emf_over_fraction"].sel(joint=joint))
-    return float(np.mean(np.abs(ds["emf"].sel(joint=joint).values) > 4.0 / 3.0 * U0))
+    return float(np.mean(np.abs(ds["emf"].sel(joint=joint).values) > u_max))
 
 
 def sliding_lost_fraction(ds, joint: int) -> float:
@@ -352,8 +360,8 @@ def run_metrics(result, run: Optional[str] = None) -> pd.DataFrame:
                                  max_lag=min(0.5 / ref.frequency, window / 4))
         pe = peak_abs_emf(ds, joint)
         row.update(
-            peak_iq=peak_iq(ds, joint), peak_abs_emf=pe, emf_ratio=emf_ratio(pe, U0),
-            emf_over_fraction=emf_over_fraction(ds, joint, U0),
+            peak_iq=peak_iq(ds, joint), peak_abs_emf=pe, emf_ratio=emf_ratio(pe, u_max(ds, joint, U0)),
+            emf_over_fraction=emf_over_fraction(ds, joint, u_max(ds, joint, U0)),
             sliding_lost_fraction=sliding_lost_fraction(ds, joint), switching_rate=switching_rate(ds, joint),
             duration=st.duration, sample_time=st.sample_time, t_steady=t_steady,
         )

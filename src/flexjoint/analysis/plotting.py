@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from .._atomic import atomic_path  # noqa: E402
+from . import metrics as _metrics  # noqa: E402
 
 #: drawing style of each controller in the study figures (colour-blind safe colours, distinct dashes)
 STYLE = {
@@ -66,7 +67,7 @@ def plot_result(result, joints=None, figsize=None) -> Figure:
         ax.set_ylabel("current [A]")
         ax.legend(loc="best", fontsize=8)
         ax = axes[2, c]
-        umax = 4.0 / 3.0 * jp.inverter.U0
+        umax = _metrics.u_max(ds, j, jp.inverter.U0)
         ax.plot(t, ds["u_q"].sel(joint=j), color="0.75", lw=0.5, label=r"$u_q$ (sampled)")
         ax.plot(t, ds["emf"].sel(joint=j), color="#D55E00", lw=1.2, label=r"back-EMF $\lambda_0\omega_e$")
         for s in (1, -1):
@@ -174,7 +175,7 @@ def fig_emf(runs: Mapping[str, object], joint: int = 2, title: Optional[str] = N
             continue
         ds = res.dataset
         ax.plot(ds["time"].values, np.abs(ds["emf"].sel(joint=joint).values), **STYLE.get(name, dict(label=name)))
-        umax = 4.0 / 3.0 * res.scenario.plant.joints[joint - 1].inverter.U0
+        umax = _metrics.u_max(ds, joint, res.scenario.plant.joints[joint - 1].inverter.U0)
     if umax is not None:
         ax.axhline(umax, color="black", ls="--", lw=1.2, label=rf"available $\frac{{4}}{{3}}U_0$ = {umax:g} V")
     ax.set_xlabel("time [s]")

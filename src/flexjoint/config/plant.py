@@ -59,7 +59,8 @@ class Motor(_Strict):
     ``theta_e0``   rad     0.0        finite     electrical angle offset
     =============  ======  =========  =========  ==================================================
 
-    Derived: torque constant k_t = (3/2) P lambda0 [N m/A] (1.44 for the defaults).
+    Derived by the core (and stored in every result as ``k_t``): torque constant k_t = (3/2) P lambda0 [N m/A]
+    (1.44 for the defaults).
     """
 
     R: float = Field(0.68, ge=0, description="stator resistance [ohm]")
@@ -67,11 +68,6 @@ class Motor(_Strict):
     lambda0: float = Field(0.24, ge=0, description="flux linkage [Wb]")
     P: float = Field(4.0, gt=0, description="pole pairs [-]")
     theta_e0: float = Field(0.0, description="electrical angle offset [rad]")
-
-    @property
-    def k_t(self) -> float:
-        """Torque constant (3/2) P lambda0 [N m/A]."""
-        return 1.5 * self.P * self.lambda0
 
 
 class Inverter(_Strict):

@@ -104,8 +104,7 @@ def _extract_metrics(result, names: Sequence[str], use_rm: bool) -> Dict[str, Li
     for name in names:
         if name == "emf_ratio":
             # emf_ratio = peak |lambda0 omega_e| / ((4/3) U0)   [-]  (docs/model.md §2, inverter)
-            u0 = [jp.inverter.U0 for jp in result.scenario.plant.joints]
-            out[name] = [emf_ratio(float(e), u) for e, u in zip(ds["peak_abs_emf"].values, u0)]
+            out[name] = [emf_ratio(float(e), float(u)) for e, u in zip(ds["peak_abs_emf"].values, ds["u_max"].values)]
         elif name in _ACC_NAMES:
             var = ACCUMULATOR_METRICS.get(name, name)
             out[name] = [float(v) for v in ds[var].values]
