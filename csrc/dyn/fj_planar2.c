@@ -14,23 +14,26 @@ static fj_status check(const fj_arm *a, fj_error *err) {
     return FJ_OK;
 }
 
+/* the arm's constants and sin/cos of q1, q2: sc = (s1, c1, s2, c2) */
+static void prepare(const fj_arm *a, const double *q, fj_planar2_consts *p, double sc[4]) {
+    fj_planar2_consts_init(a, p);
+    fj_sincos_rr(q[0], &sc[0], &sc[1]);
+    fj_sincos_rr(q[1], &sc[2], &sc[3]);
+}
+
 static void terms(const fj_arm *a, const double *q, const double *qd, double *M, double *Cqd, double *G) {
     fj_planar2_consts p;
-    fj_planar2_consts_init(a, &p);
-    double s1, c1, s2, c2;
-    fj_sincos_rr(q[0], &s1, &c1);
-    fj_sincos_rr(q[1], &s2, &c2);
-    fj_planar2_terms_cs(&p, s1, c1, s2, c2, qd, M, Cqd, G);
+    double sc[4];
+    prepare(a, q, &p, sc);
+    fj_planar2_terms_cs(&p, sc[0], sc[1], sc[2], sc[3], qd, M, Cqd, G);
 }
 
 static void forward(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
                     double *qdd) {
     fj_planar2_consts p;
-    fj_planar2_consts_init(a, &p);
-    double s1, c1, s2, c2;
-    fj_sincos_rr(q[0], &s1, &c1);
-    fj_sincos_rr(q[1], &s2, &c2);
-    fj_planar2_forward_cs(&p, s1, c1, s2, c2, qd, tau, F, qdd);
+    double sc[4];
+    prepare(a, q, &p, sc);
+    fj_planar2_forward_cs(&p, sc[0], sc[1], sc[2], sc[3], qd, tau, F, qdd);
 }
 
 /* V = M1 g L1 sin q1 + M2 g (L1 sin q1 + L2 sin(q1+q2)); q = (-pi/2, 0) hangs straight down. */

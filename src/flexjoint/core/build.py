@@ -84,13 +84,19 @@ def _raise_rejected(err, st, what="scenario") -> None:
 def derived_plant(plant: Plant) -> dict:
     """What the core derives from ``plant`` (``fj_plant_init``): per joint the torque constant ``k_t`` = (3/2) P
     lambda0 [N m/A] and the largest dq voltage of an active switching vector ``u_max`` = (4/3) U0 [V]."""
+    cp = _c_plant(plant)
+    return {"k_t": [cp.k_t[j] for j in range(plant.n)], "u_max": [cp.u_max[j] for j in range(plant.n)]}
+
+
+def _c_plant(plant: Plant):
+    """``plant`` as an initialised C ``fj_plant`` (validated, k_t and u_max derived by ``fj_plant_init``)."""
     cp = ffi.new("fj_plant *")
     fill_plant(cp, plant)
     err = ffi.new("fj_error *")
     st = lib.fj_plant_init(cp, err)
     if st != lib.FJ_OK:
         _raise_rejected(err, st, "plant")
-    return {"k_t": [cp.k_t[j] for j in range(plant.n)], "u_max": [cp.u_max[j] for j in range(plant.n)]}
+    return cp
 
 
 def levant_L(dv, plant: Plant, j: int) -> float:
@@ -99,13 +105,7 @@ def levant_L(dv, plant: Plant, j: int) -> float:
     core computes it (``fj_levant_bound``)."""
     if dv.L is not None:
         return dv.L
-    cp = ffi.new("fj_plant *")
-    fill_plant(cp, plant)
-    err = ffi.new("fj_error *")
-    st = lib.fj_plant_init(cp, err)
-    if st != lib.FJ_OK:
-        _raise_rejected(err, st, "plant")
-    return dv.L_factor * lib.fj_levant_bound(cp, j)
+    return dv.L_factor * lib.fj_levant_bound(_c_plant(plant), j)
 
 
 def fill_sensing(cs, s: Sensing, plant: Plant, j: int) -> None:
