@@ -1,4 +1,5 @@
-/* Differentiators of a sampled signal (controller library, fjc_real precision) f_k = f(k tau), tau = T_s (docs/sensing.md §3-4).
+/* Differentiators of a sampled signal f_k = f(k tau), tau = T_s (docs/sensing.md §3-4), in the controller
+ * library's precision fjc_real.
  *
  * Levant's arbitrary-order robust exact differentiator, recursive form (Levant 2003), order n:
  *
@@ -49,7 +50,8 @@
 #define NEWTON_RTOL 4e-16
 #endif
 
-static const fjc_real LEVANT_LAMBDA[FJC_DIFF_NS] = {FJC_R(1.1), FJC_R(1.5), FJC_R(2.0), FJC_R(3.0), FJC_R(5.0), FJC_R(8.0)};
+static const fjc_real LEVANT_LAMBDA[FJC_DIFF_NS] = {FJC_R(1.1), FJC_R(1.5), FJC_R(2.0),
+                                                    FJC_R(3.0), FJC_R(5.0), FJC_R(8.0)};
 
 static fjc_real sgn(fjc_real x) { return (x > FJC_R(0.0)) - (x < FJC_R(0.0)); }
 

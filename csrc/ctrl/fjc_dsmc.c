@@ -1,7 +1,8 @@
 /* docs/controllers.md §3: direct sliding-mode control of the inverter switches (paper eq. 15, 30-32, Fig. A2).
  *   sigma_q = s_tau = (tau_ddot - tau_d_ddot) + c1 (tau_dot - tau_d_dot) + c0 (tau - tau_d)
  *   sigma_d = s_d   = kappa (i_d - 0)
- * [erratum E5, docs/errata.md: the paper's eq. 15 and 30 are inconsistent with its eq. 16-19; this s_tau is the consistent one.] */
+ * [erratum E5, docs/errata.md: the paper's eq. 15 and 30 are inconsistent with its eq. 16-19; this s_tau is the
+ * consistent one.] */
 #include "fjc_dsmc.h"
 #include "fjc_math.h"
 #include "fjc_switching.h"

@@ -18,7 +18,8 @@ typedef struct {
     const char *name;       /* the scenario's controller type: "pd", "dsmc", ... */
     int output;             /* fj_drive_output */
     int closed_loop;        /* a closed-loop torque controller (tracks tau_d; sliding-band metrics apply) */
-    /* Validate m->drive[j].p (setting its T_s, if it has one, from m->T_s), derive m->drive_c[j], m->band_d[j], m->band_q[j].
+    /* Validate m->drive[j].p (setting its T_s, if it has one, from m->T_s), derive m->drive_c[j], m->band_d[j],
+     * m->band_q[j].
      * On error: FJ_EARG with err naming "drive[j].<kind>.<field> (must be <range>)". */
     fj_status (*init)(fj_model *m, int j, fj_error *err);
     /* Reset d->drive[j] from the first measurement (NULL: nothing to reset). */

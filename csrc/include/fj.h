@@ -28,7 +28,7 @@
 typedef enum {
     FJ_REF_STEP = 0,     /* a = amplitude, b = step time: tau_d = a for t >= b, 0 before; derivatives 0 */
     FJ_REF_SINE = 1,     /* tau_d = a sin(2 pi b t + c) + d */
-    FJ_REF_TABLE = 2,    /* uniform samples table[4*i + (0..3)] = tau_d and 3 derivatives at t0 + i*dt, linear interp. */
+    FJ_REF_TABLE = 2,    /* uniform samples table[4*i + (0..3)] = tau_d, 3 derivatives at t0 + i*dt, linear interp. */
     FJ_REF_EXTERNAL = 3  /* the value in fj_data.ref_ext[j], set by the caller between fj_step calls */
 } fj_ref_kind;
 
