@@ -32,6 +32,18 @@ add_library(fj_ctrl OBJECT ${FJ_CTRL_SOURCES})
 target_include_directories(fj_ctrl PUBLIC csrc/ctrl)
 target_compile_options(fj_ctrl PRIVATE ${FJ_COPTS})
 
+# The single-precision build of the same controller sources (-DFJC_SINGLE_PRECISION, link names fjcf_*, see
+# csrc/ctrl/fjc_f32_names.h): the code an MCU with a single-precision FPU runs, linked into the simulator as the
+# drive kinds pd_f32, dsmc_f32, sme_f32 (docs/embedded.md). Listed, not globbed: a source joins once it is
+# float-clean and renamed. Built with the warnings that catch implicit double arithmetic, as errors.
+set(FJ_CTRL_F32_SOURCES csrc/ctrl/fjc_switching.c csrc/ctrl/fjc_pd.c csrc/ctrl/fjc_dsmc.c csrc/ctrl/fjc_sme.c
+  csrc/ctrl/fjc_diff.c)
+set(FJ_F32_WARN -Wdouble-promotion -Wfloat-conversion -Werror)
+add_library(fj_ctrl_f32 OBJECT ${FJ_CTRL_F32_SOURCES})
+target_include_directories(fj_ctrl_f32 PUBLIC csrc/ctrl)
+target_compile_definitions(fj_ctrl_f32 PUBLIC FJC_SINGLE_PRECISION)
+target_compile_options(fj_ctrl_f32 PRIVATE ${FJ_COPTS} ${FJ_F32_WARN})
+
 add_library(fj_dyn OBJECT csrc/dyn/fj_dyn.c csrc/dyn/fj_planar2.c)
 target_include_directories(fj_dyn PUBLIC csrc/dyn)
 target_compile_options(fj_dyn PRIVATE ${FJ_COPTS})
@@ -53,8 +65,15 @@ target_link_libraries(fj_engine PUBLIC fj_sense fj_plant fj_dyn fj_ctrl)
 target_compile_options(fj_engine PRIVATE ${FJ_COPTS})
 target_compile_definitions(fj_engine PRIVATE FJ_VERSION_STRING="${FJ_VERSION}")
 
+# the engine's single-precision bridge (csrc/engine/fj_drives_f32.c): sees only the float controller headers
+add_library(fj_engine_f32 OBJECT csrc/engine/fj_drives_f32.c)
+target_include_directories(fj_engine_f32 PRIVATE csrc/engine)
+target_link_libraries(fj_engine_f32 PUBLIC fj_ctrl_f32)
+target_compile_options(fj_engine_f32 PRIVATE ${FJ_COPTS} ${FJ_F32_WARN})
+
 add_library(flexjoint SHARED $<TARGET_OBJECTS:fj_ctrl> $<TARGET_OBJECTS:fj_dyn> $<TARGET_OBJECTS:fj_plant>
-  $<TARGET_OBJECTS:fj_sense> $<TARGET_OBJECTS:fj_engine>)
+  $<TARGET_OBJECTS:fj_sense> $<TARGET_OBJECTS:fj_engine> $<TARGET_OBJECTS:fj_ctrl_f32>
+  $<TARGET_OBJECTS:fj_engine_f32>)
 target_link_libraries(flexjoint PUBLIC fj_engine)
 # calls between the library's own functions bind inside it (no PLT indirection for the drive table's calls into
 # the controllers)

@@ -3,7 +3,8 @@
  * Freestanding C99: this library includes only <stdint.h>, <math.h> and its own headers, allocates nothing, reads
  * no clock, and compiles for a bare-metal MCU. fjc_real is double by default and float when compiled with
  * -DFJC_SINGLE_PRECISION; literals are written FJC_R(1.5) and math functions FJC_SIN(x), ... so that the float
- * build computes in float throughout (no implicit promotion to double).
+ * build computes in float throughout (no implicit promotion to double). The float build's functions link as fjcf_*
+ * (fjc_f32_names.h), so both builds can live in one program.
  *
  * cffi rules (the Python front reads this header): plain C99 declarations; preprocessor lines limited to the
  * include guard, #include, integer #defines and the FJC_SINGLE_PRECISION conditional, which the loader evaluates
@@ -14,6 +15,7 @@
 #include <stdint.h>
 
 #ifdef FJC_SINGLE_PRECISION
+#include "fjc_f32_names.h"
 typedef float fjc_real;
 #else
 typedef double fjc_real;

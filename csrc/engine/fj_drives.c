@@ -2,6 +2,7 @@
  * The engine calls only these entries; there is no per-kind switch anywhere else. The order of the table is the
  * kind index the Python front looks up by name (fj_drive_find). */
 #include "fj_engine_impl.h"
+#include "fj_drives_f32.h"
 #include <stdio.h>
 
 /* band = 2 b (4/3) U0 T_s: twice the largest change the control can make to sigma in one sample, with
@@ -162,6 +163,104 @@ static void short_step(const fj_model *m, fj_data *d, int j, double t, const fjc
 }
 static const fj_drive_def short_ = {"short", FJ_OUT_DQ, 0, short_init, NULL, short_step};
 
+/* ------------------------------------------------------------------ single precision: pd_f32, dsmc_f32, sme_f32
+ * The same controller sources compiled with FJC_SINGLE_PRECISION (the code an MCU with a single-precision FPU runs,
+ * docs/embedded.md), behind the bridge of fj_drives_f32.h. Their parameters are the double kind's union member
+ * (pd, dsmc, sme), rounded to float at init; the measurement is rounded to float every sample; the outputs are
+ * widened back. The bands are those of the double kind. */
+static void meas_f32(const fjc_meas *in, float f[FJF_NIN]) {
+    f[FJF_TAU] = (float)in->tau;
+    f[FJF_TAU_DOT] = (float)in->tau_dot;
+    f[FJF_TAU_DDOT] = (float)in->tau_ddot;
+    f[FJF_I_D] = (float)in->i_d;
+    f[FJF_I_Q] = (float)in->i_q;
+    f[FJF_THETA_E] = (float)in->theta_e;
+    f[FJF_COS_E] = (float)in->cos_e;
+    f[FJF_SIN_E] = (float)in->sin_e;
+    f[FJF_TAU_D] = (float)in->ref.tau_d;
+    f[FJF_TAU_D_DOT] = (float)in->ref.tau_d_dot;
+    f[FJF_TAU_D_DDOT] = (float)in->ref.tau_d_ddot;
+    f[FJF_TAU_D_DDDOT] = (float)in->ref.tau_d_dddot;
+}
+static void out_f64(const float o[FJF_NOUT], fjc_out *out) {
+    out->sigma_d = o[FJF_SIGMA_D];
+    out->sigma_q = o[FJF_SIGMA_Q];
+    out->i_q_ref = o[FJF_I_Q_REF];
+    out->aux = o[FJF_AUX];
+}
+/* float init failed although the double one passed (a value that overflows or underflows float) */
+static fj_status f32_range(fj_error *err, int j, const char *kind, const char *field, double v) {
+    char f[64];
+    snprintf(f, sizeof f, "ctrl[%d].%s.%s", j, kind, field);
+    return fj_err_set(err, f, "in float range", v);
+}
+
+static fj_status pd_f32_init(fj_model *m, int j, fj_error *err) {
+    const fj_status st = pd_init(m, j, err);
+    if (st != FJ_OK) return st;
+    const fjc_pd_params *p = &m->drive[j].p.pd;
+    const double v[4] = {p->k_p, p->k_d, p->i_max, p->T_s};
+    if (fjf_pd_init(v, m->drive_c[j].f32)) return f32_range(err, j, "pd_f32", "params", p->T_s);
+    return FJ_OK;
+}
+static void pd_f32_reset(const fj_model *m, fj_data *d, int j, const fjc_meas *in0) {
+    (void)m, (void)in0;
+    fjf_pd_reset(d->drive[j].f32);
+}
+static void pd_f32_step(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *in) {
+    (void)t;
+    float f[FJF_NIN], o[FJF_NOUT];
+    meas_f32(in, f);
+    fjf_pd_step(m->drive_c[j].f32, d->drive[j].f32, f, d->out[j].s, o);
+    out_f64(o, &d->out[j]);
+}
+static const fj_drive_def pd_f32 = {"pd_f32", FJ_OUT_SWITCH, 1, pd_f32_init, pd_f32_reset, pd_f32_step};
+
+static fj_status dsmc_f32_init(fj_model *m, int j, fj_error *err) {
+    const fj_status st = dsmc_init(m, j, err);
+    if (st != FJ_OK) return st;
+    const fjc_dsmc_params *p = &m->drive[j].p.dsmc;
+    const double v[4] = {p->c0, p->c1, p->kappa, p->T_s};
+    if (fjf_dsmc_init(v, m->drive_c[j].f32)) return f32_range(err, j, "dsmc_f32", "params", p->T_s);
+    return FJ_OK;
+}
+static void dsmc_f32_reset(const fj_model *m, fj_data *d, int j, const fjc_meas *in0) {
+    (void)m, (void)in0;
+    fjf_dsmc_reset(d->drive[j].f32);
+}
+static void dsmc_f32_step(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *in) {
+    (void)t;
+    float f[FJF_NIN], o[FJF_NOUT];
+    meas_f32(in, f);
+    fjf_dsmc_step(m->drive_c[j].f32, d->drive[j].f32, f, d->out[j].s, o);
+    out_f64(o, &d->out[j]);
+}
+static const fj_drive_def dsmc_f32 = {"dsmc_f32", FJ_OUT_SWITCH, 1, dsmc_f32_init, dsmc_f32_reset, dsmc_f32_step};
+
+static fj_status sme_f32_init(fj_model *m, int j, fj_error *err) {
+    const fj_status st = sme_init(m, j, err);
+    if (st != FJ_OK) return st;
+    const fjc_sme_params *q = &m->drive[j].p.sme;
+    const double v[9] = {q->c0, q->c1, q->M_s, q->mu, q->i_max, q->k_t, q->a_hat, q->b_hat, q->T_s};
+    if (fjf_sme_init(v, m->drive_c[j].f32)) return f32_range(err, j, "sme_f32", "params", q->T_s);
+    return FJ_OK;
+}
+static void sme_f32_reset(const fj_model *m, fj_data *d, int j, const fjc_meas *in0) {
+    (void)m;
+    float f[FJF_NIN];
+    meas_f32(in0, f);
+    fjf_sme_reset(d->drive[j].f32, f);
+}
+static void sme_f32_step(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *in) {
+    (void)t;
+    float f[FJF_NIN], o[FJF_NOUT];
+    meas_f32(in, f);
+    fjf_sme_step(m->drive_c[j].f32, d->drive[j].f32, f, d->out[j].s, o);
+    out_f64(o, &d->out[j]);
+}
+static const fj_drive_def sme_f32 = {"sme_f32", FJ_OUT_SWITCH, 1, sme_f32_init, sme_f32_reset, sme_f32_step};
+
 /* ------------------------------------------------------------------ the table */
-const fj_drive_def *const fj_drive_table[] = {&open_switch, &open_dq, &pd, &dsmc, &sme, &short_};
+const fj_drive_def *const fj_drive_table[] = {&open_switch, &open_dq, &pd, &dsmc, &sme, &short_,
+                                              &pd_f32, &dsmc_f32, &sme_f32};
 const int fj_drive_table_size = (int)(sizeof fj_drive_table / sizeof fj_drive_table[0]);

@@ -56,5 +56,10 @@ static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, in
     r[FJ_REC_I_B * n + j] = ip[1];
     r[FJ_REC_I_C * n + j] = ip[2];
     r[FJ_REC_EMF * n + j] = emf;
+    r[FJ_REC_TAU_REF_DDOT * n + j] = meas->ref.tau_d_ddot;
+    r[FJ_REC_I_D_MEAS * n + j] = meas->i_d;
+    r[FJ_REC_I_Q_MEAS * n + j] = meas->i_q;
+    r[FJ_REC_COS_E_MEAS * n + j] = meas->cos_e;
+    r[FJ_REC_SIN_E_MEAS * n + j] = meas->sin_e;
 }
 #endif

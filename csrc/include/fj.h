@@ -21,7 +21,7 @@
 #include "fj_plant.h"
 #include "fj_sense.h"
 
-#define FJ_NREC 27
+#define FJ_NREC 32
 #define FJ_MAGIC 1718249524
 
 /* ------------------------------------------------------------------ references (fj_ref.c) */
@@ -64,10 +64,16 @@ typedef union {
     fj_open_params open;
 } fj_drive_params;
 
+/* storage of the single-precision drive kinds (pd_f32, dsmc_f32, sme_f32: the float build of the same controller
+ * sources, fj_drives_f32.c): their float params + coeffs, and their float state */
+#define FJ_F32_COEFFS 16
+#define FJ_F32_STATE 4
+
 typedef union {
     fjc_pd_coeffs pd;
     fjc_dsmc_coeffs dsmc;
     fjc_sme_coeffs sme;
+    float f32[FJ_F32_COEFFS];  /* pd_f32, dsmc_f32, sme_f32: float params and coeffs */
 } fj_drive_coeffs;
 
 typedef union {
@@ -75,6 +81,7 @@ typedef union {
     fjc_dsmc_state dsmc;
     fjc_sme_state sme;
     int64_t cursor;       /* open-loop tables: the row holding now */
+    float f32[FJ_F32_STATE];  /* pd_f32, dsmc_f32, sme_f32: float state */
 } fj_drive_state;
 
 typedef struct {
@@ -118,7 +125,10 @@ typedef enum {
     FJ_REC_S1, FJ_REC_S2, FJ_REC_S3,
     FJ_REC_I_A, FJ_REC_I_B, FJ_REC_I_C,
     FJ_REC_EMF,
-    FJ_REC_TAU_MEAS, FJ_REC_TAU_DOT_MEAS, FJ_REC_TAU_DDOT_MEAS  /* what the controller saw (sensing layer) */
+    FJ_REC_TAU_MEAS, FJ_REC_TAU_DOT_MEAS, FJ_REC_TAU_DDOT_MEAS,  /* what the controller saw (sensing layer) */
+    /* the rest of what the controller saw (with the above, its whole fjc_meas but theta_e and tau_d_dddot, which no
+     * switching controller reads): the golden vectors of tests/vectors/ (docs/embedded.md) */
+    FJ_REC_TAU_REF_DDOT, FJ_REC_I_D_MEAS, FJ_REC_I_Q_MEAS, FJ_REC_COS_E_MEAS, FJ_REC_SIN_E_MEAS
 } fj_rec_var;
 
 /* Full-rate online accumulators per joint. */

@@ -5,7 +5,8 @@ The control laws themselves live in the C core (``csrc/ctrl/fjc_pd.c``, ``fjc_ds
 (``docs/controllers.md``). The sample time is not a controller field: every controller runs at the
 scenario's ``settings.sample_time``.
 
-A controller is chosen by its ``type`` tag: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``.
+A controller is chosen by its ``type`` tag: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``, ``short``;
+``pd_f32``, ``dsmc_f32``, ``sme_f32`` are the single-precision builds of the first three (docs/embedded.md).
 """
 
 from __future__ import annotations
@@ -167,6 +168,32 @@ class Short(_Strict):
         return {}
 
 
+class PDF32(PD):
+    """:class:`PD` computed in single precision: the float build of the same C source (``fjc_pd.c`` compiled with
+    ``FJC_SINGLE_PRECISION``, the code a Cortex-M4F runs; docs/embedded.md). Same fields; parameters and
+    measurements are rounded to float, the outputs widened back."""
+
+    type: Literal["pd_f32"] = "pd_f32"
+
+
+class DSMCF32(DSMC):
+    """:class:`DSMC` computed in single precision (``fjc_dsmc.c`` in float; docs/embedded.md). Same fields."""
+
+    type: Literal["dsmc_f32"] = "dsmc_f32"
+
+
+class SMEF32(SME):
+    """:class:`SME` computed in single precision (``fjc_sme.c`` in float; docs/embedded.md). Same fields; the
+    nominal model (a_hat, b_hat) is derived in double, as for ``sme``, then rounded."""
+
+    type: Literal["sme_f32"] = "sme_f32"
+
+
+#: the single-precision kind of each controller that has one, and back
+F32_OF = {"pd": "pd_f32", "dsmc": "dsmc_f32", "sme": "sme_f32"}
+DOUBLE_OF = {v: k for k, v in F32_OF.items()}
+
+
 def _check_table(rows, width, name, shape):
     if len(rows) == 0:
         raise ValueError(f"{name} is empty; give at least one row {shape}")
@@ -179,4 +206,5 @@ def _check_table(rows, width, name, shape):
                              "times must be ascending")
 
 
-Controller = Annotated[Union[PD, DSMC, SME, OpenSwitch, OpenDQ, Short], Field(discriminator="type")]
+Controller = Annotated[Union[PD, DSMC, SME, OpenSwitch, OpenDQ, Short, PDF32, DSMCF32, SMEF32],
+                       Field(discriminator="type")]

@@ -203,7 +203,7 @@ def preset(name: str, seed: int = 0) -> Sensing:
 def check_controllers(sensing: List[Sensing], controllers) -> None:
     """Cross-checks against the drives: DSMC needs tau_ddot, so an estimated one needs order >= 2."""
     for j, (s, c) in enumerate(zip(sensing, controllers)):
-        if c.type == "dsmc" and s.derivatives.source != "ideal" and s.derivatives.order < 2:
+        if c.type in ("dsmc", "dsmc_f32") and s.derivatives.source != "ideal" and s.derivatives.order < 2:
             raise ValueError(f"sensing[{j}].derivatives.order = {s.derivatives.order}: DSMC uses tau_ddot, "
                              "which an order-1 differentiator does not estimate; allowed: 2 .. 5")
 

@@ -53,7 +53,7 @@ def sme_params(c: SME, plant: Plant, j: int, k_t: Optional[float] = None) -> dic
 
 
 #: drive types whose C parameters need plant data (the rest come from the config class's c_params())
-RESOLVE = {"sme": sme_params}
+RESOLVE = {"sme": sme_params, "sme_f32": sme_params}
 
 
 def fill_plant(cp, plant: Plant) -> None:
