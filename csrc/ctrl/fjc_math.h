@@ -1,5 +1,7 @@
 /* Precision-generic math for the controller library: FJC_R(1.5) is 1.5 in the double build and 1.5f in the float
- * build (-DFJC_SINGLE_PRECISION), FJC_TANH(x) is tanh or tanhf, and so on. Not read by the Python loader. */
+ * build (-DFJC_SINGLE_PRECISION), FJC_SIN(x) is sin or sinf, and so on; FJC_TANH of the float build is the library's
+ * own fjc_tanhf (newlib's and glibc's tanhf differ in the last bit; the double build keeps libm's tanh, which the
+ * simulator's results depend on). Not read by the Python loader. */
 #ifndef FJC_MATH_H
 #define FJC_MATH_H
 
@@ -7,10 +9,11 @@
 #include "fjc.h"
 
 #ifdef FJC_SINGLE_PRECISION
+#include "fjc_tanhf.h"
 #define FJC_R(x) (x##f)
 #define FJC_SIN(x) sinf(x)
 #define FJC_COS(x) cosf(x)
-#define FJC_TANH(x) tanhf(x)
+#define FJC_TANH(x) fjc_tanhf(x) /* the library's own (fjc_tanhf.h): the same bits on every target */
 #define FJC_FABS(x) fabsf(x)
 #define FJC_POW(x, y) powf(x, y)
 #define FJC_SQRT(x) sqrtf(x)
