@@ -17,19 +17,25 @@ LDFLAGS := --specs=nano.specs --specs=rdimon.specs -nostartfiles -T mps2.ld -Wl,
 TARGETS := m4f m7 m7f
 
 .PHONY: all clean
-all: $(foreach t,$(TARGETS),$(OUT)/$(t)/fjc_runner.elf)
+SIZES := none pd dsmc sme
+all: $(foreach t,$(TARGETS),$(OUT)/$(t)/fjc_runner.elf $(foreach z,$(SIZES),$(OUT)/$(t)/size_$(z).elf))
 
 define target
 $(OUT)/$(1)/%.o: $(SRC)/%.c $(wildcard $(SRC)/*.h) | $(OUT)/$(1)
-	$(CC) $(COMMON) $(FLAGS_$(1)) -c $$< -o $$@
+	@$(CC) $(COMMON) $(FLAGS_$(1)) -c $$< -o $$@
 $(OUT)/$(1)/fjc_runner.o: fjc_runner.c $(wildcard $(SRC)/*.h) | $(OUT)/$(1)
-	$(CC) $(COMMON) $(FLAGS_$(1)) -DFJC_RUNNER_MCU -c $$< -o $$@
+	@$(CC) $(COMMON) $(FLAGS_$(1)) -DFJC_RUNNER_MCU -c $$< -o $$@
 $(OUT)/$(1)/startup.o: startup.c | $(OUT)/$(1)
-	$(CC) $(COMMON) $(FLAGS_$(1)) -c $$< -o $$@
+	@$(CC) $(COMMON) $(FLAGS_$(1)) -c $$< -o $$@
 $(OUT)/$(1)/fjc_runner.elf: $(OUT)/$(1)/fjc_runner.o $(OUT)/$(1)/startup.o $(foreach c,$(CTRL),$(OUT)/$(1)/$(c).o) mps2.ld
-	$(CC) $(FLAGS_$(1)) $(LDFLAGS) $$(filter %.o,$$^) -lm -o $$@
+	@$(CC) $(FLAGS_$(1)) $(LDFLAGS) $$(filter %.o,$$^) -lm -o $$@
+	@echo "built $$@"
+$(OUT)/$(1)/size_%.elf: size_main.c startup.c $(foreach c,$(CTRL),$(OUT)/$(1)/$(c).o) mps2.ld
+	@$(CC) $(COMMON) $(FLAGS_$(1)) -DFJC_SIZE_ONLY -DFJC_SIZE_$$(shell echo $$* | tr a-z A-Z) -dumpdir $(OUT)/$(1)/size_$$*- \
+	  --specs=nano.specs --specs=nosys.specs -nostartfiles -T mps2.ld -Wl,--gc-sections size_main.c startup.c \
+	  $$(filter %.o,$$^) -lm -o $$@
 $(OUT)/$(1):
-	mkdir -p $$@
+	@mkdir -p $$@
 endef
 $(foreach t,$(TARGETS),$(eval $(call target,$(t))))
 

@@ -11,7 +11,12 @@ extern int main(int, char **);
 
 void reset_handler(void);
 static void fault_handler(void) {
+#ifdef FJC_SIZE_ONLY
+    for (;;) {
+    }
+#else
     exit(3); /* a fault ends the run with a non-zero status instead of hanging QEMU */
+#endif
 }
 
 __attribute__((section(".vectors"), used)) static void (*const vectors[16])(void) = {
@@ -25,8 +30,15 @@ void reset_handler(void) {
     __asm volatile("dsb\n isb" ::: "memory");
 #endif
     for (uint32_t *p = &__bss_start__; p < &__bss_end__; ++p) *p = 0u;
+#ifdef FJC_SIZE_ONLY
+    /* the size programs (size_main.c): no semihosting, no C library start-up */
+    (void)main(0, 0);
+    for (;;) {
+    }
+#else
     initialise_monitor_handles();
     static char name[] = "fjc_runner";
     static char *argv[] = {name, 0};
     exit(main(1, argv));
+#endif
 }

@@ -3,6 +3,8 @@
     flexjoint run SCENARIO.toml --out FILE.nc      one scenario -> netCDF
     flexjoint reproduce --out DIR                   the seed paper's study -> figures, metrics, report
     flexjoint study sensing --out DIR               ideal vs realistic sensing
+    flexjoint study embedded --out DIR              double vs single-precision controllers
+    flexjoint vectors --out DIR                     golden vectors of the controllers (tests/vectors)
     flexjoint sweep SPEC.toml --out DIR             parameter sweeps / Monte Carlo
 """
 
@@ -13,14 +15,15 @@ import sys
 
 from .._version import __version__
 from ..errors import FlexjointError
-from . import reproduce, run, study, sweep
+from . import reproduce, run, study, sweep, vectors
 
 # command -> (module providing add_arguments(parser) and main(args) -> int, help)
 _COMMANDS = {
     "run": (run, "run one scenario file and write its results to netCDF"),
     "reproduce": (reproduce, "reproduce the seed paper's simulation study"),
     "sweep": (sweep, "parameter sweeps and Monte Carlo over scenario fields"),
-    "study": (study, "further studies (sensing: ideal vs realistic sensors)"),
+    "study": (study, "further studies (sensing: ideal vs realistic sensors; embedded: double vs float controllers)"),
+    "vectors": (vectors, "write the controllers' golden vectors (inputs and outputs of closed-loop runs)"),
 }
 
 

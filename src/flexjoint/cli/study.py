@@ -1,5 +1,6 @@
-"""``flexjoint study sensing --out DIR``: further studies (sensing: ideal vs realistic sensors,
-:func:`flexjoint.studies.sensing.sensing_study`)."""
+"""``flexjoint study sensing --out DIR``, ``flexjoint study embedded --out DIR``: further studies (sensing: ideal vs
+realistic sensors, :func:`flexjoint.studies.sensing.sensing_study`; embedded: double vs single-precision
+controllers, :func:`flexjoint.studies.embedded.embedded_study`)."""
 
 from __future__ import annotations
 
@@ -21,9 +22,22 @@ def add_arguments(p):
     s.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES, help="cases to run (default a b c)")
     s.add_argument("--seed", type=int, default=0, help="noise seed of the realistic sensors (default 0)")
     s.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    e = sub.add_parser("embedded", help="the paper's 18 runs with double vs single-precision controllers",
+                       description="the paper's 18 runs with double vs single-precision (float build) controllers "
+                                   "(docs/embedded.md)")
+    e.add_argument("--out", required=True, help="output directory")
+    e.add_argument("--duration", type=float, default=0.5, help="simulated time per run [s] (default 0.5)")
+    e.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
+    e.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
 
 
 def main(args) -> int:
+    if args.study == "embedded":
+        from ..studies.embedded import embedded_study
+
+        out = embedded_study(args.out, duration=args.duration, jobs=args.jobs, progress=not args.no_progress)
+        print(f"wrote {out['summary']} and {out['metrics']}", file=sys.stderr)
+        return 0
     if args.study == "sensing":
         out = sensing_study(args.out, duration=args.duration, jobs=args.jobs, stiffness=args.stiffness,
                             cases=args.cases, seed=args.seed, progress=not args.no_progress)
