@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 OUT ?= results
 JOBS ?= 2
 
-.PHONY: run test install install-run bench ctest clean dev
+.PHONY: run test install install-run bench ctest clean dev embedded embedded-deps
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -33,6 +33,23 @@ ctest:
 	cmake -S . -B build/ctest -DFJ_BUILD_TESTS=ON -DCMAKE_BUILD_TYPE=Release > /dev/null
 	cmake --build build/ctest -j $(JOBS) > /dev/null
 	ctest --test-dir build/ctest --output-on-failure
+
+# The controllers on emulated MCUs (docs/embedded.md): installs the cross toolchain and QEMU where missing (Debian
+# packages), cross-compiles csrc/ctrl for Cortex-M4F (float) and Cortex-M7 (double, float), replays the golden
+# vectors of tests/vectors on QEMU's MPS2 boards, writes build/embedded/report.md and runs the host comparison.
+EMBEDDED_PKGS := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+embedded-deps:
+	@missing=""; for p in $(EMBEDDED_PKGS); do dpkg -s $$p > /dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  sudo=""; [ "$$(id -u)" = 0 ] || sudo=sudo; \
+	  echo "installing$$missing"; \
+	  $$sudo apt-get update && DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y --no-install-recommends $$missing; \
+	fi
+
+embedded: install embedded-deps
+	$(MAKE) -s -C embedded
+	$(PY) embedded/check.py --qemu --out build/embedded/report.md
+	FJ_EMBEDDED=1 $(PY) -m pytest -q tests/test_embedded.py
 
 bench: install
 	cmake -S . -B build/bench -DFJ_BUILD_BENCH=ON -DCMAKE_BUILD_TYPE=Release > /dev/null

@@ -8,7 +8,7 @@ SRC := ../csrc/ctrl
 OUT ?= ../build/embedded
 # the controller sources of the MCU library (docs/embedded.md §1 names the ones each controller needs)
 CTRL := fjc_switching fjc_pd fjc_dsmc fjc_sme fjc_diff
-COMMON := -std=c99 -O2 -fno-math-errno -ffunction-sections -fdata-sections -fstack-usage -Wall -Wextra -I$(SRC)
+COMMON := -std=c99 -O2 -fno-math-errno -fno-tree-loop-distribute-patterns -ffunction-sections -fdata-sections -fstack-usage -Wall -Wextra -I$(SRC)
 F32 := -DFJC_SINGLE_PRECISION -Wdouble-promotion -Wfloat-conversion -Werror
 FLAGS_m4f := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard $(F32)
 FLAGS_m7 := -mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard

@@ -26,8 +26,11 @@ ROOT = Path(__file__).resolve().parents[1]
 CTRL = ROOT / "csrc" / "ctrl"
 VECTORS = ROOT / "tests" / "vectors"
 BUILD = ROOT / "build" / "embedded"
-sys.path.insert(0, str(ROOT / "src"))
-from flexjoint.studies import vectors as V  # noqa: E402
+try:
+    from flexjoint.studies import vectors as V
+except ImportError:  # run from a checkout without the package installed: the developer build in src/ (make dev)
+    sys.path.insert(0, str(ROOT / "src"))
+    from flexjoint.studies import vectors as V
 
 #: target -> (QEMU board, float build, description)
 TARGETS = {

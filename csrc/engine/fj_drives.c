@@ -188,11 +188,24 @@ static void out_f64(const float o[FJF_NOUT], fjc_out *out) {
     out->i_q_ref = o[FJF_I_Q_REF];
     out->aux = o[FJF_AUX];
 }
-/* float init failed although the double one passed (a value that overflows or underflows float) */
-static fj_status f32_range(fj_error *err, int j, const char *kind, const char *field, double v) {
-    char f[64];
-    snprintf(f, sizeof f, "ctrl[%d].%s.%s", j, kind, field);
-    return fj_err_set(err, f, "in float range", v);
+/* the double params that do not survive the rounding to float (overflow to inf, or a non-zero value flushed to 0):
+ * the first one is named; FJ_OK if none */
+static fj_status f32_check(fj_error *err, int j, const char *kind, const char *const *names, const double *v, int n) {
+    for (int i = 0; i < n; ++i) {
+        const float f = (float)v[i];
+        if ((isinf(f) && isfinite(v[i])) || (f == 0.0f && v[i] != 0.0)) {
+            char fld[48];
+            snprintf(fld, sizeof fld, "ctrl[%d].%s.%s", j, kind, names[i]);
+            return fj_err_set(err, fld, "representable in float", v[i]);
+        }
+    }
+    return FJ_OK;
+}
+/* the float init rejected what the double one accepted (a derived coefficient out of float range) */
+static fj_status f32_range(fj_error *err, int j, const char *kind, double T_s) {
+    char f[32];
+    snprintf(f, sizeof f, "ctrl[%d].%s", j, kind);
+    return fj_err_set(err, f, "float coefficients in range", T_s);
 }
 
 static fj_status pd_f32_init(fj_model *m, int j, fj_error *err) {
@@ -200,7 +213,9 @@ static fj_status pd_f32_init(fj_model *m, int j, fj_error *err) {
     if (st != FJ_OK) return st;
     const fjc_pd_params *p = &m->drive[j].p.pd;
     const double v[4] = {p->k_p, p->k_d, p->i_max, p->T_s};
-    if (fjf_pd_init(v, m->drive_c[j].f32)) return f32_range(err, j, "pd_f32", "params", p->T_s);
+    static const char *const names[4] = {"k_p", "k_d", "i_max", "T_s"};
+    if (f32_check(err, j, "pd_f32", names, v, 4) != FJ_OK) return FJ_EARG;
+    if (fjf_pd_init(v, m->drive_c[j].f32)) return f32_range(err, j, "pd_f32", p->T_s);
     return FJ_OK;
 }
 static void pd_f32_reset(const fj_model *m, fj_data *d, int j, const fjc_meas *in0) {
@@ -221,7 +236,9 @@ static fj_status dsmc_f32_init(fj_model *m, int j, fj_error *err) {
     if (st != FJ_OK) return st;
     const fjc_dsmc_params *p = &m->drive[j].p.dsmc;
     const double v[4] = {p->c0, p->c1, p->kappa, p->T_s};
-    if (fjf_dsmc_init(v, m->drive_c[j].f32)) return f32_range(err, j, "dsmc_f32", "params", p->T_s);
+    static const char *const names[4] = {"c0", "c1", "kappa", "T_s"};
+    if (f32_check(err, j, "dsmc_f32", names, v, 4) != FJ_OK) return FJ_EARG;
+    if (fjf_dsmc_init(v, m->drive_c[j].f32)) return f32_range(err, j, "dsmc_f32", p->T_s);
     return FJ_OK;
 }
 static void dsmc_f32_reset(const fj_model *m, fj_data *d, int j, const fjc_meas *in0) {
@@ -242,7 +259,9 @@ static fj_status sme_f32_init(fj_model *m, int j, fj_error *err) {
     if (st != FJ_OK) return st;
     const fjc_sme_params *q = &m->drive[j].p.sme;
     const double v[9] = {q->c0, q->c1, q->M_s, q->mu, q->i_max, q->k_t, q->a_hat, q->b_hat, q->T_s};
-    if (fjf_sme_init(v, m->drive_c[j].f32)) return f32_range(err, j, "sme_f32", "params", q->T_s);
+    static const char *const names[9] = {"c0", "c1", "M_s", "mu", "i_max", "k_t", "a_hat", "b_hat", "T_s"};
+    if (f32_check(err, j, "sme_f32", names, v, 9) != FJ_OK) return FJ_EARG;
+    if (fjf_sme_init(v, m->drive_c[j].f32)) return f32_range(err, j, "sme_f32", q->T_s);
     return FJ_OK;
 }
 static void sme_f32_reset(const fj_model *m, fj_data *d, int j, const fjc_meas *in0) {
