@@ -168,6 +168,31 @@ def compare_all(qemu: bool) -> dict:
     return rep
 
 
+def long_agreement(n_samples: int = 100_000) -> dict:
+    """Float vs double switching agreement on long windows: the first ``n_samples`` samples of both joints of all 18
+    paper runs (cases a, b, c; k = 10 000 and 1 000), replayed through the host builds. Also checks that the host
+    double build reproduces the simulator on every one of them. Returns per controller (agree, total) and the runs."""
+    hosts = {fl: host_runner(fl) for fl in (False, True)}
+    per, runs = {}, []
+    with tempfile.TemporaryDirectory(prefix="fjc_long_") as d:
+        for ctrl in V.CONTROLLERS:
+            for case in V.CASES:
+                for k in (10000.0, 1000.0):
+                    idx = V.write_vectors(d, n_samples=n_samples, controllers=[ctrl], cases=[case],
+                                          stiffness=[k], joints=[1, 2])
+                    for c in idx["cases"]:
+                        ref = V.read_output(Path(d) / c["reference"])
+                        g64 = run_host(hosts[False], Path(d) / c["input"], Path(d) / "o64.bin")[0]
+                        g32 = run_host(hosts[True], Path(d) / c["input"], Path(d) / "o32.bin")[0]
+                        same = int((g32[:, :3] == ref[:, :3]).sum())
+                        a = per.setdefault(ctrl, [0, 0])
+                        a[0] += same
+                        a[1] += ref[:, :3].size
+                        runs.append(dict(name=c["name"], double_bit_identical=bool((g64[:, :7] == ref).all()),
+                                         float_agreement=same / ref[:, :3].size))
+    return dict(per_controller={c: dict(agree=a, total=n, fraction=a / n) for c, (a, n) in per.items()}, runs=runs)
+
+
 def markdown(rep: dict) -> str:
     lines = ["| vector | host double = reference | float vs double: switching agreement | "
              + " | ".join(f"{t} vs host: switching, max ulps, bit-identical" for t in rep["targets"]) + " |",
@@ -195,9 +220,16 @@ def markdown(rep: dict) -> str:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--qemu", action="store_true", help="also run the cross-compiled runners on QEMU")
+    p.add_argument("--long", type=int, default=0, metavar="N",
+                   help="also the float vs double agreement on the first N samples of the 18 paper runs (host)")
     p.add_argument("--out", default=str(BUILD / "report.md"))
     a = p.parse_args(argv)
     rep = compare_all(a.qemu)
+    if a.long:
+        rep["long"] = long_agreement(a.long)
+        print(json.dumps(rep["long"]["per_controller"], indent=1))
+        bad = [r["name"] for r in rep["long"]["runs"] if not r["double_bit_identical"]]
+        print("host double build reproduces the simulator on every long window" if not bad else f"DIFFERS: {bad}")
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     text = markdown(rep) if a.qemu else json.dumps(rep["cases"], indent=1)

@@ -132,7 +132,11 @@ static void state_of(const runner *r, fjc_real *a, fjc_real *b) {
     *a = *b = (fjc_real)0;
     if (r->ctrl == 1) *a = r->pd_s.i_q_ref;
     if (r->ctrl == 2) *a = r->dsmc_s.sigma_q;
+#ifdef FJC_SINGLE_PRECISION
+    if (r->ctrl == 3) *a = r->sme_s.z + r->sme_s.tau_dot_prev, *b = r->sme_s.w; /* z = d + tau_dot_prev */
+#else
     if (r->ctrl == 3) *a = r->sme_s.z, *b = r->sme_s.w;
+#endif
 }
 
 /* time n calls of f over the stored measurements (controller state is reset again afterwards by the caller) */

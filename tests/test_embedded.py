@@ -282,5 +282,6 @@ def test_step_cost_and_sizes_are_measured(cross):
         for ctrl, v in tr["controllers"].items():
             assert 30 < v["instr_per_step_min"] <= v["instr_per_step_max"] < 1000, (t, ctrl, v)
             assert 100 < v["flash"] < 4096 and v["ram"] > 0 and v["stack"] > 0
-    # a float controller is half the RAM of its double build
-    assert rep["targets"]["m4f"]["controllers"]["sme"]["ram"] * 2 == rep["targets"]["m7"]["controllers"]["sme"]["ram"]
+    # a float controller is half the RAM of its double build (PD, DSMC: the same fields; the float SME has two more)
+    for ctrl in ("pd", "dsmc"):
+        assert rep["targets"]["m4f"]["controllers"][ctrl]["ram"] * 2 == rep["targets"]["m7"]["controllers"][ctrl]["ram"]

@@ -102,12 +102,14 @@ def test_no_allocation_no_clock(objects):
 
 def test_controllers_are_defined(objects):
     """The object really contains the controllers (so an empty object cannot pass the checks above)."""
-    _, combined, _ = objects
+    _, combined, prec = objects
     defined = _defined(combined)
+    # the float build links as fjcf_* (csrc/ctrl/fjc_f32_names.h), so that both builds fit in one library
+    pre = "fjcf_" if prec else "fjc_"
     for name in ["fjc_switching_law", "fjc_pd_init", "fjc_pd_reset", "fjc_pd_step", "fjc_dsmc_init",
                  "fjc_dsmc_reset", "fjc_dsmc_step", "fjc_sme_init", "fjc_sme_reset", "fjc_sme_step",
                  "fjc_sme_nominal_planar2", "fjc_diff_init", "fjc_diff_reset", "fjc_diff_step"]:
-        assert name in defined
+        assert pre + name[len("fjc_"):] in defined
 
 
 @pytest.mark.parametrize("layer", list(LAYERS))
@@ -117,8 +119,10 @@ def test_each_layer_builds_with_only_its_allowed_includes(layer, tmp_path):
     srcs = sorted((CSRC / layer).glob("*.c"))
     assert srcs, f"csrc/{layer} has no sources"
     for src in srcs:
-        _cc(*STRICT, "-DFJ_VERSION_STRING=\"0\"", *incs, "-c", str(src), "-o", str(tmp_path / (src.stem + ".o")),
-            cwd=tmp_path)
+        # the engine's single-precision bridge (fj_drives_f32.c) is compiled in float by design
+        prec = ["-DFJC_SINGLE_PRECISION"] if src.stem.endswith("_f32") else []
+        _cc(*STRICT, "-DFJ_VERSION_STRING=\"0\"", *prec, *incs, "-c", str(src),
+            "-o", str(tmp_path / (src.stem + ".o")), cwd=tmp_path)
 
 
 def test_a_wrong_include_is_caught(tmp_path):

@@ -14,8 +14,25 @@ fjc_status fjc_sme_init(const fjc_sme_params *p, fjc_sme_coeffs *c) {
     return FJC_OK;
 }
 
+/* The float build keeps the observer relative to the measurement. The observer's switching decision is the sign of
+ * z - tau_dot, a difference of two numbers of the size of tau_dot (10^3 N m/s and more) whose sliding band is only
+ * M_s T_s wide (2 N m/s for the defaults): a float z carries a rounding error of half an ulp of tau_dot every
+ * sample, enough to flip a decision now and then, after which the observer's chattering (and w, and i_q*) runs out
+ * of phase with the double build's. So the float state is d = z - tau_dot_prev (tau_dot of the previous sample):
+ *   z_k - tau_dot_k = d_k + (tau_dot_prev - tau_dot_k)      (the difference of two close floats is exact)
+ *   d_{k+1} = (z_k - tau_dot_k) + T_s (nu + b_hat tau_r + v)
+ * the same recursion in exact arithmetic, rounded at the size of z - tau_dot instead of that of tau_dot. Likewise
+ * w (of the size of M_s, 10^6) is summed with Kahan's compensation (w_lo), since its rounding enters z through
+ * b_hat tau_r = -w. Replayed on the same measurements, this brings the float build's decisions from 95.1 % to
+ * 99.8 % agreement with the double build's (docs/embedded.md §4). The double build keeps z and w plainly. */
 void fjc_sme_reset(fjc_sme_state *s, const fjc_meas *in0) {
+#ifdef FJC_SINGLE_PRECISION
+    s->z = FJC_R(0.0); /* d(0) = z(0) - tau_dot(0) = 0 */
+    s->tau_dot_prev = in0->tau_dot;
+    s->w_lo = FJC_R(0.0);
+#else
     s->z = in0->tau_dot; /* z(0) = tau_dot(0) */
+#endif
     s->w = FJC_R(0.0);   /* w(0) = 0 */
 }
 
@@ -29,7 +46,12 @@ fjc_status fjc_sme_step(const fjc_sme_params *p, const fjc_sme_coeffs *c, fjc_sm
     const fjc_real tau_f = (p->a_hat * in->tau + nu) * c->inv_b_hat;
     const fjc_real tau_r = -s->w * c->inv_b_hat;
     /* v = -M_s sign(z - tau_dot), sign(0) = -1 as in §0 */
-    const fjc_real v = (s->z - in->tau_dot > FJC_R(0.0)) ? -p->M_s : p->M_s;
+#ifdef FJC_SINGLE_PRECISION
+    const fjc_real ez = s->z + (s->tau_dot_prev - in->tau_dot); /* z - tau_dot from the float state d */
+#else
+    const fjc_real ez = s->z - in->tau_dot;
+#endif
+    const fjc_real v = (ez > FJC_R(0.0)) ? -p->M_s : p->M_s;
     /* tau_m = tau_f + tau_r;  i_q* = clip(tau_m / k_t, -i_max, i_max) */
     fjc_real iq_ref = (tau_f + tau_r) * c->inv_k_t;
     if (iq_ref > p->i_max) iq_ref = p->i_max;
@@ -42,8 +64,19 @@ fjc_status fjc_sme_step(const fjc_sme_params *p, const fjc_sme_coeffs *c, fjc_sm
     fjc_switching_law(out->sigma_d, out->sigma_q, in->cos_e, in->sin_e, out->s);
     /* forward Euler over T_s, after the output (explicit, no algebraic loop):
      *   z_dot = nu + b_hat tau_r + v,   mu w_dot = v - w */
+#ifdef FJC_SINGLE_PRECISION
+    s->z = ez + p->T_s * (nu + p->b_hat * tau_r + v); /* d_{k+1} */
+    s->tau_dot_prev = in->tau_dot;
+    {   /* w += (T_s/mu)(v - w), compensated (Kahan): w_lo carries what the float w could not hold */
+        const fjc_real y = c->Ts_over_mu * (v - s->w) - s->w_lo;
+        const fjc_real t = s->w + y;
+        s->w_lo = (t - s->w) - y;
+        s->w = t;
+    }
+#else
     s->z += p->T_s * (nu + p->b_hat * tau_r + v);
     s->w += c->Ts_over_mu * (v - s->w);
+#endif
     return FJC_OK;
 }
 

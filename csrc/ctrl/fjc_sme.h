@@ -16,7 +16,13 @@ typedef struct {
     fjc_real T_s;     /* sample time [s], > 0 */
 } fjc_sme_params;
 typedef struct { fjc_real inv_b_hat, inv_k_t, Ts_over_mu; } fjc_sme_coeffs;
+#ifdef FJC_SINGLE_PRECISION
+/* float build: z holds d = z - tau_dot of the previous sample, which tau_dot_prev keeps; w_lo is the compensation
+ * of w's sum (fjc_sme.c explains why) */
+typedef struct { fjc_real z, w, tau_dot_prev, w_lo; } fjc_sme_state;
+#else
 typedef struct { fjc_real z, w; } fjc_sme_state;
+#endif
 
 fjc_status fjc_sme_init(const fjc_sme_params *p, fjc_sme_coeffs *c);
 /* z(0) = tau_dot(0): the reset takes the first measurement. */
