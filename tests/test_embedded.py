@@ -285,3 +285,12 @@ def test_step_cost_and_sizes_are_measured(cross):
     # a float controller is half the RAM of its double build (PD, DSMC: the same fields; the float SME has two more)
     for ctrl in ("pd", "dsmc"):
         assert rep["targets"]["m4f"]["controllers"][ctrl]["ram"] * 2 == rep["targets"]["m7"]["controllers"][ctrl]["ram"]
+
+
+@needs_cc
+def test_the_documented_example_builds_and_runs(tmp_path):
+    exe = tmp_path / "example"
+    subprocess.run([CC, *F32_FLAGS, str(ROOT / "embedded" / "example_dsmc.c"), str(CTRL / "fjc_dsmc.c"),
+                    str(CTRL / "fjc_switching.c"), "-lm", "-o", str(exe)], check=True)
+    assert subprocess.run([str(exe)]).returncode == 0  # the gates were driven
+    assert "embedded/example_dsmc.c" in (ROOT / "docs" / "embedded.md").read_text()

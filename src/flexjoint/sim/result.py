@@ -40,6 +40,11 @@ VAR_INFO = {
     "tau_meas": ("N m", "joint torque as the controller saw it (sensing layer; = tau under ideal sensing)"),
     "tau_dot_meas": ("N m/s", "joint torque rate as the controller saw it"),
     "tau_ddot_meas": ("N m/s^2", "joint torque acceleration as the controller saw it"),
+    "tau_ref_ddot": ("N m/s^2", "second derivative of the torque reference tau_d"),
+    "i_d_meas": ("A", "d-axis current as the controller saw it"),
+    "i_q_meas": ("A", "q-axis current as the controller saw it"),
+    "cos_e_meas": ("", "cos theta_e as the controller saw it"),
+    "sin_e_meas": ("", "sin theta_e as the controller saw it"),
     "switch": ("", "phase switch state s_k (u_k = s_k U0); 0 under the averaged inverter"),
     "i_phase": ("A", "phase current i_k = i_d cos theta_k - i_q sin theta_k"),
 }
