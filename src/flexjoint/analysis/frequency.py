@@ -344,7 +344,8 @@ def frequency_response(scenario: Scenario, joint=None, amplitude=1.0, bias=0.0, 
     ds = _estimate(runs, results, outs, ins, amps, joints, method)
     ds.attrs.update(method=method, periods=periods, excite=excite, bias=biases, scenario=scenario.to_toml(),
                     scenario_name=scenario.name, controllers=",".join(c.type for c in scenario.controllers),
-                    sample_time=T_s, seed=seed, start=start)
+                    sample_time=T_s, seed=seed, start=start,
+                    simulated_time=float(sum(r.scenario.settings.duration for r in runs)), n_runs=len(runs))
     out = FrequencyResponse(ds, scenario)
     if keep_results:
         out.results = results
@@ -462,6 +463,9 @@ def bandwidth_metrics(ds: xr.Dataset, pair: Optional[str] = None, min_coherence:
       bandwidth) and its ``peak_frequency`` [Hz];
     - ``delay`` [s]: -d arg H / d omega, the least-squares slope of the unwrapped phase against omega over the
       coherent points up to the bandwidth (at least two);
+    - ``delay_at_fmin`` [s]: the phase delay -arg H / omega at the lowest frequency, and ``error_at_fmin``:
+      |1 - H / g_ref| there (the relative amplitude of the tracking error of a sine at that frequency); nan when
+      that point is not coherent;
     - ``min_coherence`` and ``max_distortion`` over those points.
     """
     pair = pair or str(ds.pair.values[0])
@@ -487,12 +491,15 @@ def bandwidth_metrics(ds: xr.Dataset, pair: Optional[str] = None, min_coherence:
             if np.sum(below) >= 2:
                 delay = float(-np.polyfit(2 * np.pi * f[below], ph[below], 1)[0])
             pk = int(np.argmax(np.where(below, mag, -np.inf))) if below.any() else None
+            h0 = h[0] if np.isfinite(h[0]) and c[0] >= min_coherence else complex(math.nan)
+            delay0 = float(-np.angle(h0) / (2 * np.pi * f[0]))
+            err0 = float(abs(1 - h0 / g_ref)) if unity or math.isfinite(g_ref) else math.nan
             rows.append(dict(
                 pair=pair, amplitude=float(a), joint=int(j), bandwidth=bw if math.isfinite(bw) else math.nan,
                 bandwidth_note=note, phase_at_bandwidth=ph_at,
                 peak_db=float(20 * np.log10(mag[pk] / g_ref)) if pk is not None else math.nan,
                 peak_frequency=float(f[pk]) if pk is not None else math.nan,
-                delay=delay,
+                delay=delay, delay_at_fmin=delay0, error_at_fmin=err0,
                 min_coherence=float(np.min(c[below])) if below.any() else math.nan,
                 max_distortion=float(np.nanmax(d[below])) if below.any() else math.nan,
             ))

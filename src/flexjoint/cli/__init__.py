@@ -3,6 +3,7 @@
     flexjoint run SCENARIO.toml --out FILE.nc      one scenario -> netCDF
     flexjoint reproduce --out DIR                   the seed paper's study -> figures, metrics, report
     flexjoint study sensing --out DIR               ideal vs realistic sensing
+    flexjoint study bandwidth --out DIR             torque bandwidth of every joint and controller
     flexjoint sweep SPEC.toml --out DIR             parameter sweeps / Monte Carlo
 """
 
@@ -20,7 +21,7 @@ _COMMANDS = {
     "run": (run, "run one scenario file and write its results to netCDF"),
     "reproduce": (reproduce, "reproduce the seed paper's simulation study"),
     "sweep": (sweep, "parameter sweeps and Monte Carlo over scenario fields"),
-    "study": (study, "further studies (sensing: ideal vs realistic sensors)"),
+    "study": (study, "further studies (sensing: ideal vs realistic sensors; bandwidth: torque frequency response)"),
 }
 
 

@@ -1,5 +1,6 @@
-"""``flexjoint study sensing --out DIR``: further studies (sensing: ideal vs realistic sensors,
-:func:`flexjoint.studies.sensing.sensing_study`)."""
+"""``flexjoint study sensing --out DIR`` and ``flexjoint study bandwidth --out DIR``: further studies (sensing: ideal
+vs realistic sensors, :func:`flexjoint.studies.sensing.sensing_study`; bandwidth: the torque bandwidth of every
+joint, :func:`flexjoint.studies.bandwidth.bandwidth_study`)."""
 
 from __future__ import annotations
 
@@ -21,6 +22,25 @@ def add_arguments(p):
     s.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES, help="cases to run (default a b c)")
     s.add_argument("--seed", type=int, default=0, help="noise seed of the realistic sensors (default 0)")
     s.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    _add_bandwidth(sub)
+
+
+def _add_bandwidth(sub):
+    from ..studies import bandwidth as bw
+
+    b = sub.add_parser("bandwidth", help="torque bandwidth of each joint, every controller, both stiffnesses",
+                       description="closed-loop frequency response tau/tau_d of the paper's robot (docs/bandwidth.md)")
+    b.add_argument("--out", required=True, help="output directory")
+    b.add_argument("--stiffness", type=float, nargs="+", default=list(PAPER_STIFFNESSES),
+                   help="joint stiffness values [N m/rad] (default 10000 1000)")
+    b.add_argument("--amplitudes", type=float, nargs="+", default=list(bw.AMPLITUDES),
+                   help="excitation amplitudes [N m] (default 1 10 50)")
+    b.add_argument("--frequencies", type=float, nargs="+", default=None,
+                   help="frequencies [Hz] (default 13 points from 4 to 400 Hz)")
+    b.add_argument("--periods", type=int, default=bw.PERIODS, help=f"analysed periods (default {bw.PERIODS})")
+    b.add_argument("--sample-time", type=float, default=1e-6, help="controller sample time T_s [s] (default 1e-6)")
+    b.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
+    b.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
 
 
 def main(args) -> int:
@@ -28,5 +48,15 @@ def main(args) -> int:
         out = sensing_study(args.out, duration=args.duration, jobs=args.jobs, stiffness=args.stiffness,
                             cases=args.cases, seed=args.seed, progress=not args.no_progress)
         print(f"wrote {out['summary']}, {out['metrics']} and {len(out['figures'])} figures", file=sys.stderr)
+        return 0
+    if args.study == "bandwidth":
+        from ..studies.bandwidth import FREQUENCIES, bandwidth_study
+
+        out = bandwidth_study(args.out, stiffness=args.stiffness, amplitudes=args.amplitudes,
+                              frequencies=args.frequencies or FREQUENCIES, periods=args.periods,
+                              sample_time=args.sample_time, jobs=args.jobs, progress=not args.no_progress)
+        f = out["files"]
+        print(f"wrote {f['summary']}, {f['metrics']}, {f['netcdf']} and {len(f['figures'])} figures "
+              f"({out['wall']:.0f} s)", file=sys.stderr)
         return 0
     raise SystemExit(f"unknown study {args.study!r}")  # pragma: no cover - argparse restricts it
