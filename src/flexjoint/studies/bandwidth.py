@@ -64,7 +64,7 @@ def bandwidth_study(out_dir, stiffness=presets.PAPER_STIFFNESSES, controllers=CO
             m.insert(0, "stiffness", float(k))
             if ctrl == "pd":
                 f = fr.dataset.frequency.values
-                fine = np.geomspace(f[0], 10 * f[-1], 400)
+                fine = np.geomspace(f[0], 1e5, 800)  # the model is cheap: a fine grid well past the measured one
                 bw_lin = []
                 for j in fr.dataset.joint.values:
                     h = np.abs(linear_prediction(sc, fine, joint=int(j)))
