@@ -164,6 +164,13 @@ def test_metrics_on_a_known_first_order_lag():
     assert m2.delay == pytest.approx(T + 1 / (2 * np.pi * 1e5), rel=1e-3)
 
 
+def test_public_entry_point():
+    import flexjoint.analysis as fa
+
+    assert fa.frequency_response is frequency_response
+    assert callable(fa.linear_model) and callable(fa.bandwidth_metrics)
+
+
 def test_plot_and_netcdf_roundtrip(tmp_path):
     sc = fj.paper_scenario("a", "pd")
     fr = frequency_response(sc, joint=2, amplitude=[0.5, 1.0], frequencies=[5.0, 20.0, 50.0], periods=2)

@@ -15,3 +15,7 @@ def _plot(result, **kw):
 # Result.plot() and Result.metrics() (the simulation layer below does not import this one)
 register_view("metrics", run_metrics)
 register_view("plot", _plot)
+
+# frequency responses (docs/bandwidth.md): flexjoint.analysis.frequency_response(scenario, joint=..., ...)
+from .frequency import FrequencyResponse, bandwidth_metrics, frequency_response  # noqa: E402
+from .linear import linear_model, linear_prediction  # noqa: E402

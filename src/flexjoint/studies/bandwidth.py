@@ -141,6 +141,24 @@ def _gt(a, b):
     return bool(a > b)
 
 
+def _greater(a, b):
+    """True / False for a > b, None ("undecided on this grid") when a == b on a finite grid point: two bandwidths
+    limited by the coherence at the same grid point lie in the same grid interval and cannot be ordered."""
+    if a == b and 0.0 < a < math.inf:
+        return None
+    return bool(a > b)
+
+
+def _all(results):
+    """False if any is False, else None if any is None, else True."""
+    results = list(results)
+    if any(r is False for r in results):
+        return False
+    if any(r is None for r in results):
+        return None
+    return True
+
+
 def check_claims(df, stiffness, amplitudes) -> list:
     """The paper's speed claims (docs/study.md §2) as checks on the bandwidth table: (claim, verdict, numbers)."""
     out = []
@@ -163,12 +181,12 @@ def check_claims(df, stiffness, amplitudes) -> list:
         return f"{x:.3g} Hz"
 
     # claim 1: DSMC and SME fast, PD a little slower (k nominal, the paper's 10 N m step)
-    nums, ok = [], True
+    nums, res = [], []
     for j in (1, 2):
         b = {c: _bw(df, k_hi, c, j, a_mid) for c in CONTROLLERS}
-        ok &= _gt(b["dsmc"], b["pd"]) and _gt(b["sme"], b["pd"])
+        res += [_greater(b["dsmc"], b["pd"]), _greater(b["sme"], b["pd"])]
         nums.append(f"joint {j}: PD {fmt(b['pd'])}, DSMC {fmt(b['dsmc'])}, SME {fmt(b['sme'])}")
-    out.append((f"1. k = {k_hi:g}, {a_mid:g} N m: DSMC and SME are faster than PD (higher bandwidth)", ok,
+    out.append((f"1. k = {k_hi:g}, {a_mid:g} N m: DSMC and SME are faster than PD (higher bandwidth)", _all(res),
                 "; ".join(nums)))
     # claim 3a: PD unusable on large signals: its bandwidth collapses with amplitude
     nums, ok = [], True
@@ -185,12 +203,12 @@ def check_claims(df, stiffness, amplitudes) -> list:
                 (not math.isnan(d)) and d >= DELAY_VISIBLE, f"delay {d * 1e3:.3g} ms" if not math.isnan(d) else
                 "not measured (the response is not coherent there)"))
     # claim 3c: DSMC tracks best on large signals
-    nums, ok = [], True
+    nums, res = [], []
     for j in (1, 2):
         b = {c: _bw(df, k_hi, c, j, a_large) for c in CONTROLLERS}
-        ok &= _gt(b["dsmc"], b["pd"]) and _gt(b["dsmc"], b["sme"])
+        res += [_greater(b["dsmc"], b["pd"]), _greater(b["dsmc"], b["sme"])]
         nums.append(f"joint {j}: PD {fmt(b['pd'])}, DSMC {fmt(b['dsmc'])}, SME {fmt(b['sme'])}")
-    out.append((f"3c. k = {k_hi:g}, {a_large:g} N m: DSMC has the highest bandwidth", ok, "; ".join(nums)))
+    out.append((f"3c. k = {k_hi:g}, {a_large:g} N m: DSMC has the highest bandwidth", _all(res), "; ".join(nums)))
     if k_lo != k_hi:
         nums, ok = [], True
         for j in (1, 2):
@@ -251,9 +269,12 @@ def _summary(df, verdicts, stiffness, amplitudes, frequencies, periods, sample_t
                 lin = float(r.linear_bandwidth.iloc[0]) if len(r) else math.nan
                 L.append(f"| {k:g} | {ctrl.upper()} | {j} | " + " | ".join(cells) +
                          f" | {'' if math.isnan(lin) else f'{lin:.4g}'} |")
-    L += ["", "## The paper's speed claims against the bandwidths", ""]
+    L += ["", "## The paper's speed claims against the bandwidths", "",
+          "Each claim agrees when every comparison holds; 'undecided on this grid' when a comparison is between two "
+          "bandwidths limited by the coherence at the same grid point (they lie in the same grid interval).", ""]
     for claim, ok, nums in verdicts:
-        L.append(f"- **{'agrees' if ok else 'differs'}** — {claim}: {nums}.")
+        verdict = "undecided on this grid" if ok is None else ("agrees" if ok else "differs")
+        L.append(f"- **{verdict}** — {claim}: {nums}.")
     L += ["", "Where joint 2 is below -3 dB already at the lowest frequency at the largest amplitude, its drive is at "
           "its voltage limit (the back-EMF of the link speed the torque needs; docs/study.md §3), whatever the "
           "controller.", "",
