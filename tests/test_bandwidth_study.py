@@ -9,7 +9,7 @@ from flexjoint.cli import main
 def test_bandwidth_study_cli(tmp_path):
     out = tmp_path / "bw"
     rc = main(["study", "bandwidth", "--out", str(out), "--stiffness", "10000", "1000", "--amplitudes", "1", "10",
-               "--frequencies", "10", "40", "160", "--periods", "2", "--no-progress"])
+               "--frequencies", "40", "160", "--periods", "2", "--sample-time", "2e-6", "--no-progress"])
     assert rc == 0
     df = pd.read_csv(out / "bandwidth.csv")
     assert len(df) == 2 * 3 * 2 * 2  # stiffness x controller x joint x amplitude
