@@ -60,6 +60,20 @@ def test_pd_small_amplitude_matches_linear_model():
     assert abs(pred.values[0, 0]) < 0.999
 
 
+def test_pd_about_a_bias_at_low_stiffness_matches_linear_model():
+    """k = 1 000, operating point tau = (10, 3) N m (the arm held off its hanging pose by the static equilibrium):
+    the measured small-signal response has the model's resonance rise (+2..3 % near 40 Hz) to within 1 %."""
+    sc = fj.paper_scenario("a", "pd", stiffness=1000)
+    fr = frequency_response(sc, amplitude=0.5, bias=[10.0, 3.0], frequencies=np.geomspace(2, 60, 8), periods=3)
+    pred = fr.prediction()
+    for j in (1, 2):
+        h = fr.dataset.response.sel(pair="tau/tau_ref", amplitude=0.5, joint=j).values
+        hp = pred.sel(joint=j).values
+        assert np.max(np.abs(hp)) > 1.015  # the model is not flat here: the comparison can fail
+        assert np.max(np.abs(np.abs(h) / np.abs(hp) - 1)) < 0.01
+        assert np.max(np.abs(np.angle(h / hp, deg=True))) < 1.0
+
+
 def test_stepped_sine_bandwidth_of_pd_is_limited_by_the_current_loop():
     """At 10 N m the measured PD loop stops following well below the ideal-current-loop prediction (~3 kHz)."""
     sc = fj.paper_scenario("a", "pd")
