@@ -5,6 +5,7 @@
     flexjoint study sensing --out DIR               ideal vs realistic sensing
     flexjoint study embedded --out DIR              double vs single-precision controllers
     flexjoint vectors --out DIR                     golden vectors of the controllers (tests/vectors)
+    flexjoint study bandwidth --out DIR             torque bandwidth of every joint and controller
     flexjoint sweep SPEC.toml --out DIR             parameter sweeps / Monte Carlo
 """
 
@@ -22,7 +23,8 @@ _COMMANDS = {
     "run": (run, "run one scenario file and write its results to netCDF"),
     "reproduce": (reproduce, "reproduce the seed paper's simulation study"),
     "sweep": (sweep, "parameter sweeps and Monte Carlo over scenario fields"),
-    "study": (study, "further studies (sensing: ideal vs realistic sensors; embedded: double vs float controllers)"),
+    "study": (study, "further studies (sensing: ideal vs realistic sensors; embedded: double vs float controllers; "
+                     "bandwidth: torque frequency response)"),
     "vectors": (vectors, "write the controllers' golden vectors (inputs and outputs of closed-loop runs)"),
 }
 
