@@ -65,7 +65,8 @@ endif()
 
 # The public headers, in the order the Python loader reads them (fj.h includes the others).
 set(FJ_PUBLIC_HEADERS csrc/ctrl/fjc.h csrc/ctrl/fjc_switching.h csrc/ctrl/fjc_pd.h csrc/ctrl/fjc_dsmc.h
-  csrc/ctrl/fjc_sme.h csrc/ctrl/fjc_diff.h csrc/dyn/fj_dyn.h csrc/plant/fj_plant.h csrc/sense/fj_sense.h
+  csrc/ctrl/fjc_sme.h csrc/ctrl/fjc_diff.h csrc/ctrl/fjc_pwm.h csrc/ctrl/fjc_foc.h csrc/dyn/fj_dyn.h csrc/plant/fj_plant.h
+  csrc/sense/fj_sense.h csrc/plant/fj_inverter.h
   csrc/include/fj.h)
 
 option(FJ_BUILD_TESTS "Build the standalone C tests" OFF)

@@ -15,6 +15,7 @@
 #define FJC_POW(x, y) powf(x, y)
 #define FJC_SQRT(x) sqrtf(x)
 #define FJC_FLOOR(x) floorf(x)
+#define FJC_EXP(x) expf(x)
 #define FJC_EPS 1.1920928955078125e-07f
 #define FJC_INF HUGE_VALF
 #else
@@ -26,6 +27,7 @@
 #define FJC_POW(x, y) pow(x, y)
 #define FJC_SQRT(x) sqrt(x)
 #define FJC_FLOOR(x) floor(x)
+#define FJC_EXP(x) exp(x)
 #define FJC_EPS 2.220446049250313e-16
 #define FJC_INF HUGE_VAL
 #endif

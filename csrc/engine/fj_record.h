@@ -56,5 +56,6 @@ static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, in
     r[FJ_REC_I_B * n + j] = ip[1];
     r[FJ_REC_I_C * n + j] = ip[2];
     r[FJ_REC_EMF * n + j] = emf;
+    r[FJ_REC_P_INV * n + j] = d->p_inv[j];
 }
 #endif

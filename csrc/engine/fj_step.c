@@ -13,6 +13,7 @@
 #include "fj_engine_impl.h"
 #include "fj_integrator.h"
 #include "fj_record.h"
+#include "fj_inverter_impl.h"
 #include <string.h>
 
 /* The measurement joint j's drive sees at t_k: the true signals through the sensing layer. */
@@ -60,6 +61,145 @@ fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0
     return FJ_OK;
 }
 
+/* ------------------------------------------------------------------ inverter losses and PWM (docs/drives.md) */
+static inline int fj_loss_on(const fj_inverter_loss *l) { return l->V0 != 0.0 || l->r_on != 0.0 || l->E_sw != 0.0; }
+
+/* phase currents i_k at t_k from the true dq currents and angle */
+static inline void phase_currents(const fjc_meas *truth, double ip[3]) {
+    double ia, ib;
+    fjc_inv_park(truth->cos_e, truth->sin_e, truth->i_d, truth->i_q, &ia, &ib);
+    fjc_inv_clarke(ia, ib, ip);
+}
+
+/* Loss energy of one sample: conduction at the currents of t_k held over T_s, plus E_sw per leg transition
+ * (n_tr[k] of them, at the current of t_k). Sets d->p_inv[j], adds to the accumulators. */
+static void inverter_losses(const fj_model *m, fj_data *d, int j, const double ip[3], const double n_tr[3]) {
+    const fj_inverter_loss *l = &m->inverter[j];
+    const double U_dc = 2.0 * m->plant.joint[j].U0;
+    double pc = 0.0, esw = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        pc += fj_inv_cond(l, ip[k]);
+        esw += n_tr[k] * fj_inv_sw(l, U_dc, ip[k]);
+    }
+    const double e = pc * m->T_s + esw;
+    d->p_inv[j] = e / m->T_s;
+    d->acc[j].e_inv += e;
+    d->acc[j].e_inv_sw += esw;
+}
+
+static void switch_losses(const fj_model *m, fj_data *d, int j, const fjc_meas *truth, int8_t p0, int8_t p1,
+                          int8_t p2) {
+    double ip[3];
+    phase_currents(truth, ip);
+    const fjc_out *o = &d->out[j];
+    const double n_tr[3] = {d->k > 0 && p0 != o->s[0], d->k > 0 && p1 != o->s[1], d->k > 0 && p2 != o->s[2]};
+    inverter_losses(m, d, j, ip, n_tr);
+}
+
+/* The leg states of PWM slot j at time tau after t_k (inside the sample). */
+static inline void pwm_legs_at(const fj_model *m, const fj_data *d, int j, double tau, int8_t s[3]) {
+    const fj_pwm_coeffs *pc = &m->pwm_c[j];
+    const fj_pwm_data *w = &d->pwm[j];
+    const int64_t n_h = pc->n_c / 2, kc = d->k % pc->n_c;
+    const int h = kc >= n_h;
+    const double half = (double)n_h * m->T_s;
+    const double t_loc = (double)(kc - h * n_h) * m->T_s + tau;
+    const double td = ((const fj_pwm *)&m->drive[j].p)->dead_time;
+    for (int k = 0; k < 3; ++k)
+        s[k] = fj_pwm_leg(h, w->duty[k], w->duty_prev[k], half, td, w->sign_i[k], t_loc) ? 1 : -1;
+}
+
+static void sort_small(double *a, int n) {
+    for (int i = 1; i < n; ++i) {
+        const double v = a[i];
+        int k = i - 1;
+        while (k >= 0 && a[k] > v) a[k + 1] = a[k], --k;
+        a[k + 1] = v;
+    }
+}
+
+/* PWM slot j at t_k, after its drive set the duties: current signs, switching instants inside the sample (exact
+ * mode) or the mean leg voltages (averaged mode), the sample's mean dq voltages (held in averaged mode, recorded in
+ * both), transitions and losses. */
+static void pwm_sample(const fj_model *m, fj_data *d, int j, const fjc_meas *truth) {
+    const fj_pwm *pw = (const fj_pwm *)&m->drive[j].p;
+    const fj_pwm_coeffs *pc = &m->pwm_c[j];
+    fj_pwm_data *w = &d->pwm[j];
+    const double U0 = m->plant.joint[j].U0, T_s = m->T_s;
+    double ip[3];
+    phase_currents(truth, ip);
+    for (int k = 0; k < 3; ++k) w->sign_i[k] = (int8_t)((ip[k] > 0.0) - (ip[k] < 0.0));
+    w->cos_e = truth->cos_e;
+    w->sin_e = truth->sin_e;
+    double v[3], n_tr[3] = {0.0, 0.0, 0.0};
+    fjc_out *o = &d->out[j];
+    if (pw->averaged) {
+        /* mean leg voltage (2 d - 1) U0 less the dead-time error sign(i) 2 U0 t_d f_pwm; 2 transitions per carrier
+         * period of a leg with 0 < d < 1, counted at its start */
+        const int start = d->k % pc->n_c == 0;
+        for (int k = 0; k < 3; ++k) {
+            const double dk = w->duty[k];
+            v[k] = (2.0 * dk - 1.0) * U0 - w->sign_i[k] * 2.0 * U0 * pw->dead_time * pw->f_pwm;
+            if (start && dk > 0.0 && dk < 1.0) n_tr[k] = 2.0;
+            o->s[k] = (int8_t)(dk >= 0.5 ? 1 : -1);
+        }
+        w->n_bp = 0;
+    } else {
+        /* breakpoints: the edge of the gate g in this half and, with dead time, those of g(t - t_d) */
+        const int64_t n_h = pc->n_c / 2, kc = d->k % pc->n_c;
+        const int h = kc >= n_h;
+        const double half = (double)n_h * T_s;
+        const double t0 = (double)(kc - h * n_h) * T_s;
+        const double td = pw->dead_time;
+        int nb = 0;
+        for (int k = 0; k < 3; ++k) {
+            double c[4];
+            int nc = 0;
+            c[nc++] = fj_pwm_edge(h, w->duty[k], half);
+            if (td > 0.0 && w->sign_i[k] != 0) {
+                c[nc++] = fj_pwm_edge(h, w->duty[k], half) + td;
+                c[nc++] = fj_pwm_edge(1 - h, w->duty_prev[k], half) - half + td;
+                c[nc++] = td;
+            }
+            for (int i = 0; i < nc; ++i) {
+                const double b = c[i] - t0;
+                if (b > 0.0 && b < T_s) w->bp[nb++] = b;
+            }
+        }
+        sort_small(w->bp, nb);
+        w->n_bp = nb;
+        /* walk the pieces: leg states at their midpoints, transitions, mean voltages */
+        double a = 0.0;
+        int8_t prev[3];
+        for (int k = 0; k < 3; ++k) v[k] = 0.0;
+        for (int i = 0; i <= nb; ++i) {
+            const double b = i < nb ? w->bp[i] : T_s;
+            if (b <= a) continue;
+            int8_t s[3];
+            pwm_legs_at(m, d, j, 0.5 * (a + b), s);
+            for (int k = 0; k < 3; ++k) {
+                if (i == 0 || a == 0.0) {
+                    if (w->leg_valid && s[k] != w->leg[k]) n_tr[k] += 1.0;
+                    o->s[k] = s[k];
+                } else if (s[k] != prev[k]) {
+                    n_tr[k] += 1.0;
+                }
+                prev[k] = s[k];
+                v[k] += (b - a) * U0 * s[k];
+            }
+            a = b;
+        }
+        for (int k = 0; k < 3; ++k) {
+            v[k] /= T_s;
+            w->leg[k] = prev[k];
+        }
+        w->leg_valid = 1;
+    }
+    d->acc[j].n_transitions += (int64_t)(n_tr[0] + n_tr[1] + n_tr[2]);
+    fjc_park(truth->cos_e, truth->sin_e, v[0], v[1], v[2], &d->u_d[j], &d->u_q[j]);
+    inverter_losses(m, d, j, ip, n_tr);
+}
+
 /* Steps 2-4 for joint j at t_k: measurement, drive, inverter, accumulators, record row (if rec_row). */
 static inline FJ_ALWAYS_INLINE void drive_joint(const fj_model *m, fj_data *d, const fj_drive_def *def, int j,
                                                 const double *dx, double t, const fjc_ref *ref, double *rec_row,
@@ -83,9 +223,18 @@ static inline FJ_ALWAYS_INLINE void drive_joint(const fj_model *m, fj_data *d, c
                  &d->u_q[j]);
         if (d->k > 0)
             d->acc[j].n_transitions += (s_prev0 != out->s[0]) + (s_prev1 != out->s[1]) + (s_prev2 != out->s[2]);
+        if (fj_loss_on(&m->inverter[j])) switch_losses(m, d, j, &truth, s_prev0, s_prev1, s_prev2);
+    } else if (def->output == FJ_OUT_DUTY) {
+        pwm_sample(m, d, j, &truth);
     } else {
         /* FJ_OUT_DQ: averaged inverter, the command clipped to the voltage hexagon */
         d->acc[j].n_dq_clipped += fj_avg_inverter_cs(truth.cos_e, truth.sin_e, jp->U0, &d->u_d[j], &d->u_q[j]);
+        if (fj_loss_on(&m->inverter[j])) {
+            double ip[3];
+            const double none[3] = {0.0, 0.0, 0.0};
+            phase_currents(&truth, ip);
+            inverter_losses(m, d, j, ip, none); /* conduction only: no switching instants */
+        }
     }
     fj_account(m, d, j, t, &truth, &meas, out, rec_row, n);
 }
@@ -136,8 +285,10 @@ static fj_status diverged(const fj_model *m, fj_data *d, const double *x_last, c
 }
 
 /* The sample loop, specialized by the compiler for (n = 2, planar2) and for (n at run time, any arm). */
+static fj_status pwm_hold(const fj_model *m, fj_data *d, const fj_plant_consts *p, const int n, const int planar2);
+
 static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d, int64_t n_samples, const int n,
-                                                  const int planar2) {
+                                                  const int planar2, const int pwm) {
     const int nx = (FJ_NX_PER_JOINT + FJ_NE_PER_JOINT) * n;
     const int n_phys = FJ_NX_PER_JOINT * n;
     const double T_s = m->T_s;
@@ -193,6 +344,13 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
         for (int j = 0; j < n; ++j) drive_joint(m, d, def[j], j, k1, t, &ref[j], rec_row, n);
         if (rec_row) d->rec_count++;
         if (++rec_phase == rec_every) rec_phase = 0;
+        /* 5'. PWM slots in the exact mode: the sample split at the switching instants */
+        if (pwm) {
+            const fj_status st = pwm_hold(m, d, &p, n, planar2);
+            if (st != FJ_OK) return st;
+            d->k += 1;
+            continue;
+        }
         /* 5. complete k1, integrate over the sample with the voltages held */
         fj_elec_in u;
         fj_elec_in_set(&p, n, d->u_d, d->u_q, &u);
@@ -223,17 +381,95 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
 }
 
 static fj_status run_planar2(const fj_model *m, fj_data *d, int64_t n_samples) {
-    return run_loop(m, d, n_samples, 2, 1);
+    return run_loop(m, d, n_samples, 2, 1, 0);
 }
 
 static fj_status run_generic(const fj_model *m, fj_data *d, int64_t n_samples) {
-    return run_loop(m, d, n_samples, m->n, 0);
+    return run_loop(m, d, n_samples, m->n, 0, 0);
+}
+
+/* The hold interval [t_k, t_k + T_s) of a model with PWM slots in the exact mode (docs/drives.md §1): the
+ * breakpoints of every such slot are merged, and each piece between two of them is integrated with the fixed-step
+ * integrator (n_sub RK4 steps per piece) with the leg states of that piece (at its midpoint), Park-transformed at
+ * the angle of t_k like the switched inverter's; the other slots keep their held voltages. */
+static fj_status pwm_hold(const fj_model *m, fj_data *d, const fj_plant_consts *p, const int n, const int planar2) {
+    const int nx = (FJ_NX_PER_JOINT + FJ_NE_PER_JOINT) * n;
+    const int n_phys = FJ_NX_PER_JOINT * n;
+    const double T_s = m->T_s;
+    double bp[FJ_MAX_JOINTS * 16 + 1];
+    int nb = 0, exact[FJ_MAX_JOINTS], ne = 0;
+    for (int j = 0; j < n; ++j) {
+        if (fj_drive_def_of(m->drive[j].kind)->output != FJ_OUT_DUTY || ((const fj_pwm *)&m->drive[j].p)->averaged)
+            continue;
+        exact[ne++] = j;
+        for (int i = 0; i < d->pwm[j].n_bp; ++i) bp[nb++] = d->pwm[j].bp[i];
+    }
+    sort_small(bp, nb);
+    bp[nb++] = T_s;
+    double u_d[FJ_MAX_JOINTS], u_q[FJ_MAX_JOINTS];
+    memcpy(u_d, d->u_d, sizeof u_d);
+    memcpy(u_q, d->u_q, sizeof u_q);
+    double *x = d->x;
+    double x_prev[FJ_MAX_STATE], k1[FJ_MAX_STATE], k2[FJ_MAX_STATE], k3[FJ_MAX_STATE], k4[FJ_MAX_STATE];
+    double xs[FJ_MAX_STATE], xn[FJ_MAX_STATE];
+    memcpy(x_prev, x, sizeof(double) * nx);
+    double a = 0.0;
+    for (int i = 0; i < nb; ++i) {
+        const double b = bp[i];
+        if (!(b > a)) continue;
+        for (int e = 0; e < ne; ++e) {
+            const int j = exact[e];
+            int8_t s[3];
+            pwm_legs_at(m, d, j, 0.5 * (a + b), s);
+            const double U0 = m->plant.joint[j].U0;
+            fjc_park(d->pwm[j].cos_e, d->pwm[j].sin_e, U0 * s[0], U0 * s[1], U0 * s[2], &u_d[j], &u_q[j]);
+        }
+        fj_elec_in u;
+        fj_elec_in_set(p, n, u_d, u_q, &u);
+        const double h = (b - a) / m->n_sub, h2 = 0.5 * h, h6 = h / 6.0;
+        for (int sub = 0; sub < m->n_sub; ++sub) {
+            double sq[2], cq[2], th[2];
+            start_deriv(p, x, sq, cq, th, k1, n, planar2);
+            fj_elec_impl(p, n, x, &u, k1);
+            fj_axpy_to(xs, x, h2, k1, n_phys);
+            stage_deriv(p, x, sq, cq, th, xs, &u, k2, n, planar2);
+            fj_axpy_to(xs, x, h2, k2, n_phys);
+            stage_deriv(p, x, sq, cq, th, xs, &u, k3, n, planar2);
+            fj_axpy_to(xs, x, h, k3, n_phys);
+            stage_deriv(p, x, sq, cq, th, xs, &u, k4, n, planar2);
+            fj_rk4_final(xn, x, h6, k1, k2, k3, k4, nx);
+            memcpy(x, xn, sizeof(double) * nx);
+        }
+        a = b;
+    }
+    if (!fj_all_finite(x, nx)) {
+        double bad[FJ_MAX_STATE];
+        memcpy(bad, x, sizeof(double) * nx);
+        return diverged(m, d, x_prev, bad);
+    }
+    return FJ_OK;
+}
+
+static fj_status run_pwm_planar2(const fj_model *m, fj_data *d, int64_t n_samples) {
+    return run_loop(m, d, n_samples, 2, 1, 1);
+}
+
+static fj_status run_pwm_generic(const fj_model *m, fj_data *d, int64_t n_samples) {
+    return run_loop(m, d, n_samples, m->n, 0, 1);
 }
 
 fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
     if (!m || !d) return FJ_EARG;
     if (m->magic != FJ_MAGIC || d->magic != FJ_MAGIC) return FJ_EINIT;
     if (n_samples < 0) return fj_err_set(&d->err, "n_samples", ">= 0", (double)n_samples);
+    int exact_pwm = 0;
+    for (int j = 0; j < m->n; ++j)
+        exact_pwm |= fj_drive_def_of(m->drive[j].kind)->output == FJ_OUT_DUTY &&
+                     !((const fj_pwm *)&m->drive[j].p)->averaged;
+    if (exact_pwm) {
+        if (m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO) return run_pwm_planar2(m, d, n_samples);
+        return run_pwm_generic(m, d, n_samples);
+    }
     if (m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO) return run_planar2(m, d, n_samples);
     return run_generic(m, d, n_samples);
 }

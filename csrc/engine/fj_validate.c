@@ -48,6 +48,18 @@ fj_status fj_model_init(fj_model *m, fj_data *d) {
             return FJ_EKIND;
         }
         if ((st = def->init(m, j, err)) != FJ_OK) return st;
+        /* inverter loss model (fj_inverter.h) */
+        const fj_inverter_loss *l = &m->inverter[j];
+        char f[16];
+        const fj_param_ref ls[] = {{"V0", l->V0, 1}, {"r_on", l->r_on, 1}, {"E_sw", l->E_sw, 1}};
+        snprintf(f, sizeof f, "inverter[%d]", j);
+        for (int i = 0; i < 3; ++i)
+            if (!(isfinite(ls[i].v) && ls[i].v >= 0.0)) return fj_bad_param(err, f, ls, 3);
+        if (l->E_sw > 0.0) {
+            const fj_param_ref rs[] = {{"U_ref", l->U_ref, 0}, {"I_ref", l->I_ref, 0}};
+            for (int i = 0; i < 2; ++i)
+                if (!(isfinite(rs[i].v) && rs[i].v > 0.0)) return fj_bad_param(err, f, rs, 2);
+        }
     }
     m->magic = FJ_MAGIC;
     return FJ_OK;

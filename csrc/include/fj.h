@@ -17,11 +17,14 @@
 #include "fjc_dsmc.h"
 #include "fjc_sme.h"
 #include "fjc_diff.h"
+#include "fjc_pwm.h"
+#include "fjc_foc.h"
 #include "fj_dyn.h"
 #include "fj_plant.h"
 #include "fj_sense.h"
+#include "fj_inverter.h"
 
-#define FJ_NREC 27
+#define FJ_NREC 28
 #define FJ_MAGIC 1718249524
 
 /* ------------------------------------------------------------------ references (fj_ref.c) */
@@ -47,7 +50,7 @@ typedef struct {
 typedef enum {
     FJ_OUT_SWITCH = 0,  /* phase switch states s_k in {-1, +1}, held over the sample (switched inverter) */
     FJ_OUT_DQ = 1,      /* dq voltages, held over the sample, through the averaged inverter (hexagon clip) */
-    FJ_OUT_DUTY = 2     /* reserved: duty cycles with switching instants inside the sample (PWM) */
+    FJ_OUT_DUTY = 2     /* leg duty cycles on a PWM carrier: switching instants inside the sample (docs/drives.md) */
 } fj_drive_output;
 
 /* open-loop tables, rows i = (t_i, v0, v1, v2), times ascending:
@@ -57,25 +60,96 @@ typedef struct {
     int64_t n_table;
 } fj_open_params;
 
+/* The PWM carrier of an FJ_OUT_DUTY drive (docs/drives.md §1-2): the first member of its params struct. */
+typedef struct {
+    double f_pwm;       /* carrier frequency [Hz]; T_c = 1/f_pwm a whole (even, unless averaged) number of samples */
+    double dead_time;   /* dead time t_d per leg [s], 0 <= t_d < T_c/2 */
+    int modulation;     /* fjc_modulation */
+    int updates;        /* duty updates per carrier period: 1 (at its start) or 2 (start and middle) */
+    int averaged;       /* 0: exact switching instants; 1: the mean leg voltages held over each sample */
+    int dt_comp;        /* 1: dead-time compensation of the duties (fjc_deadtime_comp) */
+} fj_pwm;
+
+/* open_pwm: a constant dq voltage command (modulated at the rotor angle of each update), or constant duties
+ * (modulation FJC_MOD_DUTY) */
+typedef struct {
+    fj_pwm pwm;
+    double u_d, u_q;                  /* [V] */
+    double duty_a, duty_b, duty_c;    /* FJC_MOD_DUTY: leg duties in [0, 1] */
+} fj_open_pwm_params;
+
+/* foc: the outer loop choosing i_q* (i_d* = 0) */
+typedef enum {
+    FJ_FOC_OUTER_PD = 0,   /* the PD torque law of the pd drive (its i_q*) */
+    FJ_FOC_OUTER_SME = 1,  /* the SME torque law of the sme drive (its i_q*) */
+    FJ_FOC_OUTER_FF = 2    /* i_q* = tau_d / (gamma k_t): the inner loop alone, for tests */
+} fj_foc_outer;
+
+typedef struct {
+    fj_pwm pwm;
+    int outer;               /* fj_foc_outer */
+    fjc_pd_params pd;        /* outer = PD (T_s set to the update period) */
+    fjc_sme_params sme;      /* outer = SME (T_s set to the update period) */
+    fjc_foc_params foc;      /* the current loop (T_s set to the update period; u_lim <= 0: the linear range) */
+} fj_foc_drive_params;
+
 typedef union {
     fjc_pd_params pd;
     fjc_dsmc_params dsmc;
     fjc_sme_params sme;
     fj_open_params open;
+    fj_open_pwm_params open_pwm;
+    fj_foc_drive_params foc;
 } fj_drive_params;
+
+typedef struct {
+    fjc_pd_coeffs pd;
+    fjc_sme_coeffs sme;
+    fjc_foc_coeffs foc;
+} fj_foc_drive_coeffs;
 
 typedef union {
     fjc_pd_coeffs pd;
     fjc_dsmc_coeffs dsmc;
     fjc_sme_coeffs sme;
+    fj_foc_drive_coeffs foc;
 } fj_drive_coeffs;
+
+typedef struct {
+    fjc_pd_state pd;
+    fjc_sme_state sme;
+    fjc_foc_state foc;
+} fj_foc_drive_state;
 
 typedef union {
     fjc_pd_state pd;
     fjc_dsmc_state dsmc;
     fjc_sme_state sme;
     int64_t cursor;       /* open-loop tables: the row holding now */
+    fj_foc_drive_state foc;
 } fj_drive_state;
+
+/* Derived carrier timing of an FJ_OUT_DUTY slot (fj_model_init). */
+typedef struct {
+    int64_t n_c;          /* samples per carrier period */
+    int64_t n_u;          /* samples per update period (n_c / updates) */
+    double T_c;           /* carrier period [s] */
+    double T_u;           /* update period [s] */
+} fj_pwm_coeffs;
+
+/* PWM state of an FJ_OUT_DUTY slot (fj_data). */
+typedef struct {
+    double duty_next[3];  /* computed at the last update instant, applied from the next one (computational delay) */
+    double duty[3];       /* applied in the half carrier period in progress */
+    double duty_prev[3];  /* applied in the previous half period (the dead time looks back t_d) */
+    int8_t leg[3];        /* leg states (+1 / -1) at the end of the last sample */
+    int8_t sign_i[3];     /* phase current signs at the start of this sample */
+    int leg_valid;        /* leg[] holds a state (0 before the first sample) */
+    double cos_e, sin_e;  /* the true angle at the start of this sample (the Park transform of the pieces) */
+    int64_t n_clipped;    /* updates where the modulator or the voltage limit clipped the command */
+    int n_bp;             /* exact mode: this sample's breakpoints (switching instants) after t_k [s] */
+    double bp[16];
+} fj_pwm_data;
 
 typedef struct {
     int kind;             /* index in the drive table */
@@ -105,6 +179,9 @@ typedef struct {
     double band_d[FJ_MAX_JOINTS];         /* quasi-sliding band of sigma_d (docs/metrics.md); INFINITY: none */
     double band_q[FJ_MAX_JOINTS];         /* quasi-sliding band of sigma_q */
     fj_drive_coeffs drive_c[FJ_MAX_JOINTS]; /* derived coefficients of each slot's drive */
+    fj_pwm_coeffs pwm_c[FJ_MAX_JOINTS];   /* FJ_OUT_DUTY slots: carrier timing */
+    /* set by the caller (after the derived block, to keep the layout of the fields above) */
+    fj_inverter_loss inverter[FJ_MAX_JOINTS]; /* inverter loss model per joint (fj_inverter.h); zero: no losses */
 } fj_model;
 
 /* Recorded variables, per record row and joint: rec[(row * FJ_NREC + var) * n + joint]. The names (lower case,
@@ -118,7 +195,8 @@ typedef enum {
     FJ_REC_S1, FJ_REC_S2, FJ_REC_S3,
     FJ_REC_I_A, FJ_REC_I_B, FJ_REC_I_C,
     FJ_REC_EMF,
-    FJ_REC_TAU_MEAS, FJ_REC_TAU_DOT_MEAS, FJ_REC_TAU_DDOT_MEAS  /* what the controller saw (sensing layer) */
+    FJ_REC_TAU_MEAS, FJ_REC_TAU_DOT_MEAS, FJ_REC_TAU_DDOT_MEAS, /* what the controller saw (sensing layer) */
+    FJ_REC_P_INV                                                /* inverter loss power over the sample [W] */
 } fj_rec_var;
 
 /* Full-rate online accumulators per joint. */
@@ -133,6 +211,8 @@ typedef struct {
     double sum_e2_steady;        /* same, t >= t_steady */
     double max_abs_e_steady;     /* max |tau_d - tau| for t >= t_steady */
     int64_t n_steady;            /* samples with t >= t_steady */
+    double e_inv;                /* inverter loss energy (conduction + switching, fj_inverter.h) [J] */
+    double e_inv_sw;             /* its switching part [J] */
 } fj_accum;
 
 typedef struct {
@@ -158,6 +238,8 @@ typedef struct {
     double fail_x_prev[FJ_MAX_STATE];  /* the last finite state, at fail_t - T_s */
     fj_error err;                      /* the offending field after FJ_EARG / FJ_EKIND */
     int magic;                         /* FJ_MAGIC after a successful fj_data_reset */
+    fj_pwm_data pwm[FJ_MAX_JOINTS];    /* FJ_OUT_DUTY slots: duties and leg states */
+    double p_inv[FJ_MAX_JOINTS];       /* inverter loss power of the last sample [W] */
 } fj_data;
 
 /* ------------------------------------------------------------------ engine */

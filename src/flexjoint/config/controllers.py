@@ -5,7 +5,8 @@ The control laws themselves live in the C core (``csrc/ctrl/fjc_pd.c``, ``fjc_ds
 (``docs/controllers.md``). The sample time is not a controller field: every controller runs at the
 scenario's ``settings.sample_time``.
 
-A controller is chosen by its ``type`` tag: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``.
+A controller is chosen by its ``type`` tag: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``, ``short``, and the
+PWM drives ``open_pwm`` and ``foc`` (carrier, dead time, field-oriented control: docs/drives.md).
 """
 
 from __future__ import annotations
@@ -167,6 +168,115 @@ class Short(_Strict):
         return {}
 
 
+#: modulation names -> the constant of the C enum fjc_modulation (FJC_MOD_<NAME>)
+MODULATIONS = ("sine", "svpwm", "duty")
+
+
+class _PWM(_Strict):
+    """The PWM carrier of a drive (docs/drives.md §1-2).
+
+    ==============  ====  =======  =====================  =====================================================
+    field           unit  default  allowed                meaning
+    ==============  ====  =======  =====================  =====================================================
+    ``f_pwm``       Hz    20000    > 0                    carrier frequency; 1/f_pwm must be a whole (even, in
+                                                          the exact mode) number of samples
+    ``dead_time``   s     0        0 <= t_d < 1/(2 f_pwm)  dead time per leg (current-direction dependent)
+    ``dt_comp``     -     false                           dead-time compensation of the duties
+    ``modulation``  -     svpwm    sine, svpwm            sine-triangle or min-max zero-sequence injection
+    ``updates``     -     2        1, 2                   duty updates per carrier period (one period of delay)
+    ``averaged``    -     false                           mean leg voltages per sample instead of the switching
+                                                          instants (fast; the engine may run at T_s = T_c / 2)
+    ==============  ====  =======  =====================  =====================================================
+    """
+
+    f_pwm: float = Field(20000.0, gt=0, description="carrier frequency [Hz]")
+    dead_time: float = Field(0.0, ge=0, description="dead time per leg [s]")
+    dt_comp: bool = False
+    modulation: Literal["sine", "svpwm"] = "svpwm"
+    updates: Literal[1, 2] = 2
+    averaged: bool = False
+
+    @model_validator(mode="after")
+    def _check_dead_time(self):
+        if self.dead_time >= 0.5 / self.f_pwm:
+            raise ValueError(f"dead_time = {self.dead_time!r} s: allowed 0 <= dead_time < 1/(2 f_pwm) = "
+                             f"{0.5 / self.f_pwm:g} s (half the carrier period)")
+        return self
+
+    def pwm_params(self, modulation: str | None = None) -> dict:
+        return dict(f_pwm=self.f_pwm, dead_time=self.dead_time, dt_comp=int(self.dt_comp),
+                    modulation=MODULATIONS.index(modulation or self.modulation), updates=self.updates,
+                    averaged=int(self.averaged))
+
+
+class OpenPWM(_PWM):
+    """Open-loop PWM drive: a constant dq voltage (u_d, u_q) [V], modulated at the measured rotor angle of each
+    update instant, or constant leg duties ``duty = [d_a, d_b, d_c]`` in [0, 1] (then u_d, u_q are unused)."""
+
+    type: Literal["open_pwm"] = "open_pwm"
+    c_union: ClassVar[str] = "open_pwm"
+    u_d: float = Field(0.0, description="d-axis voltage [V]")
+    u_q: float = Field(0.0, description="q-axis voltage [V]")
+    duty: Optional[List[float]] = None
+
+    @model_validator(mode="after")
+    def _check_duty(self):
+        if self.duty is not None:
+            if len(self.duty) != 3:
+                raise ValueError(f"duty has {len(self.duty)} entries; give three leg duties [d_a, d_b, d_c]")
+            for k, v in enumerate(self.duty):
+                if not (0.0 <= v <= 1.0):
+                    raise ValueError(f"duty[{k}] = {v!r}: allowed 0 <= duty <= 1")
+        return self
+
+    def c_params(self) -> dict:
+        da, db, dc = self.duty if self.duty is not None else (0.5, 0.5, 0.5)
+        return dict(pwm=self.pwm_params("duty" if self.duty is not None else None), u_d=self.u_d, u_q=self.u_q,
+                    duty_a=da, duty_b=db, duty_c=dc)
+
+
+class FOC(_PWM):
+    """Field-oriented control on a PWM carrier (docs/drives.md §4): synchronous-frame PI current loops (i_d* = 0)
+    with decoupling and back-EMF feed-forward, back-calculation anti-windup, a voltage limit; gains designed in
+    discrete time from R, L and ``bandwidth`` with the one-update-period delay; i_q* from the ``outer`` loop.
+
+    ==============  =====  =======  ============================  ============================================
+    field           unit   default  allowed                       meaning
+    ==============  =====  =======  ============================  ============================================
+    ``outer``       -      pd       pd, sme, ff                   i_q* from the PD law (``pd`` fields), SME's
+                                                                  torque law (``sme`` fields) or tau_d/(gamma
+                                                                  k_t) (``ff``: the inner loop alone)
+    ``bandwidth``   rad/s  3000     0 < . <= 0.4591 / T_u         closed current-loop -3 dB bandwidth; T_u =
+                                                                  1/(updates f_pwm) the update period
+    ``u_lim``       V      linear   > 0                           voltage limit (default: the modulation's
+                                                                  linear range, U0 or (2/sqrt3) U0)
+    ``R``, ``L``    ohm,H  plant's  >= 0, > 0                     the design model (default: the motor's)
+    ``lambda0``     Wb     plant's  >= 0                          back-EMF feed-forward flux (default: motor's)
+    ``pd``          -      PD()                                   gains of the PD outer loop
+    ``sme``         -      SME()                                  parameters of the SME outer loop
+    ==============  =====  =======  ============================  ============================================
+    """
+
+    type: Literal["foc"] = "foc"
+    c_union: ClassVar[str] = "foc"
+    outer: Literal["pd", "sme", "ff"] = "pd"
+    bandwidth: float = Field(3000.0, gt=0, description="current-loop bandwidth [rad/s]")
+    u_lim: Optional[float] = Field(None, gt=0)
+    R: Optional[float] = Field(None, ge=0)
+    L: Optional[float] = Field(None, gt=0)
+    lambda0: Optional[float] = Field(None, ge=0)
+    pd: PD = Field(default_factory=PD)
+    sme: SME = Field(default_factory=SME)
+
+    def c_params(self) -> dict:
+        """``fj_foc_drive_params`` without the plant data (R, L, lambda0 and the SME's model: the core's resolver,
+        ``flexjoint.core.build.foc_params``)."""
+        return dict(pwm=self.pwm_params(), outer=("pd", "sme", "ff").index(self.outer),
+                    pd=self.pd.c_params(),
+                    foc=dict(R=self.R, L=self.L, lambda0=self.lambda0, bandwidth=self.bandwidth,
+                             u_lim=self.u_lim or 0.0))
+
+
 def _check_table(rows, width, name, shape):
     if len(rows) == 0:
         raise ValueError(f"{name} is empty; give at least one row {shape}")
@@ -179,4 +289,4 @@ def _check_table(rows, width, name, shape):
                              "times must be ascending")
 
 
-Controller = Annotated[Union[PD, DSMC, SME, OpenSwitch, OpenDQ, Short], Field(discriminator="type")]
+Controller = Annotated[Union[PD, DSMC, SME, OpenSwitch, OpenDQ, Short, OpenPWM, FOC], Field(discriminator="type")]

@@ -77,16 +77,27 @@ class Motor(_Strict):
 class Inverter(_Strict):
     """Two-level three-phase inverter (docs/model.md §2 "Inverter and Park transform").
 
-    ======  ====  =======  =======  ======================================================
-    field   unit  default  allowed  meaning
-    ======  ====  =======  =======  ======================================================
-    ``U0``  V     120.0    > 0      each phase terminal is switched to -U0 or +U0 (Table 2)
-    ======  ====  =======  =======  ======================================================
+    =========  =====  =======  =======  ======================================================
+    field      unit   default  allowed  meaning
+    =========  =====  =======  =======  ======================================================
+    ``U0``     V      120.0    > 0      each phase terminal is switched to -U0 or +U0 (Table 2)
+    ``V0``     V      1.0      >= 0     device threshold voltage (loss model, docs/drives.md §3)
+    ``r_on``   ohm    0.01     >= 0     device on-state resistance
+    ``E_sw``   J      1e-3     >= 0     switching energy per leg transition at U_ref, I_ref
+    ``U_ref``  V      300      > 0      DC-link voltage of E_sw
+    ``I_ref``  A      50       > 0      current of E_sw
+    =========  =====  =======  =======  ======================================================
 
-    An active switching vector has |u_dq| = (4/3) U0; the averaged inverter clips commands to that hexagon.
+    An active switching vector has |u_dq| = (4/3) U0; the averaged inverter clips commands to that hexagon. The loss
+    model's defaults are an assumption (a 600 V, 50 A IGBT module class); they do not act on the dynamics.
     """
 
     U0: float = Field(120.0, gt=0, description="phase voltage amplitude [V]")
+    V0: float = Field(1.0, ge=0, description="device threshold voltage [V]")
+    r_on: float = Field(0.01, ge=0, description="device on-state resistance [ohm]")
+    E_sw: float = Field(1e-3, ge=0, description="switching energy per transition at U_ref, I_ref [J]")
+    U_ref: float = Field(300.0, gt=0, description="DC-link voltage of E_sw [V]")
+    I_ref: float = Field(50.0, gt=0, description="current of E_sw [A]")
 
 
 class Joint(_Strict):

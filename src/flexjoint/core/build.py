@@ -13,7 +13,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from ..config.controllers import SME
+from ..config.controllers import FOC, SME
 from ..config.plant import Plant
 from ..config.scenario import Scenario
 from ..config.sensing import Sensing
@@ -52,8 +52,22 @@ def sme_params(c: SME, plant: Plant, j: int, k_t: Optional[float] = None) -> dic
     return dict(c.c_params(), k_t=k_t, a_hat=a_hat, b_hat=b_hat)
 
 
+def foc_params(c: FOC, plant: Plant, j: int, k_t: Optional[float] = None) -> dict:
+    """Concrete parameters of the FOC drive ``c`` for joint ``j``: the design model's R, L, lambda0 default to the
+    joint motor's, the SME outer loop's model to :func:`sme_params`'."""
+    mo = plant.joints[j].motor
+    p = c.c_params()
+    f = p["foc"]
+    f["R"] = mo.R if c.R is None else c.R
+    f["L"] = mo.L if c.L is None else c.L
+    f["lambda0"] = mo.lambda0 if c.lambda0 is None else c.lambda0
+    if c.outer == "sme":
+        p["sme"] = sme_params(c.sme, plant, j, k_t)
+    return p
+
+
 #: drive types whose C parameters need plant data (the rest come from the config class's c_params())
-RESOLVE = {"sme": sme_params}
+RESOLVE = {"sme": sme_params, "foc": foc_params}
 
 
 def fill_plant(cp, plant: Plant) -> None:
@@ -157,6 +171,8 @@ class _Built:
         m.record_every = s.record_every
         m.t_steady = s.t_steady
         for j in range(n):
+            inv, ci = sc.plant.joints[j].inverter, m.inverter[j]
+            ci.V0, ci.r_on, ci.E_sw, ci.U_ref, ci.I_ref = inv.V0, inv.r_on, inv.E_sw, inv.U_ref, inv.I_ref
             self._set_drive(m.drive[j], sc.controllers[j], j, m.plant.k_t[j])
             self._set_ref(m.ref[j], sc.references[j])
             if sc.sensing is not None:
@@ -207,8 +223,13 @@ class _Built:
         params = RESOLVE[c.type](c, self.sc.plant, j, k_t) if c.type in RESOLVE else c.c_params()
         if not params:
             return
-        target = getattr(slot.p, c.c_union)
+        self._fill(getattr(slot.p, c.c_union), params)
+
+    def _fill(self, target, params: dict) -> None:
         for k, v in params.items():
+            if isinstance(v, dict):
+                self._fill(getattr(target, k), v)
+                continue
             if isinstance(v, (list, tuple, np.ndarray)):
                 tab = np.ascontiguousarray(np.asarray(v, dtype=float).reshape(-1, 4))
                 self.keep.append(tab)

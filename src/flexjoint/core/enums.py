@@ -73,6 +73,11 @@ def drive_switches(name: str) -> bool:
     return DRIVE_KINDS[name][0] == lib.FJ_OUT_SWITCH
 
 
+def drive_pwm(name: str) -> bool:
+    """The drive kind sets leg duty cycles on a PWM carrier (FJ_OUT_DUTY)."""
+    return DRIVE_KINDS[name][0] == lib.FJ_OUT_DUTY
+
+
 def drive_closed_loop(name: str) -> bool:
     """The drive kind is a closed-loop torque controller (its sliding surfaces are diagnosed)."""
     return DRIVE_KINDS[name][1]

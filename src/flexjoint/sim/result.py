@@ -14,7 +14,7 @@ from .._atomic import atomic_path
 from .._version import __version__
 from ..config.scenario import Scenario
 from ..core.build import STATE_NAMES, _Built
-from ..core.enums import REC_VARS, drive_closed_loop, drive_switches
+from ..core.enums import REC_VARS, drive_closed_loop, drive_pwm, drive_switches
 from ..errors import FlexjointError
 
 #: units and long names of the dataset variables
@@ -36,6 +36,7 @@ VAR_INFO = {
     "sigma_q": ("", "q-axis sliding surface used by the switching law"),
     "i_q_ref": ("A", "inner-loop current reference i_q*"),
     "aux": ("", "controller specific (SME: low-pass output w [N m/s^2])"),
+    "p_inv": ("W", "inverter loss power over the sample (conduction + switching)"),
     "emf": ("V", "q-axis back-EMF lambda0 omega_e"),
     "tau_meas": ("N m", "joint torque as the controller saw it (sensing layer; = tau under ideal sensing)"),
     "tau_dot_meas": ("N m/s", "joint torque rate as the controller saw it"),
@@ -125,6 +126,8 @@ def _dataset(b: _Built) -> xr.Dataset:
     acc = [d.acc[j] for j in range(n)]
     duration = b.n_samples * T_s
     switched = [drive_switches(sc.controllers[j].type) for j in range(n)]
+    # drives with switching instants: phase switch states or a PWM carrier (their transitions are counted)
+    counted = [sw or drive_pwm(sc.controllers[j].type) for j, sw in enumerate(switched)]
     closed = [drive_closed_loop(sc.controllers[j].type) for j in range(n)]
     per_joint = {
         "peak_abs_iq": ([a.peak_abs_iq for a in acc], "A", "max |i_q| over all samples"),
@@ -132,8 +135,12 @@ def _dataset(b: _Built) -> xr.Dataset:
         "emf_over_fraction": ([a.n_emf_over / ns for a in acc], "",
                               "fraction of samples with |lambda0 omega_e| > (4/3) U0"),
         "n_transitions": ([a.n_transitions for a in acc], "", "phase switch transitions, all three phases"),
-        "switching_rate": ([a.n_transitions / (3 * duration) if sw else np.nan for a, sw in zip(acc, switched)],
+        "switching_rate": ([a.n_transitions / (3 * duration) if sw else np.nan for a, sw in zip(acc, counted)],
                            "1/s", "switch transitions per phase per second"),
+        "inverter_loss": ([a.e_inv / duration if duration > 0 else np.nan for a in acc], "W",
+                          "mean inverter loss power (conduction + switching, docs/drives.md)"),
+        "inverter_loss_switching": ([a.e_inv_sw / duration if duration > 0 else np.nan for a in acc], "W",
+                                    "its switching part"),
         "sliding_lost_fraction": ([a.n_out_band / ns if c else np.nan for a, c in zip(acc, closed)], "",
                                   "fraction of samples with a sliding surface outside its quasi-sliding band"),
         "rms_error_full": ([math.sqrt(a.sum_e2 / ns) for a in acc], "N m", "RMS of tau_d - tau, every sample"),

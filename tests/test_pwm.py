@@ -1,0 +1,224 @@
+"""PWM drives (docs/drives.md): open-loop PWM on a locked rotor (exact volt-seconds, steady current, independence of
+the integration step), dead time and its compensation, the inverter loss model against a hand calculation, the FOC
+current loop against the discrete-time closed loop of python-control, and bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import flexjoint as fj
+
+T_S = 1e-6
+F_PWM = 20000.0
+N_C = int(round(1 / (F_PWM * T_S)))  # samples per carrier period
+
+
+def locked(controller: dict, duration: float, L: float = 1e-3, R: float = 0.68, theta_e0: float = 0.7,
+           i_d=0.0, i_q=0.0, n_sub: int = 1, sample_time: float = T_S, **inverter):
+    """Both joints on a locked rotor (J = 1e15 kg m^2, no gravity), a motor with the given R, L, theta_e0."""
+    motor = dict(R=R, L=L, theta_e0=theta_e0)
+    joint = dict(J=1e15, motor=motor, inverter=dict(U0=120.0, **inverter))
+    return fj.paper_scenario("a", "pd", duration=duration, sample_time=sample_time).with_updates(
+        controllers=[controller, controller], plant={"arm": {"g": 0.0}, "joints": [joint, joint]},
+        initial={"i_d": [i_d, i_d], "i_q": [i_q, i_q]},
+        settings={"record_rate": 1.0 / sample_time, "n_sub": n_sub})
+
+
+def open_pwm(**kw):
+    return dict(dict(type="open_pwm", u_d=0.0, u_q=10.0, f_pwm=F_PWM, dead_time=0.0, modulation="svpwm"), **kw)
+
+
+def period_means(v: np.ndarray, n_c: int = N_C) -> np.ndarray:
+    """Means over whole carrier periods of a per-sample series (time first)."""
+    k = (v.shape[0] // n_c) * n_c
+    return v[:k].reshape(k // n_c, n_c, *v.shape[1:]).mean(axis=1)
+
+
+@pytest.mark.parametrize("modulation", ["svpwm", "sine"])
+def test_open_pwm_locked_rotor_volt_seconds_and_steady_current(modulation):
+    """u_d = 0, u_q = 10 V: the voltage over every carrier period equals the command to 1e-9 relative, the mean
+    current in the steady state is u_q / R to 1e-4 (L = 1 mH: tau = L/R = 1.5 ms, 20 ms = 13 tau)."""
+    sc = locked(open_pwm(modulation=modulation), 0.02)
+    ds = fj.simulate(sc).dataset
+    ud, uq = period_means(ds.u_d.values), period_means(ds.u_q.values)
+    assert np.max(np.abs(uq - 10.0)) <= 1e-9 * 10.0, np.max(np.abs(uq - 10.0))
+    assert np.max(np.abs(ud)) <= 1e-9 * 10.0
+    # the legs really switch: within a period the sample voltages vary, and 2 transitions per leg per period
+    assert ds.u_q.values[:N_C, 0].std() > 1.0
+    assert np.allclose(ds.switching_rate.values, 2 * F_PWM, rtol=1e-3)
+    iq = period_means(ds.i_q.values)[-20:]  # the last 1 ms
+    assert np.max(np.abs(iq / (10.0 / 0.68) - 1.0)) < 1e-4, iq
+    assert np.max(np.abs(period_means(ds.i_d.values)[-20:])) < 1e-4 * 10.0 / 0.68
+
+
+def test_open_pwm_halving_the_integration_step_changes_the_currents_by_less_than_1e_6():
+    """Exact switching instants: each piece between two switching instants is integrated by RK4, so halving the
+    step (n_sub = 2) changes the currents by < 1e-6 relative. A run whose switching instants were rounded to the
+    sample grid would differ at first order."""
+    runs = [fj.simulate(locked(open_pwm(), 0.005, n_sub=k)).dataset for k in (1, 2)]
+    a, b = (np.stack([r.i_d.values, r.i_q.values]) for r in runs)
+    scale = np.max(np.abs(a))
+    assert scale > 1.0
+    assert np.max(np.abs(a - b)) / scale < 1e-6, np.max(np.abs(a - b)) / scale
+
+
+def _phase_currents(i_d, i_q, theta_e):
+    th = theta_e - np.array([0.0, 2 * np.pi / 3, -2 * np.pi / 3])
+    return i_d * np.cos(th) - i_q * np.sin(th)
+
+
+def _park(v, theta_e):
+    th = theta_e - np.array([0.0, 2 * np.pi / 3, -2 * np.pi / 3])
+    return (2 / 3) * np.sum(v * np.cos(th)), -(2 / 3) * np.sum(v * np.sin(th))
+
+
+# constant-current case: L = 1e4 H holds the initial currents (their change over the run is < 1e-7 relative)
+I_D0, I_Q0, THETA0 = 3.0, 12.0, 0.7
+DUTY = [0.3, 0.55, 0.8]
+
+
+@pytest.mark.parametrize("averaged", [False, True])
+def test_dead_time_mean_voltage_error_and_its_compensation(averaged):
+    """Mean leg voltage error -sign(i_k) t_d f_pwm U_dc (U_dc = 2 U0), seen by the machine as its dq part: within
+    1 % without compensation and 0.1 % of that error with compensation on."""
+    t_d = 1e-6
+    base = dict(type="open_pwm", f_pwm=F_PWM, duty=DUTY, averaged=averaged)
+    ip = _phase_currents(I_D0, I_Q0, THETA0)
+    assert np.all(np.abs(ip) > 1.0)
+    e_leg = -np.sign(ip) * t_d * F_PWM * 2 * 120.0
+    e_dq = np.array(_park(e_leg, THETA0))
+
+    def mean_dq(**kw):
+        ds = fj.simulate(locked(dict(base, **kw), 0.002, L=1e4, i_d=I_D0, i_q=I_Q0, theta_e0=THETA0)).dataset
+        return np.array([ds.u_d.values[:, 0].mean(), ds.u_q.values[:, 0].mean()])
+
+    ideal = mean_dq(dead_time=0.0)
+    assert np.allclose(ideal, _park((2 * np.array(DUTY) - 1) * 120.0, THETA0), rtol=1e-9)
+    err = mean_dq(dead_time=t_d) - ideal
+    assert np.all(np.abs(err / e_dq - 1.0) < 0.01), (err, e_dq)
+    # the compensation adds sign(i) t_d f_pwm to the duties: what is left is < 0.1 % of the error
+    # (the compensated duties apply from t = 0: open_pwm takes them at the reset)
+    err_c = mean_dq(dead_time=t_d, dt_comp=True) - ideal
+    assert np.all(np.abs(err_c) < 1e-3 * np.abs(e_dq)), (err_c, e_dq)
+
+
+def test_dead_time_compensation_needs_currents_in_the_open_loop_drive_with_voltages():
+    """dt_comp also works with a voltage command (the duties then come from the modulator)."""
+    c = open_pwm(u_d=5.0, u_q=20.0, dead_time=1e-6, dt_comp=True)
+    ds = fj.simulate(locked(c, 0.002, L=1e4, i_d=I_D0, i_q=I_Q0, theta_e0=THETA0)).dataset
+    assert abs(ds.u_d.values[:, 0].mean() - 5.0) < 1e-3 * 5.0
+    assert abs(ds.u_q.values[:, 0].mean() - 20.0) < 1e-3 * 20.0
+
+
+def test_losses_match_a_hand_calculation():
+    """Constant phase currents, constant duties: conduction sum_k (V0 + r |i_k|) |i_k|, switching 2 f_pwm events per
+    leg per second of E_sw (U_dc/U_ref)(|i_k|/I_ref); inverter_loss equals their sum to 1e-6."""
+    inv = dict(V0=1.2, r_on=0.015, E_sw=2e-3, U_ref=300.0, I_ref=50.0)
+    sc = locked(dict(type="open_pwm", f_pwm=F_PWM, duty=DUTY), 0.002, L=1e4, i_d=I_D0, i_q=I_Q0,
+                theta_e0=THETA0, **inv)
+    ds = fj.simulate(sc).dataset
+    a = np.abs(_phase_currents(I_D0, I_Q0, THETA0))
+    p_cond = np.sum((inv["V0"] + inv["r_on"] * a) * a)
+    p_sw = np.sum(2 * F_PWM * inv["E_sw"] * (240.0 / inv["U_ref"]) * (a / inv["I_ref"]))
+    assert abs(ds.inverter_loss_switching.values[0] / p_sw - 1) < 1e-6, (ds.inverter_loss_switching.values, p_sw)
+    assert abs(ds.inverter_loss.values[0] / (p_cond + p_sw) - 1) < 1e-6, (ds.inverter_loss.values, p_cond + p_sw)
+    # the recorded loss power averages to the same
+    assert abs(ds.p_inv.values[:, 0].mean() / (p_cond + p_sw) - 1) < 1e-6
+
+
+def test_losses_of_a_paper_controller_count_its_transitions():
+    """The switching controllers' losses: switching energy per recorded transition, conduction every sample."""
+    sc = fj.paper_scenario("a", "dsmc", duration=0.01)
+    ds = fj.simulate(sc).dataset
+    assert np.all(ds.inverter_loss.values > ds.inverter_loss_switching.values)
+    assert np.all(ds.inverter_loss_switching.values > 0)
+    assert np.all(np.isfinite(ds.switching_rate.values))
+
+
+# ---------------------------------------------------------------------------------------------- FOC current loop
+def _foc(bandwidth: float, **kw):
+    return dict(dict(type="foc", outer="ff", f_pwm=F_PWM, bandwidth=bandwidth), **kw)
+
+
+def _design(R, L, T, w_c):
+    """docs/drives.md §4.2 by hand: ZOH pole a, gain b, loop gain g for |T(e^{j w_c T})| = 1/sqrt2."""
+    a = math.exp(-R * T / L)
+    b = (1 - a) / R
+    th = w_c * T
+    wr, wi = math.cos(2 * th) - math.cos(th), math.sin(2 * th) - math.sin(th)
+    g = wr + math.sqrt(2 * wr * wr + wi * wi)
+    k_p = g / b
+    return k_p, k_p * (1 - a) / T
+
+
+def test_foc_current_step_matches_python_control():
+    """Locked rotor, i_q* step: the current sampled at the update instants against the closed loop python-control
+    builds from the plant 1/(L s + R) discretised with a ZOH, one period of delay and the PI: rise time and overshoot
+    within 2 %."""
+    ctl = pytest.importorskip("control")
+    R, L, w_c = 0.68, 0.0445, 3000.0
+    T_u = 1 / (2 * F_PWM)
+    k_p, k_i = _design(R, L, T_u, w_c)
+    G = ctl.c2d(ctl.tf([1.0], [L, R]), T_u, method="zoh")
+    z = ctl.tf([1.0, 0.0], [1.0], T_u)
+    C = k_p + k_i * T_u / (z - 1)
+    cl = ctl.feedback(C * G / z, 1)
+    info = ctl.step_info(cl, SettlingTimeThreshold=0.02)
+    # the simulation: tau_d step at t = 0 -> i_q* = tau_d / (gamma k_t)
+    k_t = 1.5 * 4 * 0.24
+    i_ref = 0.5  # k_p i_ref = 60 V: inside the voltage limit (a linear response)
+    sc = locked(_foc(w_c), 0.01, R=R, L=L).with_updates(
+        references=[{"type": "step", "amplitude": i_ref * 40 * k_t, "t_step": 0.0}] * 2)
+    ds = fj.simulate(sc).dataset
+    n_u = N_C // 2
+    iq = ds.i_q.values[::n_u, 0] / i_ref  # at the update instants, the response to a unit step
+    t = np.arange(iq.size) * T_u
+    y = np.asarray(ctl.step_response(cl, T=t).outputs).ravel()
+    # both start at the first update (k = 0), on the same time base; step_info's definitions on the simulation:
+    sim = ctl.step_info(iq, t, SettlingTimeThreshold=0.02)
+    assert abs(sim["RiseTime"] / info["RiseTime"] - 1) < 0.02, (sim["RiseTime"], info["RiseTime"])
+    assert abs(sim["Overshoot"] - info["Overshoot"]) <= 0.02 * max(info["Overshoot"], 1.0), (sim, info)
+    assert np.max(np.abs(iq - y)) < 0.02
+    # python-control's frequency response of the designed loop is -3 dB at the requested bandwidth
+    mag = np.asarray(ctl.frequency_response(cl, [w_c]).magnitude).ravel()[0]
+    assert abs(mag * math.sqrt(2) - 1) < 1e-6, mag
+
+
+def test_foc_measured_bandwidth_is_the_designed_one():
+    """Sinusoidal i_q* at 0.95 and 1.05 times the designed bandwidth: the gain of i_q (sampled at the updates,
+    least-squares sine fit) is above 1/sqrt2 at the first and below at the second, so the -3 dB point lies within
+    +/-5 % of the design."""
+    w_c = 3000.0
+    k_t = 1.5 * 4 * 0.24
+    T_u = 1 / (2 * F_PWM)
+    gains = []
+    for f in (0.95, 1.05):
+        w = f * w_c
+        sc = locked(_foc(w_c), 0.03).with_updates(
+            references=[{"type": "sine", "amplitude": 0.3 * 40 * k_t, "frequency": w / (2 * np.pi)}] * 2,
+            plant={"joints": [{"motor": {"L": 0.0445}}, {"motor": {"L": 0.0445}}]})
+        ds = fj.simulate(sc).dataset
+        iq = ds.i_q.values[:: N_C // 2, 0]
+        t = np.arange(iq.size) * T_u
+        keep = t > 0.01
+        A = np.stack([np.sin(w * t[keep]), np.cos(w * t[keep]), np.ones(keep.sum())], 1)
+        c = np.linalg.lstsq(A, iq[keep], rcond=None)[0]
+        gains.append(math.hypot(c[0], c[1]) / 0.3)
+    assert gains[0] > 1 / math.sqrt(2) > gains[1], gains
+
+
+# ---------------------------------------------------------------------------------------------- bad input
+@pytest.mark.parametrize("controller, field, allowed", [
+    (open_pwm(f_pwm=30000.0), "f_pwm", "1/(2 k T_s)"),
+    (open_pwm(f_pwm=20000.0, dead_time=25e-6), "dead_time", "1/(2 f_pwm)"),
+    (_foc(20000.0), "bandwidth", "0.4591/T_u"),
+    (dict(type="open_pwm", duty=[0.2, 1.2, 0.5]), "duty[1] = 1.2", "0 <= duty <= 1"),
+])
+def test_bad_pwm_input_is_refused_with_field_and_range(controller, field, allowed):
+    with pytest.raises(fj.ConfigError) as ei:
+        fj.simulate(locked(controller, 0.001))
+    msg = str(ei.value)
+    assert field in msg and allowed in msg, msg
