@@ -9,7 +9,13 @@
  *
  *   dsmc: 231.4 ns/step, 4.32e6 steps/s
  *
- * (tooling parses this format). Time is wall time (CLOCK_MONOTONIC) around fj_run only, model building excluded;
+ * (tooling parses this format). The PWM drives (docs/drives.md) follow: `foc` (FOC with the PD outer loop on a 20 kHz
+ * carrier, exact switching instants, T_s = 1 us) and `foc_avg` (the same drive averaged, the engine at T_s = 25 us =
+ * the update period), each with its time per simulated microsecond:
+ *
+ *   foc_avg: 412.0 ns/step, 2.43e6 steps/s, 16.5 ns per simulated us
+ *
+ * (n_steps is then the number of samples at T_s = 1 us; foc_avg runs n_steps / 25 samples of 25 us). Time is wall time (CLOCK_MONOTONIC) around fj_run only, model building excluded;
  * the best thread CPU time (CLOCK_THREAD_CPUTIME_ID, insensitive to other load on a shared machine) goes to stderr
  * with a checksum of the final state. */
 #define _POSIX_C_SOURCE 199309L
@@ -34,7 +40,29 @@ static double clock_s(clockid_t id) {
 
 /* The paper's plant (tests/c/fj_paper_model.h) with case (c)'s reference, 100 sin(2 pi 4 t) N m. */
 static void paper_model(fj_model *m, const char *ctrl) {
-    fj_paper_model(m, ctrl);
+    const int foc = strncmp(ctrl, "foc", 3) == 0;
+    fj_paper_model(m, foc ? "pd" : ctrl);
+    if (foc) {
+        /* FOC, PD outer loop (the paper's gains), 20 kHz carrier, two updates per period, 1 kHz bandwidth */
+        const int avg = strcmp(ctrl, "foc_avg") == 0;
+        if (avg) m->T_s = 25e-6;
+        for (int j = 0; j < 2; ++j) {
+            const fjc_pd_params pd = m->drive[j].p.pd;
+            fj_foc_drive_params *f = &m->drive[j].p.foc;
+            memset(f, 0, sizeof *f);
+            m->drive[j].kind = fj_drive_find("foc");
+            f->pwm.f_pwm = 20000.0;
+            f->pwm.modulation = FJC_MOD_SVPWM;
+            f->pwm.updates = 2;
+            f->pwm.averaged = avg;
+            f->outer = FJ_FOC_OUTER_PD;
+            f->pd = pd;
+            f->foc.R = m->plant.joint[j].R;
+            f->foc.L = m->plant.joint[j].L;
+            f->foc.lambda0 = m->plant.joint[j].lambda0;
+            f->foc.bandwidth = 2000.0 * M_PI;
+        }
+    }
     for (int j = 0; j < 2; ++j) {
         m->ref[j].kind = FJ_REF_SINE;
         m->ref[j].a = 100.0;
@@ -81,7 +109,10 @@ static int bench(const char *name, int64_t n_steps, int reps) {
     const double ns = best / (double)n_steps * 1e9;
     char rate[32];
     fmt_rate(rate, sizeof rate, (double)n_steps / best);
-    printf("%s: %.1f ns/step, %s steps/s\n", name, ns, rate);
+    if (strncmp(name, "foc", 3) == 0)
+        printf("%s: %.1f ns/step, %s steps/s, %.2f ns per simulated us\n", name, ns, rate, ns / (m.T_s * 1e6));
+    else
+        printf("%s: %.1f ns/step, %s steps/s\n", name, ns, rate);
     fflush(stdout);
     /* keep the result observable; goes to stderr so the stdout format stays one line per controller */
     fprintf(stderr, "fj_bench: %s %lld steps x %d reps, %lld records, best thread CPU time %.1f ns/step, "
@@ -112,9 +143,9 @@ int main(int argc, char **argv) {
     }
     /* optional third argument: one controller only (for instruction counts per controller) */
     const char *only = argc > 3 ? argv[3] : NULL;
-    const char *names[] = {"dsmc", "sme"};
-    for (int i = 0; i < 2; ++i)
+    const char *names[] = {"dsmc", "sme", "foc", "foc_avg"};
+    for (int i = 0; i < 4; ++i)
         if (!only || strcmp(only, names[i]) == 0)
-            if (bench(names[i], n_steps, reps)) return 1;
+            if (bench(names[i], i == 3 ? (n_steps + 24) / 25 : n_steps, reps)) return 1;
     return 0;
 }

@@ -39,18 +39,26 @@ def test_every_file_written(out):
 
 def test_metrics_table(out):
     df = pd.read_csv(out / "metrics.csv")
-    assert len(df) == 42  # 21 runs x 2 joints
+    assert len(df) == 56  # (21 paper runs + 7 FOC runs) x 2 joints
+    assert list(df["controller"][:42].unique()) == ["pd", "dsmc", "sme"] and (df["controller"][42:] == "foc").all()
     assert set(REQUIRED) <= set(df.columns)
     assert (df["status"] == "ok").all()
     assert sorted(df.groupby(["case", "stiffness"]).size().to_dict().items()) == sorted({
-        ("a", 1000.0): 6, ("a", 10000.0): 6, ("b", 1000.0): 6, ("b", 10000.0): 6, ("c", 1000.0): 6,
-        ("c", 10000.0): 6, ("c600", 10000.0): 6}.items())
+        ("a", 1000.0): 8, ("a", 10000.0): 8, ("b", 1000.0): 8, ("b", 10000.0): 8, ("c", 1000.0): 8,
+        ("c", 10000.0): 8, ("c600", 10000.0): 8}.items())
     assert (df[df["case"] == "c600"]["supply_voltage"] == 600).all()
-    assert (df["duration"] == 0.05).all() and (df["sample_time"] == 2e-6).all()
+    paper = df[df["controller"] != "foc"]
+    assert (df["duration"] == 0.05).all() and (paper["sample_time"] == 2e-6).all()
+    # FOC: a sample time near 2 us with a whole even number of samples per 50 us carrier period
+    n_c = 50e-6 / df[df["controller"] == "foc"]["sample_time"]
+    assert (abs(n_c - 2 * (n_c / 2).round()) < 1e-9).all() and (abs(n_c * 2e-6 / 50e-6 - 1) < 0.05).all()
+    # every run has its inverter losses and switching rate (FOC at 20 kHz: 2 x 20 000 transitions per leg per second)
+    assert (df["inverter_loss"] > df["inverter_loss_switching"]).all() and (df["inverter_loss_switching"] > 0).all()
+    assert (abs(df[df["controller"] == "foc"]["switching_rate"] - 40000.0) < 1e3).all()
     steps = df[df["case"] == "a"]
     sines = df[df["case"] != "a"]
     assert steps["delay"].isna().all() and sines["rise_time"].isna().all()
-    assert steps["rise_time"].notna().all() and sines["delay"].notna().all()
+    assert steps["rise_time"][steps["controller"] != "foc"].notna().all() and sines["delay"].notna().all()
     # short run: the steady window starts at half the duration
     assert (df["t_steady"] == 0.025).all() and df["rms_error_steady"].notna().all()
     # emf_ratio is peak back-EMF over (4/3) U0

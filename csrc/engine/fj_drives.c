@@ -360,7 +360,8 @@ static void foc_step(const fj_model *m, fj_data *d, int j, double t, const fjc_m
     o->i_q_ref = iq_ref;
     o->aux = uq;
 }
-static const fj_drive_def foc = {"foc", FJ_OUT_DUTY, 1, foc_init, foc_reset, foc_step};
+/* closed_loop = 0: it tracks tau_d, but it has no sliding surfaces, so the sliding-band metrics do not apply */
+static const fj_drive_def foc = {"foc", FJ_OUT_DUTY, 0, foc_init, foc_reset, foc_step};
 
 /* ------------------------------------------------------------------ the table */
 const fj_drive_def *const fj_drive_table[] = {&open_switch, &open_dq, &pd, &dsmc, &sme, &short_, &open_pwm, &foc};

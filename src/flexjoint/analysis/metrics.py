@@ -34,6 +34,7 @@ COLUMNS = [
     "rms_error", "rms_error_steady", "max_error_steady", "rise_time", "overshoot", "settling_time",
     "rise_roughness", "delay", "peak_iq", "peak_abs_emf", "emf_ratio", "emf_over_fraction",
     "sliding_lost_fraction", "switching_rate", "duration", "sample_time", "t_steady",
+    "inverter_loss", "inverter_loss_switching",
 ]
 
 #: units of the numeric columns (for tables and docs)
@@ -42,6 +43,7 @@ UNITS = {
     "max_error_steady": "N m", "rise_time": "s", "overshoot": "%", "settling_time": "s", "rise_roughness": "-",
     "delay": "s", "peak_iq": "A", "peak_abs_emf": "V", "emf_ratio": "-", "emf_over_fraction": "-",
     "sliding_lost_fraction": "-", "switching_rate": "1/s", "duration": "s", "sample_time": "s", "t_steady": "s",
+    "inverter_loss": "W", "inverter_loss_switching": "W",
 }
 
 
@@ -293,6 +295,15 @@ def sliding_lost_fraction(ds, joint: int) -> float:
     return math.nan
 
 
+def inverter_loss(ds, joint: int, part: str = "") -> float:
+    """Mean inverter loss power [W] over the run (conduction + switching; ``part = 'switching'``: the switching
+    part), from the accumulator ``inverter_loss`` (docs/drives.md §3); NaN where missing."""
+    name = "inverter_loss" + (f"_{part}" if part else "")
+    if name in ds:
+        return float(ds[name].sel(joint=joint))
+    return math.nan
+
+
 def switching_rate(ds, joint: int) -> float:
     """Switching rate [1/s]: phase switch transitions counted at every sample, summed over the three phases,
     divided by 3 and by the duration (transitions per phase per second; one PWM period has two). From the
@@ -356,6 +367,7 @@ def run_metrics(result, run: Optional[str] = None) -> pd.DataFrame:
             emf_over_fraction=emf_over_fraction(ds, joint, U0),
             sliding_lost_fraction=sliding_lost_fraction(ds, joint), switching_rate=switching_rate(ds, joint),
             duration=st.duration, sample_time=st.sample_time, t_steady=t_steady,
+            inverter_loss=inverter_loss(ds, joint), inverter_loss_switching=inverter_loss(ds, joint, "switching"),
         )
         rows.append(row)
     return pd.DataFrame(rows, columns=COLUMNS)

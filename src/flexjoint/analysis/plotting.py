@@ -26,6 +26,7 @@ STYLE = {
     "pd": dict(color="#0072B2", ls="-", lw=1.3, label="PD"),
     "dsmc": dict(color="#D55E00", ls="-", lw=1.3, label="DSMC"),
     "sme": dict(color="#009E73", ls="-.", lw=1.3, label="SME"),
+    "foc": dict(color="#CC79A7", ls=":", lw=1.3, label="FOC (20 kHz)"),
 }
 REF_STYLE = dict(color="black", ls="--", lw=1.6, label=r"reference $\tau_d$")
 

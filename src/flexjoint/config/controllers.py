@@ -11,6 +11,7 @@ PWM drives ``open_pwm`` and ``foc`` (carrier, dead time, field-oriented control:
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, ClassVar, List, Literal, Optional, Union
 
 from pydantic import Field, model_validator
@@ -246,7 +247,7 @@ class FOC(_PWM):
     ``outer``       -      pd       pd, sme, ff                   i_q* from the PD law (``pd`` fields), SME's
                                                                   torque law (``sme`` fields) or tau_d/(gamma
                                                                   k_t) (``ff``: the inner loop alone)
-    ``bandwidth``   rad/s  3000     0 < . <= 0.4591 / T_u         closed current-loop -3 dB bandwidth; T_u =
+    ``bandwidth``   rad/s  2π·1000  0 < . <= 0.4591 / T_u         closed current-loop -3 dB bandwidth; T_u =
                                                                   1/(updates f_pwm) the update period
     ``u_lim``       V      linear   > 0                           voltage limit (default: the modulation's
                                                                   linear range, U0 or (2/sqrt3) U0)
@@ -260,7 +261,7 @@ class FOC(_PWM):
     type: Literal["foc"] = "foc"
     c_union: ClassVar[str] = "foc"
     outer: Literal["pd", "sme", "ff"] = "pd"
-    bandwidth: float = Field(3000.0, gt=0, description="current-loop bandwidth [rad/s]")
+    bandwidth: float = Field(2000.0 * math.pi, gt=0, description="current-loop bandwidth [rad/s]")
     u_lim: Optional[float] = Field(None, gt=0)
     R: Optional[float] = Field(None, ge=0)
     L: Optional[float] = Field(None, gt=0)

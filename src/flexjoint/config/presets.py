@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import List, Optional
 
-from .controllers import DSMC, PD, SME
+from .controllers import DSMC, FOC, PD, SME
 from ..errors import ConfigError
 from .plant import Plant
 from .scenario import Scenario, validate
@@ -29,10 +29,20 @@ CASE_TEXT = {
 }
 #: the paper's three controllers, with the paper's gains as their defaults
 CONTROLLERS = {"pd": PD, "dsmc": DSMC, "sme": SME}
+#: the baseline a drive engineer would deploy, run next to them: FOC (PI current loops on a 20 kHz carrier, 1 kHz
+#: current-loop bandwidth, two updates per period) with the paper's PD law as the outer loop (docs/drives.md §5)
+BASELINES = {"foc": FOC}
 #: the joint stiffnesses of the paper's study [N m/rad]: the nominal one and the very compliant one
 PAPER_STIFFNESSES = (10000.0, 1000.0)
 #: the paper's supply voltage U0 [V] (Table 2); a paper case at another U0 is labelled e.g. ``c600``
 PAPER_U0 = 120.0
+
+
+def pwm_sample_time(f_pwm: float, sample_time: float) -> float:
+    """The engine sample time nearest to ``sample_time`` [s] that makes the carrier period 1/``f_pwm`` a whole even
+    number of samples (what a PWM drive's exact switching instants need, docs/drives.md §1)."""
+    half = 0.5 / f_pwm
+    return half / max(1, round(half / sample_time))
 
 
 def _positive(name: str, value, unit: str) -> float:
@@ -55,8 +65,9 @@ def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNES
     ``controller`` in 'pd', 'dsmc', 'sme' with the paper's gains (not retuned for other stiffnesses)."""
     if case not in CASES:
         raise ConfigError(f"case = {case!r}: unknown; allowed: {', '.join(repr(c) for c in CASES)}")
-    if controller not in CONTROLLERS:
-        raise ConfigError(f"controller = {controller!r}: unknown; allowed: {', '.join(repr(c) for c in CONTROLLERS)}")
+    if controller not in CONTROLLERS and controller not in BASELINES:
+        raise ConfigError(f"controller = {controller!r}: unknown; allowed: "
+                          f"{', '.join(repr(c) for c in (*CONTROLLERS, *BASELINES))}")
     stiffness = _positive("stiffness", stiffness, "N m/rad")
     supply_voltage = _positive("supply_voltage", supply_voltage, "V")
     ref = CASES[case]

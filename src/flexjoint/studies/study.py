@@ -2,13 +2,15 @@
 
 Runs (docs/study.md): cases a (10 N m step), b (10 sin(2 pi 4 t) N m), c (100 sin(2 pi 4 t) N m) x controllers PD,
 DSMC, SME x stiffness k = 10 000 and 1 000 N m/rad = 18 runs with the paper's U0 = 120 V, plus case c at
-U0 = 600 V for the three controllers at k = 10 000 (case ``c600``, where the drive is not the limit): 21 runs, run
-in parallel by :func:`flexjoint.simulate_many`. A run that fails (diverges) is recorded as failed with its message;
+U0 = 600 V for the three controllers at k = 10 000 (case ``c600``, where the drive is not the limit): 21 runs; then
+the same 7 cases with the FOC baseline (docs/drives.md §5): 28 runs, run in parallel by
+:func:`flexjoint.simulate_many`. A run that fails (diverges) is recorded as failed with its message;
 it does not stop the study.
 
 Writes into DIR, each file atomically (temporary name, then rename):
 
-- ``metrics.csv``: :func:`flexjoint.analysis.metrics.run_metrics` of every run, one row per run and joint (42 rows);
+- ``metrics.csv``: :func:`flexjoint.analysis.metrics.run_metrics` of every run, one row per run and joint (56 rows: the
+  paper's 42 first, then FOC's 14), with the switching rate and inverter losses of every run;
 - ``fig1.png`` ... ``fig6.png`` (+ ``.svg``): the paper's Figures 1-6 (fig1 = a, fig2 = b, fig3 = c at k = 10 000;
   fig4-fig6 the same at k = 1 000), ``fig_c600.png`` (+ svg): case c at U0 = 600 V, k = 10 000, and
   ``fig_emf.png`` (+ svg): joint 2's back-EMF in case c at 120 V against the available (4/3) U0;
@@ -33,6 +35,7 @@ from ..config.presets import paper_scenario
 
 CASES = tuple(presets.CASES)
 CONTROLLERS = tuple(presets.CONTROLLERS)
+BASELINES = tuple(presets.BASELINES)
 STIFFNESSES = presets.PAPER_STIFFNESSES
 U0_PAPER = presets.PAPER_U0
 U0_STIFF = 600.0
@@ -61,7 +64,7 @@ def steady_start(duration: float) -> float:
 
 
 def study_runs(duration: float = 0.5, sample_time: float = 1e-6) -> List[dict]:
-    """The 21 runs: dicts with ``case`` ('a', 'b', 'c', 'c600'), ``controller``, ``stiffness`` [N m/rad],
+    """The 28 runs (the paper's 21, then FOC's 7): dicts with ``case`` ('a', 'b', 'c', 'c600'), ``controller``, ``stiffness`` [N m/rad],
     ``supply_voltage`` [V] and the validated ``scenario``."""
     t_steady = steady_start(duration)
     runs = []
@@ -71,9 +74,19 @@ def study_runs(duration: float = 0.5, sample_time: float = 1e-6) -> List[dict]:
                 runs.append(dict(case=case, controller=ctrl, stiffness=k, supply_voltage=U0_PAPER))
     for ctrl in CONTROLLERS:
         runs.append(dict(case="c600", controller=ctrl, stiffness=10000.0, supply_voltage=U0_STIFF))
+    # the baseline drive after the paper's 21 runs (their rows of metrics.csv keep their order): FOC in every case
+    for base in BASELINES:
+        for case in CASES:
+            for k in STIFFNESSES:
+                runs.append(dict(case=case, controller=base, stiffness=k, supply_voltage=U0_PAPER))
+        runs.append(dict(case="c600", controller=base, stiffness=10000.0, supply_voltage=U0_STIFF))
     for r in runs:
+        ts = sample_time
+        if r["controller"] in BASELINES:
+            # a PWM drive needs the carrier period to be a whole even number of samples (same T_s at 1 us)
+            ts = presets.pwm_sample_time(presets.BASELINES[r["controller"]]().f_pwm, sample_time)
         r["scenario"] = paper_scenario(r["case"][0], r["controller"], r["stiffness"], r["supply_voltage"],
-                                       duration=duration, sample_time=sample_time, t_steady=t_steady)
+                                       duration=duration, sample_time=ts, t_steady=t_steady)
     return runs
 
 
