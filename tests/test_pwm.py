@@ -222,3 +222,57 @@ def test_bad_pwm_input_is_refused_with_field_and_range(controller, field, allowe
         fj.simulate(locked(controller, 0.001))
     msg = str(ei.value)
     assert field in msg and allowed in msg, msg
+
+
+# ---------------------------------------------------------------------------------------------- FOC closed loop
+def test_averaged_foc_agrees_with_exact_switching_instants():
+    """The averaged mode (mean leg voltages; also with the engine at T_s = T_c/2 = 25 us) tracks like the exact
+    one on the paper's case b: steady RMS torque errors within 5 %, and the same switching rate 2 f_pwm."""
+    from flexjoint.config import presets
+
+    def run(averaged, ts):
+        sc = presets.paper_scenario("b", "foc", duration=0.2, sample_time=ts)
+        c = dict(sc.controllers[0].model_dump(), averaged=averaged)
+        return fj.simulate(sc.with_updates(controllers=[c, c])).dataset
+
+    exact = run(False, 1e-6)
+    for ds in (run(True, 1e-6), run(True, 25e-6)):
+        assert np.allclose(ds.rms_error_steady_full.values, exact.rms_error_steady_full.values, rtol=0.05), (
+            ds.rms_error_steady_full.values, exact.rms_error_steady_full.values)
+        assert np.allclose(ds.switching_rate.values, 2 * F_PWM, rtol=1e-3)
+    assert np.all(exact.rms_error_steady_full.values < 1.0)  # it tracks (10 N m amplitude)
+
+
+@pytest.mark.parametrize("outer", ["pd", "sme"])
+def test_foc_outer_loops_track_the_small_sine(outer):
+    """Both outer loops behind the PI current loops track case b (10 N m sine) to < 10 % of its amplitude, with
+    i_d held near 0 (i_d* = 0)."""
+    from flexjoint.config import presets
+
+    sc = presets.paper_scenario("b", "foc", duration=0.2, sample_time=25e-6)
+    c = dict(sc.controllers[0].model_dump(), averaged=True, outer=outer)
+    ds = fj.simulate(sc.with_updates(controllers=[c, c])).dataset
+    assert np.all(ds.rms_error_steady_full.values < 1.0), ds.rms_error_steady_full.values
+    assert np.max(np.abs(ds.i_d.values)) < 0.1 * np.max(np.abs(ds.i_q.values))
+    assert np.isnan(ds.sliding_lost_fraction.values).all()  # no sliding surfaces
+
+
+def test_voltage_limit_and_anti_windup():
+    """A current step far beyond what the voltage allows: the command stays on the limit (|u_dq| <= u_lim), the
+    current rises at the slew rate u_lim / L, and once the current arrives it settles without the overshoot a
+    wound-up integrator would cause (< 5 %)."""
+    R, L = 0.68, 0.0445
+    k_t = 1.5 * 4 * 0.24
+    i_ref = 20.0
+    sc = locked(_foc(6000.0), 0.03, R=R, L=L).with_updates(
+        references=[{"type": "step", "amplitude": i_ref * 40 * k_t, "t_step": 0.0}] * 2)
+    ds = fj.simulate(sc).dataset
+    u_lim = 120.0 / (math.sqrt(3) / 2)
+    assert np.max(np.abs(ds.aux.values)) <= u_lim * (1 + 1e-12)
+    iq = ds.i_q.values[:, 0]
+    t = ds.time.values
+    early = (t > 1e-4) & (t < 2e-3)
+    slope = np.polyfit(t[early], iq[early], 1)[0]
+    assert abs(slope / ((u_lim - R * iq[early].mean()) / L) - 1) < 0.05, slope
+    # (the last 0.2 % come with the time constant L/R: the PI zero cancels the plant pole, docs/drives.md §4.2)
+    assert iq.max() < 1.05 * i_ref and abs(iq[-1] / i_ref - 1) < 1e-2

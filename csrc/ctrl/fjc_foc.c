@@ -1,4 +1,5 @@
-/* docs/drives.md §4: discrete-time PI current control with decoupling, back-EMF feed-forward and anti-windup. */
+/* docs/drives.md §4: discrete-time PI current control with decoupling, back-EMF feed-forward and anti-windup
+ * (conditional integration). */
 #include "fjc_foc.h"
 #include "fjc_math.h"
 #include "fjc_transform.h"
@@ -59,9 +60,11 @@ int fjc_foc_step(const fjc_foc_params *p, const fjc_foc_coeffs *c, fjc_foc_state
     const fjc_real scale = mag > p->u_lim ? p->u_lim / mag : FJC_R(1.0);
     *u_d = vd * scale;
     *u_q = vq * scale;
-    /* anti-windup by back-calculation: the integrators take the part of the command the limit removed */
-    s->I_d += c->k_i * p->T_s * e_d + (*u_d - vd);
-    s->I_q += c->k_i * p->T_s * e_q + (*u_q - vq);
+    /* anti-windup by conditional integration: while the limit is active, an axis integrates only if that moves its
+     * command back towards the inside (e and the command of opposite signs) */
+    const int sat = scale < FJC_R(1.0);
+    if (!sat || e_d * vd < FJC_R(0.0)) s->I_d += c->k_i * p->T_s * e_d;
+    if (!sat || e_q * vq < FJC_R(0.0)) s->I_q += c->k_i * p->T_s * e_q;
     /* applied over the next update period: the angle in its middle */
     const fjc_real dth = FJC_R(1.5) * w * p->T_s;
     const fjc_real cd = FJC_COS(dth), sd = FJC_SIN(dth);

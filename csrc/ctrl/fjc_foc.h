@@ -1,5 +1,5 @@
 /* Field-oriented current control: synchronous-frame PI current loops with decoupling and back-EMF feed-forward,
- * anti-windup and a voltage limit, gains designed in discrete time from R, L and a bandwidth with the one-period
+ * anti-windup (conditional integration) and a voltage limit, gains designed in discrete time from R, L and a bandwidth with the one-period
  * computational delay accounted for (docs/drives.md §4). Source: fjc_foc.c. */
 #ifndef FJC_FOC_H
 #define FJC_FOC_H

@@ -238,7 +238,7 @@ class OpenPWM(_PWM):
 
 class FOC(_PWM):
     """Field-oriented control on a PWM carrier (docs/drives.md §4): synchronous-frame PI current loops (i_d* = 0)
-    with decoupling and back-EMF feed-forward, back-calculation anti-windup, a voltage limit; gains designed in
+    with decoupling and back-EMF feed-forward, anti-windup (conditional integration), a voltage limit; gains designed in
     discrete time from R, L and ``bandwidth`` with the one-update-period delay; i_q* from the ``outer`` loop.
 
     ==============  =====  =======  ============================  ============================================

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import List, Optional
 
-from .controllers import DSMC, FOC, PD, SME
+from .controllers import DSMC, PD, SME
 from ..errors import ConfigError
 from .plant import Plant
 from .scenario import Scenario, validate
@@ -29,9 +29,13 @@ CASE_TEXT = {
 }
 #: the paper's three controllers, with the paper's gains as their defaults
 CONTROLLERS = {"pd": PD, "dsmc": DSMC, "sme": SME}
-#: the baseline a drive engineer would deploy, run next to them: FOC (PI current loops on a 20 kHz carrier, 1 kHz
-#: current-loop bandwidth, two updates per period) with the paper's PD law as the outer loop (docs/drives.md §5)
-BASELINES = {"foc": FOC}
+#: the baseline a drive engineer would deploy, run next to them: FOC (PI current loops on a 20 kHz carrier, two
+#: updates per period, 1 kHz current-loop bandwidth) with the paper's PD law as the outer loop, its gains retuned
+#: for that inner loop (k_p = 1, k_d = 0.02; the paper's k_p = 4, k_d = 0.05 assume the microsecond sliding-mode
+#: current loop and end in a limit cycle in cases a and c behind the PI loop: docs/drives.md §5)
+FOC_BASELINE = dict(type="foc", outer="pd", f_pwm=20000.0, bandwidth=2000.0 * math.pi, updates=2,
+                    pd=dict(k_p=1.0, k_d=0.02, i_max=60.0))
+BASELINES = {"foc": FOC_BASELINE}
 #: the joint stiffnesses of the paper's study [N m/rad]: the nominal one and the very compliant one
 PAPER_STIFFNESSES = (10000.0, 1000.0)
 #: the paper's supply voltage U0 [V] (Table 2); a paper case at another U0 is labelled e.g. ``c600``
@@ -62,7 +66,8 @@ def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNES
                    supply_voltage: float = PAPER_U0,
                    duration: float = 0.5, sample_time: float = 1e-6, **settings) -> Scenario:
     """One run of the paper's study: ``case`` in 'a', 'b', 'c' (step 10 N m, 10 sin(8 pi t), 100 sin(8 pi t)),
-    ``controller`` in 'pd', 'dsmc', 'sme' with the paper's gains (not retuned for other stiffnesses)."""
+    ``controller`` in 'pd', 'dsmc', 'sme' with the paper's gains (not retuned for other stiffnesses), or the baseline
+    'foc' (:data:`FOC_BASELINE`)."""
     if case not in CASES:
         raise ConfigError(f"case = {case!r}: unknown; allowed: {', '.join(repr(c) for c in CASES)}")
     if controller not in CONTROLLERS and controller not in BASELINES:
@@ -76,7 +81,7 @@ def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNES
         description=f"Xiong et al. 2019 study: case ({case}), {controller.upper()}, k = {stiffness:g} N m/rad, "
                     f"U0 = {supply_voltage:g} V",
         plant=paper_plant(stiffness, supply_voltage).model_dump(),
-        controllers=[dict(type=controller), dict(type=controller)],
+        controllers=[dict(BASELINES.get(controller, dict(type=controller))) for _ in range(2)],
         references=[dict(ref), dict(ref)],
         settings=dict(duration=duration, sample_time=sample_time, **settings),
     )
