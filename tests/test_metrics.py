@@ -207,5 +207,5 @@ def test_docs_repeat_every_metric_definition():
     doc = (Path(__file__).resolve().parents[1] / "docs" / "metrics.md").read_text()
     for f in (M.rms_error, M.max_error, M.rise_time, M.overshoot, M.settling_time, M.rise_roughness, M.delay,
               M.peak_iq, M.peak_abs_emf, M.emf_ratio, M.emf_over_fraction, M.sliding_lost_fraction,
-              M.switching_rate):
+              M.switching_rate, M.inverter_loss):
         assert inspect.getdoc(f) in doc, f"docs/metrics.md is out of date for {f.__name__}"

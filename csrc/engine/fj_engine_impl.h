@@ -24,7 +24,8 @@ typedef struct {
     /* Reset d->drive[j] from the first measurement (NULL: nothing to reset). */
     void (*reset)(const fj_model *m, fj_data *d, int j, const fjc_meas *in0);
     /* The drive at sample time t with the measurement `in` (reference included): writes d->out[j] (FJ_OUT_SWITCH:
-     * its s[] are the new switch states) or, for FJ_OUT_DQ, d->u_d[j], d->u_q[j] (before the averaged inverter). */
+     * its s[] are the new switch states) or, for FJ_OUT_DQ, d->u_d[j], d->u_q[j] (before the averaged inverter), or,
+     * for FJ_OUT_DUTY, at its update instants d->pwm[j].duty_next (the engine then places the leg edges). */
     void (*step)(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *in);
 } fj_drive_def;
 

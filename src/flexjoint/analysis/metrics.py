@@ -308,7 +308,7 @@ def switching_rate(ds, joint: int) -> float:
     """Switching rate [1/s]: phase switch transitions counted at every sample, summed over the three phases,
     divided by 3 and by the duration (transitions per phase per second; one PWM period has two). From the
     accumulator ``switching_rate``; NaN where it is missing (the recorded switch states are decimated and would
-    undercount) or the drive is the averaged inverter."""
+    undercount) or the drive is the averaged inverter. PWM drives count their leg edges (docs/drives.md §1)."""
     if "switching_rate" in ds:
         return float(ds["switching_rate"].sel(joint=joint))
     return math.nan

@@ -19,6 +19,7 @@ atomically:
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
@@ -90,19 +91,22 @@ def current_ripple(t: np.ndarray, i_q: np.ndarray, t_from: float, window: float 
 
 
 def _rows(label: Dict, result) -> List[Dict]:
-    from ..analysis.metrics import run_metrics
+    """The study's metrics of one run, one row per joint, from the engine's full-rate accumulators (not
+    run_metrics: its delay estimate is quadratic in the number of records, and the records here are at 200 kHz)."""
+    from ..analysis import metrics as M
 
-    df = run_metrics(result)
     ds = result.dataset
     t = ds["time"].values
     st = result.scenario.settings
     rows = []
-    for r in df.itertuples():
-        rows.append(dict(label, joint=r.joint, status="ok", rms_error_steady=r.rms_error_steady,
-                         max_error_steady=r.max_error_steady,
-                         current_ripple=current_ripple(t, ds["i_q"].sel(joint=r.joint).values, st.t_steady),
-                         switching_rate=r.switching_rate, inverter_loss=r.inverter_loss,
-                         inverter_loss_switching=r.inverter_loss_switching, sample_time=st.sample_time,
+    for joint in ds["joint"].values:
+        j = int(joint)
+        rows.append(dict(label, joint=j, status="ok",
+                         rms_error_steady=float(ds["rms_error_steady_full"].sel(joint=j)),
+                         max_error_steady=float(ds["max_error_steady_full"].sel(joint=j)),
+                         current_ripple=current_ripple(t, ds["i_q"].sel(joint=j).values, st.t_steady),
+                         switching_rate=M.switching_rate(ds, j), inverter_loss=M.inverter_loss(ds, j),
+                         inverter_loss_switching=M.inverter_loss(ds, j, "switching"), sample_time=st.sample_time,
                          n_sub=st.n_sub))
     return rows
 
@@ -120,14 +124,28 @@ def switching_study(out_dir, duration: float = 0.3, stiffness: float = presets.P
         raise ConfigError(f"out = {str(out)!r}: exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
     labelled = scenarios(duration, stiffness, cases, rates, foc_rates)
-    results = simulate_many([sc for _, sc in labelled], jobs=jobs, progress=progress, return_exceptions=True)
     rows = []
-    for (label, sc), res in zip(labelled, results):
-        if isinstance(res, BaseException):
-            rows += [dict(label, joint=j + 1, status=f"failed: {type(res).__name__}: {res}")
-                     for j in range(sc.plant.n)]
-        else:
-            rows += _rows(label, res)
+    # in batches, each result reduced to its rows at once: the records (at 200 kHz for the ripple) of every run
+    # would not fit in memory together
+    batch = 2 * (jobs or os.cpu_count() or 2)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(labelled), desc="switching study", unit="run")
+    for start in range(0, len(labelled), batch):
+        part = labelled[start:start + batch]
+        results = simulate_many([sc for _, sc in part], jobs=jobs, return_exceptions=True)
+        for (label, sc), res in zip(part, results):
+            if isinstance(res, BaseException):
+                rows += [dict(label, joint=j + 1, status=f"failed: {type(res).__name__}: {res}")
+                         for j in range(sc.plant.n)]
+            else:
+                rows += _rows(label, res)
+        del results
+        if bar is not None:
+            bar.update(len(part))
+    if bar is not None:
+        bar.close()
     table = pd.DataFrame(rows)
     files = {}
     files["switching_metrics.csv"] = atomic_write_text(out / "switching_metrics.csv",
@@ -247,6 +265,20 @@ def summary(table: pd.DataFrame, duration: float) -> str:
                      f"a realistic rate (<= 50 kHz) it "
                      + (f"still holds at {', '.join(f'{r / 1e3:g}' for r in held)} kHz" if held else "holds at none")
                      + ".")
+    # how each direct controller's error grows as its sample rate falls (cases a and b, where no joint is at the
+    # voltage limit)
+    direct = ok[(ok["controller"] != "foc") & ok["case"].isin(["a", "b"])]
+    if len(rates) >= 2 and len(direct):
+        hi, lo = max(rates), min(rates)
+        lines += ["", f"## Error growth from {hi / 1e3:g} kHz to {lo / 1e3:g} kHz (cases a, b)", ""]
+        for ctrl in CONTROLLERS:
+            g = direct[direct["controller"] == ctrl]
+            a_hi = g[g["rate"] == hi].set_index(["case", "joint"])["rms_error_steady"]
+            a_lo = g[g["rate"] == lo].set_index(["case", "joint"])["rms_error_steady"]
+            ratio = (a_lo / a_hi).dropna()
+            if len(ratio):
+                lines.append(f"- {ctrl.upper()}: steady RMS error x{float(np.median(ratio)):.3g} (median over cases "
+                             f"and joints; range x{float(ratio.min()):.3g} .. x{float(ratio.max()):.3g}).")
     # FOC against the direct controllers at a comparable switching rate
     foc = ok[ok["controller"] == "foc"]
     if len(foc):
