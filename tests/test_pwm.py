@@ -37,11 +37,11 @@ def period_means(v: np.ndarray, n_c: int = N_C) -> np.ndarray:
     return v[:k].reshape(k // n_c, n_c, *v.shape[1:]).mean(axis=1)
 
 
-@pytest.mark.parametrize("modulation", ["svpwm", "sine"])
-def test_open_pwm_locked_rotor_volt_seconds_and_steady_current(modulation):
+@pytest.mark.parametrize("modulation, updates", [("svpwm", 2), ("sine", 2), ("svpwm", 1)])
+def test_open_pwm_locked_rotor_volt_seconds_and_steady_current(modulation, updates):
     """u_d = 0, u_q = 10 V: the voltage over every carrier period equals the command to 1e-9 relative, the mean
     current in the steady state is u_q / R to 1e-4 (L = 1 mH: tau = L/R = 1.5 ms, 20 ms = 13 tau)."""
-    sc = locked(open_pwm(modulation=modulation), 0.02)
+    sc = locked(open_pwm(modulation=modulation, updates=updates), 0.02)
     ds = fj.simulate(sc).dataset
     ud, uq = period_means(ds.u_d.values), period_means(ds.u_q.values)
     assert np.max(np.abs(uq - 10.0)) <= 1e-9 * 10.0, np.max(np.abs(uq - 10.0))
@@ -52,6 +52,21 @@ def test_open_pwm_locked_rotor_volt_seconds_and_steady_current(modulation):
     iq = period_means(ds.i_q.values)[-20:]  # the last 1 ms
     assert np.max(np.abs(iq / (10.0 / 0.68) - 1.0)) < 1e-4, iq
     assert np.max(np.abs(period_means(ds.i_d.values)[-20:])) < 1e-4 * 10.0 / 0.68
+
+
+@pytest.mark.parametrize("modulation", ["svpwm", "sine"])
+def test_over_modulation_scales_the_command_radially_onto_the_range(modulation):
+    """u_q = 200 V is outside both linear ranges at U0 = 120 V: the mean voltage keeps the command's angle, and its
+    phase voltages touch the range's boundary (svpwm: max - min = 2 U0, the hexagon; sine: max |u_k| = U0)."""
+    ds = fj.simulate(locked(open_pwm(u_q=200.0, modulation=modulation), 0.002)).dataset
+    ud, uq = period_means(ds.u_d.values)[-5:, 0], period_means(ds.u_q.values)[-5:, 0]
+    assert np.allclose(ud, 0.0, atol=1e-9 * 200) and np.all(uq < 200.0)
+    th = 0.7 - np.array([0.0, 2 * np.pi / 3, -2 * np.pi / 3])
+    u_k = -uq[-1] * np.sin(th)  # phase voltages of (0, u_q) at theta_e = 0.7
+    if modulation == "svpwm":
+        assert abs((u_k.max() - u_k.min()) / 240.0 - 1) < 1e-9
+    else:
+        assert abs(np.abs(u_k).max() / 120.0 - 1) < 1e-9
 
 
 def test_open_pwm_halving_the_integration_step_changes_the_currents_by_less_than_1e_6():
@@ -276,3 +291,32 @@ def test_voltage_limit_and_anti_windup():
     assert abs(slope / ((u_lim - R * iq[early].mean()) / L) - 1) < 0.05, slope
     # (the last 0.2 % come with the time constant L/R: the PI zero cancels the plant pole, docs/drives.md §4.2)
     assert iq.max() < 1.05 * i_ref and abs(iq[-1] / i_ref - 1) < 1e-2
+
+
+@pytest.mark.parametrize("field, value, expect", [
+    ("duty_b", 1.5, "ctrl[0].open_pwm.duty_b (must be 0 <= duty <= 1)"),
+    ("duty_a", -0.1, "ctrl[0].open_pwm.duty_a (must be 0 <= duty <= 1)"),
+])
+def test_the_core_itself_refuses_bad_duties(field, value, expect):
+    """The C core checks what the config layer checks (a model filled without it, e.g. from C)."""
+    from flexjoint.core._core import ffi, lib
+    from flexjoint.core.build import _Built
+
+    b = _Built(locked(dict(type="open_pwm", duty=[0.2, 0.5, 0.7]), 1e-4))
+    setattr(b.m.drive[0].p.open_pwm, field, value)
+    assert lib.fj_model_init(b.m, b.d) == lib.FJ_EARG
+    assert ffi.string(b.d.err.field).decode() == expect and b.d.err.value == value
+
+
+def test_the_core_itself_refuses_dead_time_and_updates():
+    from flexjoint.core._core import ffi, lib
+    from flexjoint.core.build import _Built
+
+    b = _Built(locked(open_pwm(), 1e-4))
+    b.m.drive[0].p.open_pwm.pwm.dead_time = 25e-6
+    assert lib.fj_model_init(b.m, b.d) == lib.FJ_EARG
+    assert ffi.string(b.d.err.field).decode() == "ctrl[0].open_pwm.dead_time (must be 0 <= t_d < T_c/2 = 2.5e-05 s)"
+    b.m.drive[0].p.open_pwm.pwm.dead_time = 0.0
+    b.m.drive[0].p.open_pwm.pwm.updates = 3
+    assert lib.fj_model_init(b.m, b.d) == lib.FJ_EARG
+    assert ffi.string(b.d.err.field).decode() == "ctrl[0].open_pwm.updates (must be 1 or 2)"

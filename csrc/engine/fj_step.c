@@ -7,7 +7,9 @@
  *      states (or dq voltages through the averaged inverter);
  *   3. the dq voltages are evaluated once from the true theta_e(t_k) and held over [t_k, t_k + T_s);
  *   4. accumulators and (every record_every samples) the record row are written;
- *   5. the electrical part completes the first RK4 stage and the plant is integrated over the sample.
+ *   5. the electrical part completes the first RK4 stage and the plant is integrated over the sample
+ *      (5'. with a PWM drive in the exact mode, docs/drives.md §1: the sample is split at the switching instants and
+ *      each piece integrated, pwm_hold; these models run their own instance of the loop, run_pwm_*).
  * The arm kind is dispatched once per fj_step call: the planar two-link arm has a specialized path (trig and
  * friction shared between the RK4 stages, loops of fixed length), every other arm the n-joint path. */
 #include "fj_engine_impl.h"
