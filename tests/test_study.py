@@ -71,6 +71,8 @@ def test_report_has_six_verdicts_and_settings(out):
     assert [n for n, _ in verdicts] == ["1", "2", "3", "4", "5", "6"]
     assert "controller sample time T_s [s]: 2e-06" in md and "simulated duration [s]: 0.05" in md
     assert "A physical limit" in md and "fig_c600.png" in md
+    assert "## A fourth controller: the FOC baseline" in md and "case a, k = 10000, joint 1: FOC" in md
+    assert "inverter loss [W]" in md
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") == len(study.FIGURES) + 1
     assert len(re.findall(r"Claim \d: <span class='(agrees|differs)'>", html)) == 6

@@ -415,6 +415,7 @@ TABLE = [
     ("rise_roughness", "roughness", 1, 3), ("delay", "delay [ms]", 1e3, 3), ("peak_iq", "peak abs i_q [A]", 1, 3),
     ("emf_ratio", "EMF ratio", 1, 3), ("emf_over_fraction", "EMF over", 1, 3),
     ("sliding_lost_fraction", "sliding lost", 1, 3), ("switching_rate", "switching [kHz]", 1e-3, 4),
+    ("inverter_loss", "inverter loss [W]", 1, 3),
 ]
 
 
@@ -495,6 +496,30 @@ def settings_note(settings: Mapping) -> List[str]:
             " numbers and verdicts below describe this check run, not the reproduction of the paper."]
 
 
+def baseline_text(df: pd.DataFrame) -> List[str]:
+    """Lines on the FOC baseline's rows (docs/drives.md §5), if the table has them: what it is, and per case and
+    joint its steady RMS error next to the best of the paper's controllers, the switching rates and losses."""
+    foc = df[(df["controller"] == "foc") & (df["status"] == "ok")]
+    if not len(foc):
+        return []
+    paper = df[df["controller"].isin(CONTROLLERS) & (df["status"] == "ok")]
+    out = ["FOC (PI current loops designed for 1 kHz bandwidth on a 20 kHz SVPWM carrier, two duty updates per "
+           "period, the PD law with gains retuned for it as the outer loop; docs/drives.md §5) is run on the same "
+           "cases. It switches each leg 2 f_pwm = 40 000 times per second; the paper's controllers up to about "
+           "900 000 (their switching rate and inverter losses are in the metrics table). The verdicts above use "
+           "the paper's controllers only."]
+    for r in foc.sort_values(["case", "stiffness", "joint"], ascending=[True, False, True]).itertuples():
+        p = paper[(paper["case"] == r.case) & (paper["stiffness"] == r.stiffness) & (paper["joint"] == r.joint)]
+        best = p.loc[p["rms_error_steady"].idxmin()] if len(p) else None
+        text = (f"case {r.case}, k = {r.stiffness:g}, joint {r.joint}: FOC {r.rms_error_steady:.3g} N m, "
+                f"{r.switching_rate:.3g} /s, {r.inverter_loss:.3g} W")
+        if best is not None:
+            text += (f"; best of the paper's: {str(best['controller']).upper()} {best['rms_error_steady']:.3g} N m, "
+                     f"{best['switching_rate']:.3g} /s, {best['inverter_loss']:.3g} W")
+        out.append(text)
+    return out
+
+
 def render_markdown(df: pd.DataFrame, settings: Mapping, figures: Sequence[tuple], cl: Sequence[Claim]) -> str:
     """report.md: settings, summary, the six claims with their verdicts and numbers, the physical-limit section,
     the figures (linked, next to the report) and the metrics table."""
@@ -522,6 +547,9 @@ def render_markdown(df: pd.DataFrame, settings: Mapping, figures: Sequence[tuple
         L += [para, ""]
     lim = physical_limit(df)
     L += [_md_table(lim["rows"], LIMIT_TABLE), "", _CAVEAT, ""]
+    base = baseline_text(df)
+    if base:
+        L += ["## A fourth controller: the FOC baseline", "", base[0], ""] + [f"- {t}" for t in base[1:]] + [""]
     L += ["## Figures", ""]
     for name, caption in figures:
         L += [f"![{caption}]({name}.png)", "", f"*{caption}* ([SVG]({name}.svg))", ""]
@@ -570,6 +598,10 @@ def render_html(df: pd.DataFrame, settings: Mapping, figures: Sequence[tuple], c
     H.append("<h2>A physical limit the paper does not discuss</h2>"
              + "".join(f"<p>{e(s)}</p>" for s in _limit_text(df)))
     H.append(_html_table(physical_limit(df)["rows"], LIMIT_TABLE) + f"<p>{e(_CAVEAT)}</p>")
+    base = baseline_text(df)
+    if base:
+        H.append("<h2>A fourth controller: the FOC baseline</h2>" + f"<p>{e(base[0])}</p><ul>"
+                 + "".join(f"<li>{e(t)}</li>" for t in base[1:]) + "</ul>")
     H.append("<h2>Figures</h2>")
     for name, caption in figures:
         png = Path(out_dir) / f"{name}.png" if out_dir is not None else None
