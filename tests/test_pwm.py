@@ -106,18 +106,25 @@ def test_dead_time_mean_voltage_error_and_its_compensation(averaged):
     e_leg = -np.sign(ip) * t_d * F_PWM * 2 * 120.0
     e_dq = np.array(_park(e_leg, THETA0))
 
-    def mean_dq(**kw):
+    def means(**kw):
+        """(mean dq voltage, mean terminal voltage of each leg) over the run (whole carrier periods)"""
         ds = fj.simulate(locked(dict(base, **kw), 0.002, L=1e4, i_d=I_D0, i_q=I_Q0, theta_e0=THETA0)).dataset
-        return np.array([ds.u_d.values[:, 0].mean(), ds.u_q.values[:, 0].mean()])
+        dq = np.array([ds.u_d.values[:, 0].mean(), ds.u_q.values[:, 0].mean()])
+        return dq, ds.v_phase.values[:, 0, :].mean(axis=0)
 
-    ideal = mean_dq(dead_time=0.0)
-    assert np.allclose(ideal, _park((2 * np.array(DUTY) - 1) * 120.0, THETA0), rtol=1e-9)
-    err = mean_dq(dead_time=t_d) - ideal
-    assert np.all(np.abs(err / e_dq - 1.0) < 0.01), (err, e_dq)
+    v_ideal = (2 * np.array(DUTY) - 1) * 120.0
+    dq0, legs0 = means(dead_time=0.0)
+    assert np.allclose(legs0, v_ideal, rtol=1e-9)
+    assert np.allclose(dq0, _park(v_ideal, THETA0), rtol=1e-9)
+    dq1, legs1 = means(dead_time=t_d)
+    # per leg, and as the machine sees it (dq)
+    assert np.all(np.abs((legs1 - legs0) / e_leg - 1.0) < 0.01), (legs1 - legs0, e_leg)
+    assert np.all(np.abs((dq1 - dq0) / e_dq - 1.0) < 0.01), (dq1 - dq0, e_dq)
     # the compensation adds sign(i) t_d f_pwm to the duties: what is left is < 0.1 % of the error
     # (the compensated duties apply from t = 0: open_pwm takes them at the reset)
-    err_c = mean_dq(dead_time=t_d, dt_comp=True) - ideal
-    assert np.all(np.abs(err_c) < 1e-3 * np.abs(e_dq)), (err_c, e_dq)
+    dq2, legs2 = means(dead_time=t_d, dt_comp=True)
+    assert np.all(np.abs(legs2 - legs0) < 1e-3 * np.abs(e_leg)), (legs2 - legs0, e_leg)
+    assert np.all(np.abs(dq2 - dq0) < 1e-3 * np.abs(e_dq)), (dq2 - dq0, e_dq)
 
 
 def test_dead_time_compensation_needs_currents_in_the_open_loop_drive_with_voltages():
@@ -320,3 +327,21 @@ def test_the_core_itself_refuses_dead_time_and_updates():
     b.m.drive[0].p.open_pwm.pwm.updates = 3
     assert lib.fj_model_init(b.m, b.d) == lib.FJ_EARG
     assert ffi.string(b.d.err.field).decode() == "ctrl[0].open_pwm.updates (must be 1 or 2)"
+
+
+@pytest.mark.parametrize("controller", [dict(type="dsmc"), dict(type="open_dq", u_d=5.0, u_q=50.0),
+                                        dict(type="foc", f_pwm=20000.0)])
+def test_recorded_terminal_voltages_park_to_the_recorded_dq_voltages(controller):
+    """v_phase (switched: s_k U0; averaged inverter: its command; PWM: the sample means) gives the recorded u_d, u_q
+    through the Park transform at the recorded rotor angle."""
+    from flexjoint.config import presets
+
+    sc = presets.paper_scenario("b", "pd", duration=0.005).with_updates(controllers=[controller, controller])
+    ds = fj.simulate(sc).dataset
+    th = 4 * 40 * ds.theta.values[..., None] - np.array([0.0, 2 * np.pi / 3, -2 * np.pi / 3])
+    v = ds.v_phase.values
+    ud = (2 / 3) * np.sum(v * np.cos(th), axis=-1)
+    uq = -(2 / 3) * np.sum(v * np.sin(th), axis=-1)
+    assert np.allclose(ud, ds.u_d.values, atol=1e-9 * 160) and np.allclose(uq, ds.u_q.values, atol=1e-9 * 160)
+    if controller["type"] == "dsmc":
+        assert np.array_equal(v, 120.0 * ds.switch.values)

@@ -57,5 +57,20 @@ static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, in
     r[FJ_REC_I_C * n + j] = ip[2];
     r[FJ_REC_EMF * n + j] = emf;
     r[FJ_REC_P_INV * n + j] = d->p_inv[j];
+    /* terminal voltages: s_k U0 (switched), the PWM legs' sample means, or the averaged inverter's dq command */
+    double v[3];
+    const int kind = fj_drive_def_of(m->drive[j].kind)->output;
+    if (kind == FJ_OUT_SWITCH) {
+        for (int k = 0; k < 3; ++k) v[k] = jp->U0 * out->s[k];
+    } else if (kind == FJ_OUT_DUTY) {
+        for (int k = 0; k < 3; ++k) v[k] = d->v_leg[j][k];
+    } else {
+        double va, vb;
+        fjc_inv_park(truth->cos_e, truth->sin_e, d->u_d[j], d->u_q[j], &va, &vb);
+        fjc_inv_clarke(va, vb, v);
+    }
+    r[FJ_REC_V_A * n + j] = v[0];
+    r[FJ_REC_V_B * n + j] = v[1];
+    r[FJ_REC_V_C * n + j] = v[2];
 }
 #endif

@@ -198,6 +198,7 @@ static void pwm_sample(const fj_model *m, fj_data *d, int j, const fjc_meas *tru
         w->leg_valid = 1;
     }
     d->acc[j].n_transitions += (int64_t)(n_tr[0] + n_tr[1] + n_tr[2]);
+    for (int k = 0; k < 3; ++k) d->v_leg[j][k] = v[k];
     fjc_park(truth->cos_e, truth->sin_e, v[0], v[1], v[2], &d->u_d[j], &d->u_q[j]);
     inverter_losses(m, d, j, ip, n_tr);
 }

@@ -24,7 +24,7 @@
 #include "fj_sense.h"
 #include "fj_inverter.h"
 
-#define FJ_NREC 28
+#define FJ_NREC 31
 #define FJ_MAGIC 1718249524
 
 /* ------------------------------------------------------------------ references (fj_ref.c) */
@@ -196,7 +196,8 @@ typedef enum {
     FJ_REC_I_A, FJ_REC_I_B, FJ_REC_I_C,
     FJ_REC_EMF,
     FJ_REC_TAU_MEAS, FJ_REC_TAU_DOT_MEAS, FJ_REC_TAU_DDOT_MEAS, /* what the controller saw (sensing layer) */
-    FJ_REC_P_INV                                                /* inverter loss power over the sample [W] */
+    FJ_REC_P_INV,                                               /* inverter loss power over the sample [W] */
+    FJ_REC_V_A, FJ_REC_V_B, FJ_REC_V_C  /* phase terminal voltages, mean over the sample (PWM: with dead time) [V] */
 } fj_rec_var;
 
 /* Full-rate online accumulators per joint. */
@@ -240,6 +241,7 @@ typedef struct {
     int magic;                         /* FJ_MAGIC after a successful fj_data_reset */
     fj_pwm_data pwm[FJ_MAX_JOINTS];    /* FJ_OUT_DUTY slots: duties and leg states */
     double p_inv[FJ_MAX_JOINTS];       /* inverter loss power of the last sample [W] */
+    double v_leg[FJ_MAX_JOINTS][3];    /* FJ_OUT_DUTY slots: mean terminal voltages over the last sample [V] */
 } fj_data;
 
 /* ------------------------------------------------------------------ engine */

@@ -37,6 +37,7 @@ VAR_INFO = {
     "i_q_ref": ("A", "inner-loop current reference i_q*"),
     "aux": ("", "controller specific (SME: low-pass output w [N m/s^2])"),
     "p_inv": ("W", "inverter loss power over the sample (conduction + switching)"),
+    "v_phase": ("V", "phase terminal voltages, mean over the sample"),
     "emf": ("V", "q-axis back-EMF lambda0 omega_e"),
     "tau_meas": ("N m", "joint torque as the controller saw it (sensing layer; = tau under ideal sensing)"),
     "tau_dot_meas": ("N m/s", "joint torque rate as the controller saw it"),
@@ -116,12 +117,13 @@ def _dataset(b: _Built) -> xr.Dataset:
     data = {}
     idx = {v: i for i, v in enumerate(REC_VARS)}
     for v in REC_VARS:
-        if v in ("s1", "s2", "s3", "i_a", "i_b", "i_c"):
+        if v in ("s1", "s2", "s3", "i_a", "i_b", "i_c", "v_a", "v_b", "v_c"):
             continue
         data[v] = (("time", "joint"), rec[:, idx[v], :])
     data["switch"] = (("time", "joint", "phase"),
                       np.stack([rec[:, idx[k], :] for k in ("s1", "s2", "s3")], axis=-1).astype(np.int8))
     data["i_phase"] = (("time", "joint", "phase"), np.stack([rec[:, idx[k], :] for k in ("i_a", "i_b", "i_c")], -1))
+    data["v_phase"] = (("time", "joint", "phase"), np.stack([rec[:, idx[k], :] for k in ("v_a", "v_b", "v_c")], -1))
     ns = max(b.n_samples, 1)
     acc = [d.acc[j] for j in range(n)]
     duration = b.n_samples * T_s
