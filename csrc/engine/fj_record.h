@@ -3,6 +3,32 @@
 #define FJ_RECORD_H
 #include "fj_engine_impl.h"
 
+#if defined(__GNUC__)
+#define FJ_COLD __attribute__((noinline, cold))
+#else
+#define FJ_COLD
+#endif
+
+/* The terminal voltages of a record row: s_k U0 (switched), the PWM legs' sample means, or the phase voltages of the
+ * averaged inverter's dq command. Out of line: record rows only. */
+static FJ_COLD void fj_record_voltages(const fj_model *m, const fj_data *d, int j, const fjc_meas *truth,
+                                       const fjc_out *out, double *r, int n) {
+    double v[3];
+    const int kind = fj_drive_def_of(m->drive[j].kind)->output;
+    if (kind == FJ_OUT_SWITCH) {
+        for (int k = 0; k < 3; ++k) v[k] = m->plant.joint[j].U0 * out->s[k];
+    } else if (kind == FJ_OUT_DUTY) {
+        for (int k = 0; k < 3; ++k) v[k] = d->v_leg[j][k];
+    } else {
+        double va, vb;
+        fjc_inv_park(truth->cos_e, truth->sin_e, d->u_d[j], d->u_q[j], &va, &vb);
+        fjc_inv_clarke(va, vb, v);
+    }
+    r[FJ_REC_V_A * n + j] = v[0];
+    r[FJ_REC_V_B * n + j] = v[1];
+    r[FJ_REC_V_C * n + j] = v[2];
+}
+
 /* Accumulators of joint j at t_k (true signals `truth`, the drive's output `out`, the reference tau_d), and the
  * record row `r` when not NULL (layout fj_rec_var; meas: what the controller saw). */
 static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *truth,
@@ -57,20 +83,6 @@ static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, in
     r[FJ_REC_I_C * n + j] = ip[2];
     r[FJ_REC_EMF * n + j] = emf;
     r[FJ_REC_P_INV * n + j] = d->p_inv[j];
-    /* terminal voltages: s_k U0 (switched), the PWM legs' sample means, or the averaged inverter's dq command */
-    double v[3];
-    const int kind = fj_drive_def_of(m->drive[j].kind)->output;
-    if (kind == FJ_OUT_SWITCH) {
-        for (int k = 0; k < 3; ++k) v[k] = jp->U0 * out->s[k];
-    } else if (kind == FJ_OUT_DUTY) {
-        for (int k = 0; k < 3; ++k) v[k] = d->v_leg[j][k];
-    } else {
-        double va, vb;
-        fjc_inv_park(truth->cos_e, truth->sin_e, d->u_d[j], d->u_q[j], &va, &vb);
-        fjc_inv_clarke(va, vb, v);
-    }
-    r[FJ_REC_V_A * n + j] = v[0];
-    r[FJ_REC_V_B * n + j] = v[1];
-    r[FJ_REC_V_C * n + j] = v[2];
+    fj_record_voltages(m, d, j, truth, out, r, n);
 }
 #endif
