@@ -345,3 +345,49 @@ def test_recorded_terminal_voltages_park_to_the_recorded_dq_voltages(controller)
     assert np.allclose(ud, ds.u_d.values, atol=1e-9 * 160) and np.allclose(uq, ds.u_q.values, atol=1e-9 * 160)
     if controller["type"] == "dsmc":
         assert np.array_equal(v, 120.0 * ds.switch.values)
+
+
+def _run_raw(sc, chunks, generic=False):
+    """The final state of a scenario run by fj_step in the given chunk sizes (optionally on the n-joint path)."""
+    from flexjoint.core._core import lib
+    from flexjoint.core.build import _Built
+
+    b = _Built(sc, record=False)
+    if generic:
+        b.m.path = lib.FJ_PATH_GENERIC
+    for n in chunks:
+        assert lib.fj_step(b.m, b.d, n) == lib.FJ_OK
+    nx = 8 * sc.plant.n
+    return np.array([b.d.x[i] for i in range(nx)]), b.d.acc[0].n_transitions, b.d.acc[0].e_inv
+
+
+@pytest.mark.parametrize("dead_time", [0.0, 1e-6])
+def test_pwm_chunked_stepping_and_the_n_joint_path_are_bit_identical(dead_time):
+    """The PWM state lives in fj_data: chunks of 1, 7 and the rest end bit-identical to one call; the n-joint path
+    (FJ_PATH_GENERIC) gives the planar fast path's result to rounding (the planar path shares trig between stages)."""
+    from flexjoint.config import presets
+
+    sc = presets.paper_scenario("b", "foc", duration=0.002)
+    c = dict(sc.controllers[0].model_dump(), dead_time=dead_time)
+    sc = sc.with_updates(controllers=[c, c])
+    n = sc.settings.n_samples
+    one = _run_raw(sc, [n])
+    chunked = _run_raw(sc, [1, 7, 25, n - 33])
+    assert np.array_equal(one[0], chunked[0]) and one[1:] == chunked[1:]
+    gen = _run_raw(sc, [n], generic=True)
+    assert np.allclose(gen[0], one[0], rtol=1e-9, atol=1e-12) and gen[1] == one[1]
+
+
+def test_the_configuration_example_of_docs_drives_md_is_valid():
+    import re
+    import tomllib
+    from pathlib import Path
+
+    from flexjoint.config import presets
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "drives.md").read_text()
+    block = re.findall(r"```toml\n(.*?)```", text, flags=re.S)[0]
+    ctrl = tomllib.loads(block)["controllers"][0]
+    sc = presets.paper_scenario("b", "pd", duration=0.001).with_updates(controllers=[ctrl, ctrl])
+    assert sc.controllers[0].type == "foc" and sc.controllers[0].pd.k_p == 1.0
+    fj.simulate(sc)
