@@ -391,3 +391,20 @@ def test_the_configuration_example_of_docs_drives_md_is_valid():
     sc = presets.paper_scenario("b", "pd", duration=0.001).with_updates(controllers=[ctrl, ctrl])
     assert sc.controllers[0].type == "foc" and sc.controllers[0].pd.k_p == 1.0
     fj.simulate(sc)
+
+
+def test_back_emf_feed_forward_and_decoupling_cut_the_current_error_on_a_moving_rotor():
+    """Paper case b with i_q* = tau_d / (gamma k_t) (outer = ff): with the feed-forward (design lambda0 = the
+    motor's) the RMS of i_q - i_q* is several times smaller than without it (lambda0 = 0 in the design)."""
+    from flexjoint.config import presets
+
+    def err(lam):
+        sc = presets.paper_scenario("b", "foc", duration=0.1, record_rate=4e4)
+        c = dict(sc.controllers[0].model_dump(), outer="ff", lambda0=lam)
+        ds = fj.simulate(sc.with_updates(controllers=[c, c])).dataset
+        keep = ds.time.values > 0.02
+        assert np.max(np.abs(ds.emf.values[keep])) > 1.0  # the rotor moves: a back-EMF of volts
+        return np.sqrt(((ds.i_q - ds.i_q_ref).values[keep] ** 2).mean(axis=0))
+
+    with_ff, without = err(None), err(0.0)
+    assert np.all(with_ff < 0.3 * without), (with_ff, without)
