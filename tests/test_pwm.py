@@ -54,6 +54,18 @@ def test_open_pwm_locked_rotor_volt_seconds_and_steady_current(modulation, updat
     assert np.max(np.abs(period_means(ds.i_d.values)[-20:])) < 1e-4 * 10.0 / 0.68
 
 
+def test_open_pwm_halving_the_engine_sample_time_keeps_the_currents():
+    """The switching instants do not depend on the sample grid: at T_s = 0.5 us (100 samples per carrier period)
+    the currents at the common instants equal those at T_s = 1 us to 1e-9 relative (the plant is linear on a locked
+    rotor, so what is left is RK4's error on smooth pieces)."""
+    a = fj.simulate(locked(open_pwm(), 0.005)).dataset
+    b = fj.simulate(locked(open_pwm(), 0.005, sample_time=0.5e-6)).dataset
+    ia = np.stack([a.i_d.values, a.i_q.values])
+    ib = np.stack([b.i_d.values[::2], b.i_q.values[::2]])
+    assert ia.shape == ib.shape
+    assert np.max(np.abs(ia - ib)) / np.max(np.abs(ia)) < 1e-9
+
+
 @pytest.mark.parametrize("modulation", ["svpwm", "sine"])
 def test_over_modulation_scales_the_command_radially_onto_the_range(modulation):
     """u_q = 200 V is outside both linear ranges at U0 = 120 V: the mean voltage keeps the command's angle, and its
@@ -71,8 +83,7 @@ def test_over_modulation_scales_the_command_radially_onto_the_range(modulation):
 
 def test_open_pwm_halving_the_integration_step_changes_the_currents_by_less_than_1e_6():
     """Exact switching instants: each piece between two switching instants is integrated by RK4, so halving the
-    step (n_sub = 2) changes the currents by < 1e-6 relative. A run whose switching instants were rounded to the
-    sample grid would differ at first order."""
+    step (n_sub = 2) changes the currents by < 1e-6 relative (measured: 3e-15)."""
     runs = [fj.simulate(locked(open_pwm(), 0.005, n_sub=k)).dataset for k in (1, 2)]
     a, b = (np.stack([r.i_d.values, r.i_q.values]) for r in runs)
     scale = np.max(np.abs(a))
