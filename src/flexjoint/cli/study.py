@@ -1,13 +1,15 @@
-"""``flexjoint study sensing|embedded|bandwidth --out DIR``: further studies (sensing: ideal vs realistic sensors,
-:func:`flexjoint.studies.sensing.sensing_study`; embedded: double vs single-precision controllers,
+"""``flexjoint study sensing|embedded|bandwidth|switching --out DIR``: further studies (sensing: ideal vs realistic
+sensors, :func:`flexjoint.studies.sensing.sensing_study`; embedded: double vs single-precision controllers,
 :func:`flexjoint.studies.embedded.embedded_study`; bandwidth: the torque bandwidth of every joint,
-:func:`flexjoint.studies.bandwidth.bandwidth_study`)."""
+:func:`flexjoint.studies.bandwidth.bandwidth_study`; switching: the paper's controllers at realistic switching
+rates and the FOC baseline, :func:`flexjoint.studies.switching.switching_study`)."""
 
 from __future__ import annotations
 
 import sys
 
 from ..config.presets import PAPER_STIFFNESSES
+from ..studies import switching as _switching
 from ..studies.sensing import CASES, sensing_study
 
 
@@ -30,6 +32,21 @@ def add_arguments(p):
     e.add_argument("--duration", type=float, default=0.5, help="simulated time per run [s] (default 0.5)")
     e.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
     e.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    w = sub.add_parser("switching", help="the paper's controllers at realistic switching rates, and FOC",
+                       description="the paper's cases with the direct switching controllers sampled at 1 MHz, 100, "
+                                   "50, 20 kHz and FOC at f_pwm = 10, 20, 40 kHz (docs/drives.md §6)")
+    w.add_argument("--out", required=True, help="output directory")
+    w.add_argument("--duration", type=float, default=0.3, help="simulated time per run [s] (default 0.3)")
+    w.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
+    w.add_argument("--stiffness", type=float, default=PAPER_STIFFNESSES[0],
+                   help="joint stiffness [N m/rad] (default 10000)")
+    w.add_argument("--cases", nargs="+", default=list(_switching.CASES), choices=_switching.CASES,
+                   help="cases to run (default a b c)")
+    w.add_argument("--rates", type=float, nargs="+", default=list(_switching.RATES),
+                   help="sample rates of the paper's controllers [Hz] (default 1e6 1e5 5e4 2e4)")
+    w.add_argument("--foc-rates", type=float, nargs="+", default=list(_switching.FOC_RATES),
+                   help="carrier frequencies of FOC [Hz] (default 1e4 2e4 4e4)")
+    w.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     _add_bandwidth(sub)
 
 
@@ -72,5 +89,11 @@ def main(args) -> int:
         f = out["files"]
         print(f"wrote {f['summary']}, {f['metrics']}, {f['netcdf']} and {len(f['figures'])} figures "
               f"({out['wall']:.0f} s)", file=sys.stderr)
+        return 0
+    if args.study == "switching":
+        out = _switching.switching_study(args.out, duration=args.duration, stiffness=args.stiffness,
+                                         cases=args.cases, jobs=args.jobs, progress=not args.no_progress,
+                                         rates=args.rates, foc_rates=args.foc_rates)
+        print(f"wrote {', '.join(sorted(out['files']))} to {args.out}", file=sys.stderr)
         return 0
     raise SystemExit(f"unknown study {args.study!r}")  # pragma: no cover - argparse restricts it

@@ -29,10 +29,24 @@ CASE_TEXT = {
 }
 #: the paper's three controllers, with the paper's gains as their defaults
 CONTROLLERS = {"pd": PD, "dsmc": DSMC, "sme": SME}
+#: the baseline a drive engineer would deploy, run next to them: FOC (PI current loops on a 20 kHz carrier, two
+#: updates per period, 1 kHz current-loop bandwidth) with the paper's PD law as the outer loop, its gains retuned
+#: for that inner loop (k_p = 1, k_d = 0.02; the paper's k_p = 4, k_d = 0.05 assume the microsecond sliding-mode
+#: current loop and end in a limit cycle in cases a and c behind the PI loop: docs/drives.md §5)
+FOC_BASELINE = dict(type="foc", outer="pd", f_pwm=20000.0, bandwidth=2000.0 * math.pi, updates=2,
+                    pd=dict(k_p=1.0, k_d=0.02, i_max=60.0))
+BASELINES = {"foc": FOC_BASELINE}
 #: the joint stiffnesses of the paper's study [N m/rad]: the nominal one and the very compliant one
 PAPER_STIFFNESSES = (10000.0, 1000.0)
 #: the paper's supply voltage U0 [V] (Table 2); a paper case at another U0 is labelled e.g. ``c600``
 PAPER_U0 = 120.0
+
+
+def pwm_sample_time(f_pwm: float, sample_time: float) -> float:
+    """The engine sample time nearest to ``sample_time`` [s] that makes the carrier period 1/``f_pwm`` a whole even
+    number of samples (what a PWM drive's exact switching instants need, docs/drives.md §1)."""
+    half = 0.5 / f_pwm
+    return half / max(1, round(half / sample_time))
 
 
 def _positive(name: str, value, unit: str) -> float:
@@ -52,11 +66,13 @@ def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNES
                    supply_voltage: float = PAPER_U0,
                    duration: float = 0.5, sample_time: float = 1e-6, **settings) -> Scenario:
     """One run of the paper's study: ``case`` in 'a', 'b', 'c' (step 10 N m, 10 sin(8 pi t), 100 sin(8 pi t)),
-    ``controller`` in 'pd', 'dsmc', 'sme' with the paper's gains (not retuned for other stiffnesses)."""
+    ``controller`` in 'pd', 'dsmc', 'sme' with the paper's gains (not retuned for other stiffnesses), or the baseline
+    'foc' (:data:`FOC_BASELINE`)."""
     if case not in CASES:
         raise ConfigError(f"case = {case!r}: unknown; allowed: {', '.join(repr(c) for c in CASES)}")
-    if controller not in CONTROLLERS:
-        raise ConfigError(f"controller = {controller!r}: unknown; allowed: {', '.join(repr(c) for c in CONTROLLERS)}")
+    if controller not in CONTROLLERS and controller not in BASELINES:
+        raise ConfigError(f"controller = {controller!r}: unknown; allowed: "
+                          f"{', '.join(repr(c) for c in (*CONTROLLERS, *BASELINES))}")
     stiffness = _positive("stiffness", stiffness, "N m/rad")
     supply_voltage = _positive("supply_voltage", supply_voltage, "V")
     ref = CASES[case]
@@ -65,7 +81,7 @@ def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNES
         description=f"Xiong et al. 2019 study: case ({case}), {controller.upper()}, k = {stiffness:g} N m/rad, "
                     f"U0 = {supply_voltage:g} V",
         plant=paper_plant(stiffness, supply_voltage).model_dump(),
-        controllers=[dict(type=controller), dict(type=controller)],
+        controllers=[dict(BASELINES.get(controller, dict(type=controller))) for _ in range(2)],
         references=[dict(ref), dict(ref)],
         settings=dict(duration=duration, sample_time=sample_time, **settings),
     )

@@ -34,8 +34,8 @@ def runs(duration: float = 0.5, sample_time: float = 1e-6):
 
     out = []
     for r in study_runs(duration, sample_time):
-        if r["supply_voltage"] != U0_PAPER or r["case"] not in ("a", "b", "c"):
-            continue
+        if r["supply_voltage"] != U0_PAPER or r["case"] not in ("a", "b", "c") or r["controller"] not in F32_OF:
+            continue  # the paper's 18 runs: its three controllers (the FOC baseline has no float build yet)
         sc = r["scenario"]
         f32 = F32_OF[r["controller"]]
         sc32 = sc.with_updates(name=f"{sc.name}-f32", controllers=[dict(type=f32) for _ in sc.controllers])
