@@ -11,6 +11,13 @@ static inline int fj_all_finite(const double *x, int nx) {
     return s == 0.0;
 }
 
+/* The same, starting the sum from s0 (0 when the caller's own checks passed, NaN otherwise). */
+static inline int fj_all_finite_from(double s0, const double *x, int nx) {
+    double s = s0;
+    for (int i = 0; i < nx; ++i) s += x[i] - x[i];
+    return s == 0.0;
+}
+
 /* RK4 combinations over the state, y = x + a k and the final x + (h/6)(k1 + 2 k2 + 2 k3 + k4), two entries at a
  * time with GCC/Clang vector types where available (SSE2 on x86-64): element by element the same IEEE operations in
  * the same order as the scalar loops, so the results are identical; the scalar loop is the fallback. n_el is even. */

@@ -2,6 +2,7 @@
 #ifndef FJ_RECORD_H
 #define FJ_RECORD_H
 #include "fj_engine_impl.h"
+#include "fj_integrator.h"
 
 /* Accumulators of joint j at t_k (true signals `truth`, the drive's output `out`, the reference tau_d), and the
  * record row `r` when not NULL (layout fj_rec_var; meas: what the controller saw). */
@@ -57,4 +58,47 @@ static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, in
     r[FJ_REC_I_C * n + j] = ip[2];
     r[FJ_REC_EMF * n + j] = emf;
 }
+
+/* The finite check of joint j's sample inputs and outputs, folded into the once-per-sample state check (fj_step.c):
+ * v - v is 0 for a finite v and NaN for NaN or Inf, and NaN survives the sums. It covers the reference and its rates,
+ * the measurement the drive saw (tau and its rates, i_d, i_q, theta_e and its cos/sin) and the drive's outputs
+ * (sigma_d, sigma_q, i_q*, aux); fin[0] + fin[1] is 0 while all are finite (which one failed is found afterwards,
+ * off the hot path). With GCC/Clang two entries at a time: fjc_meas and fjc_out hold them contiguously (checked
+ * below); the sums are only compared with 0, so their order does not matter. */
+#if defined(__GNUC__) && !defined(FJC_SINGLE_PRECISION)
+#include <stddef.h>
+_Static_assert(offsetof(fjc_meas, ref) == 8 * sizeof(double) && sizeof(fjc_meas) == 12 * sizeof(double),
+               "fjc_meas: 8 measured values, then the reference's 4");
+_Static_assert(offsetof(fjc_out, sigma_q) == offsetof(fjc_out, sigma_d) + sizeof(double) &&
+                   offsetof(fjc_out, aux) == offsetof(fjc_out, sigma_d) + 3 * sizeof(double),
+               "fjc_out: sigma_d, sigma_q, i_q_ref, aux contiguous");
+typedef fj_v2d fj_fin;
+#define FJ_FIN_ZERO {0.0, 0.0}
+static inline fj_v2d fj_nf2(const unsigned char *p) {
+    fj_v2d v;
+    memcpy(&v, p, sizeof v);
+    return v - v;
+}
+static inline FJ_ALWAYS_INLINE void fj_finite_terms(const fjc_meas *meas, const fjc_out *out, fj_fin *fin) {
+    const unsigned char *pm = (const unsigned char *)meas, *po = (const unsigned char *)out + offsetof(fjc_out, sigma_d);
+    *fin += ((fj_nf2(pm) + fj_nf2(pm + 16)) + (fj_nf2(pm + 32) + fj_nf2(pm + 48))) +
+            ((fj_nf2(pm + 64) + fj_nf2(pm + 80)) + (fj_nf2(po) + fj_nf2(po + 16)));
+}
+static inline double fj_fin_sum(fj_fin f) { return f[0] + f[1]; }
+#else
+typedef double fj_fin;
+#define FJ_FIN_ZERO 0.0
+static inline FJ_ALWAYS_INLINE void fj_finite_terms(const fjc_meas *meas, const fjc_out *out, fj_fin *fin) {
+    const fjc_ref *r = &meas->ref;
+    *fin += (double)((r->tau_d - r->tau_d) + (r->tau_d_dot - r->tau_d_dot)) +
+            (double)((r->tau_d_ddot - r->tau_d_ddot) + (r->tau_d_dddot - r->tau_d_dddot)) +
+            (double)((meas->tau - meas->tau) + (meas->tau_dot - meas->tau_dot)) +
+            (double)((meas->tau_ddot - meas->tau_ddot) + (meas->i_d - meas->i_d)) +
+            (double)((meas->i_q - meas->i_q) + (meas->theta_e - meas->theta_e)) +
+            (double)((meas->cos_e - meas->cos_e) + (meas->sin_e - meas->sin_e)) +
+            (double)((out->sigma_d - out->sigma_d) + (out->sigma_q - out->sigma_q)) +
+            (double)((out->i_q_ref - out->i_q_ref) + (out->aux - out->aux));
+}
+static inline double fj_fin_sum(fj_fin f) { return f; }
+#endif
 #endif

@@ -21,9 +21,19 @@ fj_status fj_ref_check(const fj_ref *r, int j, fj_error *err) {
         RANGE_("t0", isfinite(r->t0), r->t0, "a finite number");
         for (int64_t i = 0; i < 4 * r->n_table; ++i)
             RANGE_("table", isfinite(r->table[i]), r->table[i], "finite values");
+        for (int64_t i = 0; i < r->n_table; ++i)
+            RANGE_("table", fabs(r->table[4 * i]) <= FJ_REF_MAX, r->table[4 * i], "values within +/- 1e6 N m");
         break;
     case FJ_REF_STEP:
+        RANGE_("a", fabs(r->a) <= FJ_REF_MAX, r->a, "-1e6 .. 1e6 N m");
+        break;
     case FJ_REF_SINE:
+        /* bounded so that a w^3 and the metrics stay far from overflow (docs/scenario.md) */
+        RANGE_("a", fabs(r->a) <= FJ_REF_MAX, r->a, "-1e6 .. 1e6 N m");
+        RANGE_("b", r->b >= 0.0 && r->b <= FJ_REF_MAX, r->b, "0 .. 1e6 Hz");
+        RANGE_("c", fabs(r->c) <= FJ_REF_MAX, r->c, "-1e6 .. 1e6 rad");
+        RANGE_("d", fabs(r->d) <= FJ_REF_MAX, r->d, "-1e6 .. 1e6 N m");
+        break;
     case FJ_REF_EXTERNAL:
         break;
     default:

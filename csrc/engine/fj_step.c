@@ -22,11 +22,37 @@ static inline FJ_ALWAYS_INLINE void sense(const fj_model *m, fj_data *d, int j, 
     else fj_sense(&m->sensing[j], &m->plant, j, &d->sens[j], d->k, d->x, truth, meas);
 }
 
+/* The fields of an initialised model that size the loops and index the tables, checked again by every entry point:
+ * the model is the caller's struct and may have been changed after fj_model_init. 0 if one is off (err names it). */
+static int model_sane(const fj_model *m, fj_error *err) {
+    const char *f = NULL;
+    double v = 0.0;
+    if (m->n < 1 || m->n > FJ_MAX_JOINTS || m->n != m->plant.n || m->plant.arm.n != m->n)
+        f = "n (changed after fj_model_init: must be plant.n = arm.n, 1 .. 8)", v = m->n;
+    else if (m->nx != (FJ_NX_PER_JOINT + FJ_NE_PER_JOINT) * m->n)
+        f = "nx (changed after fj_model_init: must be 8 n)", v = m->nx;
+    else if (m->n_sub < 1 || m->n_sub > 1000)
+        f = "n_sub (must be 1 .. 1000)", v = m->n_sub;
+    else if (m->record_every < 1)
+        f = "record_every (must be >= 1)", v = (double)m->record_every;
+    else if (!(m->T_s > 0.0 && isfinite(m->T_s)))
+        f = "T_s (must be a finite number > 0)", v = m->T_s;
+    for (int j = 0; !f && j < m->n; ++j)
+        if (!fj_drive_def_of(m->drive[j].kind)) f = "drive kind (changed after fj_model_init)", v = m->drive[j].kind;
+    if (!f) return 1;
+    fj_err_set(err, f, NULL, v);
+    return 0;
+}
+
 fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0) {
     if (!m || !d) return FJ_EARG;
     if (m->magic != FJ_MAGIC) {
         fj_err_set(&d->err, "model (not initialised: call fj_model_init first and check its status)", NULL, 0.0);
         return FJ_EINIT;
+    }
+    if (!model_sane(m, &d->err)) {
+        d->magic = 0;
+        return FJ_EARG;
     }
     const int n = m->n;
     double *rec = d->rec;
@@ -63,7 +89,7 @@ fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0
 /* Steps 2-4 for joint j at t_k: measurement, drive, inverter, accumulators, record row (if rec_row). */
 static inline FJ_ALWAYS_INLINE void drive_joint(const fj_model *m, fj_data *d, const fj_drive_def *def, int j,
                                                 const double *dx, double t, const fjc_ref *ref, double *rec_row,
-                                                const int n) {
+                                                const int n, fj_fin *fin) {
     const fj_joint *jp = &m->plant.joint[j];
     /* the true signals at t_k drive the plant's Park transform, the accumulators and the records; the drive
      * sees them through the sensing layer (identical under FJ_SENSE_IDEAL) */
@@ -88,6 +114,7 @@ static inline FJ_ALWAYS_INLINE void drive_joint(const fj_model *m, fj_data *d, c
         d->acc[j].n_dq_clipped += fj_avg_inverter_cs(truth.cos_e, truth.sin_e, jp->U0, &d->u_d[j], &d->u_q[j]);
     }
     fj_account(m, d, j, t, &truth, &meas, out, rec_row, n);
+    fj_finite_terms(&meas, out, fin);
 }
 
 /* The derivative at an RK4 stage point xs of the step from x. planar2: sin/cos of q at xs by the angle addition
@@ -128,7 +155,46 @@ static fj_status diverged(const fj_model *m, fj_data *d, const double *x_last, c
     memcpy(d->fail_x_prev, x_last, sizeof(double) * m->nx);
     memcpy(d->fail_x, x_bad, sizeof(double) * m->nx);
     memcpy(d->x, x_bad, sizeof(double) * m->nx);
+    d->fail_src = FJ_FAIL_STATE;
     d->k += 1;
+    d->t = (double)d->k * m->T_s;
+    d->fail_t = d->t;
+    d->fail_k = d->k;
+    return FJ_ENONFINITE;
+}
+
+static int finite_n(const double *v, int nv) {
+    for (int i = 0; i < nv; ++i)
+        if (!isfinite(v[i])) return 0;
+    return 1;
+}
+
+/* The reference, measurement or drive output of sample k (the state x at t_k still finite) was not finite: stop at
+ * t_k with that state (fail_x = fail_x_prev = x). Off the hot path: fail_src names the first of them that was not
+ * finite, the measurement read again (the sensing layer caches the reading of sample k, so no new noise is drawn). */
+static fj_status diverged_inputs(const fj_model *m, fj_data *d, const double *x, const fjc_ref *ref) {
+    const int n = m->n;
+    int src = FJ_FAIL_OUT;
+    fj_plant_consts p;
+    fj_plant_consts_init(&m->plant, &p);
+    double dx[FJ_MAX_STATE];
+    fj_mech_at(&p, n, x, dx);
+    for (int j = 0; j < n && src == FJ_FAIL_OUT; ++j) {
+        const double r[4] = {ref[j].tau_d, ref[j].tau_d_dot, ref[j].tau_d_ddot, ref[j].tau_d_dddot};
+        if (!finite_n(r, 4)) src = FJ_FAIL_REF;
+    }
+    for (int j = 0; j < n && src == FJ_FAIL_OUT; ++j) {
+        fjc_meas truth, meas;
+        fj_measure_ideal_impl(&m->plant, x, dx, j, &truth);
+        sense(m, d, j, &truth, &meas);
+        const double v[8] = {meas.tau, meas.tau_dot, meas.tau_ddot, meas.i_d, meas.i_q, meas.theta_e, meas.cos_e,
+                             meas.sin_e};
+        if (!finite_n(v, 8)) src = FJ_FAIL_MEAS;
+    }
+    d->fail_src = src;
+    memcpy(d->fail_x_prev, x, sizeof(double) * m->nx);
+    memcpy(d->fail_x, x, sizeof(double) * m->nx);
+    if (x != d->x) memcpy(d->x, x, sizeof(double) * m->nx);
     d->t = (double)d->k * m->T_s;
     d->fail_t = d->t;
     d->fail_k = d->k;
@@ -172,6 +238,7 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
         d->t = (double)d->k * T_s;
         d->fail_t = d->t;
         d->fail_k = d->k;
+        d->fail_src = FJ_FAIL_STATE;
         memcpy(d->fail_x, x, sizeof(double) * nx);
         return FJ_ENONFINITE;
     }
@@ -190,7 +257,8 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
         double *rec_row = NULL;
         if (rec_phase == 0 && d->rec && d->rec_count < d->rec_capacity)
             rec_row = d->rec + d->rec_count * FJ_NREC * n;
-        for (int j = 0; j < n; ++j) drive_joint(m, d, def[j], j, k1, t, &ref[j], rec_row, n);
+        fj_fin fin = FJ_FIN_ZERO; /* 0 while the references, measurements, drive outputs are finite */
+        for (int j = 0; j < n; ++j) drive_joint(m, d, def[j], j, k1, t, &ref[j], rec_row, n, &fin);
         if (rec_row) d->rec_count++;
         if (++rec_phase == rec_every) rec_phase = 0;
         /* 5. complete k1, integrate over the sample with the voltages held */
@@ -212,8 +280,12 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
             fj_axpy_to(xs, x, h, k3, n_phys);
             stage_deriv(&p, x, sq, cq, th, xs, &u, k4, n, planar2);
             fj_rk4_final(xn, x, h6, k1, k2, k3, k4, nx);
-            /* stop with the first non-finite state (at fail_t) and the last finite one (at fail_t - T_s) */
-            if (sub + 1 == n_sub && !fj_all_finite(xn, nx)) return diverged(m, d, n_sub > 1 ? x_prev : x, xn);
+            /* stop with the first non-finite state (at fail_t) and the last finite one (at fail_t - T_s), or at t_k
+             * when this sample's references, measurements or drive outputs were not (checked in the same sum) */
+            if (sub + 1 == n_sub && !fj_all_finite_from(fj_fin_sum(fin), xn, nx)) {
+                if (!(fj_fin_sum(fin) == 0.0)) return diverged_inputs(m, d, n_sub > 1 ? x_prev : x, ref);
+                return diverged(m, d, n_sub > 1 ? x_prev : x, xn);
+            }
             memcpy(x, xn, sizeof(double) * nx);
         }
         d->k += 1;
@@ -234,6 +306,7 @@ fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
     if (!m || !d) return FJ_EARG;
     if (m->magic != FJ_MAGIC || d->magic != FJ_MAGIC) return FJ_EINIT;
     if (n_samples < 0) return fj_err_set(&d->err, "n_samples", ">= 0", (double)n_samples);
+    if (!model_sane(m, &d->err)) return FJ_EARG;
     if (m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO) return run_planar2(m, d, n_samples);
     return run_generic(m, d, n_samples);
 }

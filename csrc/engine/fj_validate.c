@@ -17,6 +17,7 @@ fj_status fj_bad_param(fj_error *err, const char *prefix, const fj_param_ref *ps
 }
 
 fj_status fj_model_init(fj_model *m, fj_data *d) {
+    if (!m || !d) return FJ_EARG;
     fj_error *err = &d->err;
     memset(err, 0, sizeof *err);
     m->magic = 0;

@@ -23,6 +23,9 @@
 
 #define FJ_NREC 27
 #define FJ_MAGIC 1718249524
+/* bound of reference magnitudes checked by fj_model_init: |amplitude|, |offset|, |table values| [N m], sine
+ * frequency [Hz], |phase| [rad] */
+#define FJ_REF_MAX 1000000
 
 /* ------------------------------------------------------------------ references (fj_ref.c) */
 typedef enum {
@@ -135,6 +138,16 @@ typedef struct {
     int64_t n_steady;            /* samples with t >= t_steady */
 } fj_accum;
 
+/* What was not finite when fj_step returned FJ_ENONFINITE. FJ_FAIL_STATE: the state at fail_t (fail_x), the last
+ * finite one in fail_x_prev; otherwise the state at t_k = fail_t was finite (fail_x = fail_x_prev = it) and that
+ * sample's reference, measurement (sensing layer) or drive output was not. */
+typedef enum {
+    FJ_FAIL_STATE = 0,
+    FJ_FAIL_REF = 1,
+    FJ_FAIL_MEAS = 2,
+    FJ_FAIL_OUT = 3
+} fj_fail_src;
+
 typedef struct {
     double x[FJ_MAX_STATE];            /* state, layout in fj_plant.h (8 n entries) */
     int64_t k;                         /* samples done; t = k T_s */
@@ -158,6 +171,7 @@ typedef struct {
     double fail_x_prev[FJ_MAX_STATE];  /* the last finite state, at fail_t - T_s */
     fj_error err;                      /* the offending field after FJ_EARG / FJ_EKIND */
     int magic;                         /* FJ_MAGIC after a successful fj_data_reset */
+    int fail_src;                      /* fj_fail_src after FJ_ENONFINITE: what was not finite */
 } fj_data;
 
 /* ------------------------------------------------------------------ engine */

@@ -108,6 +108,12 @@ static fj_status bad(fj_error *err, int j, const char *field, double value) {
     return FJ_EARG;
 }
 
+/* 1 if lo <= |v| <= hi (zero_ok: or v == 0): the sane ranges of docs/sensing.md, beyond which a quantization step
+ * or a differentiator gain under- or overflows in double arithmetic and the readings are meaningless */
+static int within(double v, double lo, double hi, int zero_ok) {
+    return (zero_ok && v == 0.0) || (fabs(v) >= lo && fabs(v) <= hi);
+}
+
 fj_status fj_sensing_check(const fj_sensing *p, int j, double T_s, fj_error *err) {
     if (p->kind == FJ_SENSE_IDEAL) return FJ_OK;
     if (p->kind != FJ_SENSE_MODEL) {
@@ -124,6 +130,10 @@ fj_status fj_sensing_check(const fj_sensing *p, int j, double T_s, fj_error *err
         if (!(p->tau_std >= 0.0) || !isfinite(p->tau_std)) return bad(err, j, "tau_std", p->tau_std);
         if (!isfinite(p->tau_bias)) return bad(err, j, "tau_bias", p->tau_bias);
         if (!(p->tau_res >= 0.0) || !isfinite(p->tau_res)) return bad(err, j, "tau_res", p->tau_res);
+        if (!within(p->tau_std, 0.0, 1e6, 1)) return bad(err, j, "tau_std (must be 0 .. 1e6 N m)", p->tau_std);
+        if (!within(p->tau_bias, 0.0, 1e6, 1)) return bad(err, j, "tau_bias (must be -1e6 .. 1e6 N m)", p->tau_bias);
+        if (!within(p->tau_res, 1e-12, 1e6, 1))
+            return bad(err, j, "tau_res (must be 0 or 1e-12 .. 1e6 N m)", p->tau_res);
     }
     if (p->torque == FJ_TORQUE_ENCODERS && (p->link_bits < 1 || p->link_bits > 40))
         return bad(err, j, "link_bits", p->link_bits);
@@ -133,9 +143,14 @@ fj_status fj_sensing_check(const fj_sensing *p, int j, double T_s, fj_error *err
         if (!(p->i_std >= 0.0) || !isfinite(p->i_std)) return bad(err, j, "i_std", p->i_std);
         if (!(p->i_range > 0.0) || !isfinite(p->i_range)) return bad(err, j, "i_range", p->i_range);
         if (p->i_bits < 1 || p->i_bits > 32) return bad(err, j, "i_bits", p->i_bits);
+        if (!within(p->i_range, 1e-6, 1e6, 0)) return bad(err, j, "i_range (must be 1e-6 .. 1e6 A)", p->i_range);
+        if (!within(p->i_std, 0.0, 1e6, 1)) return bad(err, j, "i_std (must be 0 .. 1e6 A)", p->i_std);
         for (int k = 0; k < 3; ++k) {
             if (!isfinite(p->i_offset[k])) return bad(err, j, "i_offset", p->i_offset[k]);
             if (!(p->i_gain[k] > -1.0) || !isfinite(p->i_gain[k])) return bad(err, j, "i_gain", p->i_gain[k]);
+            if (!within(p->i_offset[k], 0.0, 1e6, 1))
+                return bad(err, j, "i_offset (must be -1e6 .. 1e6 A)", p->i_offset[k]);
+            if (!(p->i_gain[k] <= 1e3)) return bad(err, j, "i_gain (must be > -1 and <= 1000)", p->i_gain[k]);
         }
     }
     if (p->deriv != FJ_DERIV_IDEAL) {
@@ -145,6 +160,8 @@ fj_status fj_sensing_check(const fj_sensing *p, int j, double T_s, fj_error *err
         dp.T_s = T_s;
         if (dp.order < 1 || dp.order > FJC_DIFF_MAX_ORDER) return bad(err, j, "diff.order", dp.order);
         if (p->deriv == FJ_DERIV_LEVANT && (!(dp.L > 0.0) || !isfinite(dp.L))) return bad(err, j, "diff.L", dp.L);
+        if (p->deriv == FJ_DERIV_LEVANT && !within(dp.L, 1e-6, 1e30, 0))
+            return bad(err, j, "diff.L (must be 1e-6 .. 1e30)", dp.L);
         if (p->deriv == FJ_DERIV_LEVANT && (dp.scheme < 0 || dp.scheme > 2))
             return bad(err, j, "diff.scheme", dp.scheme);
         if (p->deriv == FJ_DERIV_LINEAR && (!(dp.T_f >= 0.0) || !isfinite(dp.T_f)))

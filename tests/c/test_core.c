@@ -28,6 +28,9 @@ static void paper_model(fj_model *m, const char *ctrl) {
     }
 }
 
+static void test_protection(const double *x0);
+static void test_finite_inputs(const double *x0);
+
 /* M(q) of fj_arm_terms is symmetric and positive definite and matches model.md §2 stretched out (q2 = 0);
  * C satisfies the Christoffel identity; G vanishes hanging straight down; an unknown arm kind is refused. */
 static void test_arm(void) {
@@ -103,6 +106,131 @@ static void test_park(void) {
     }
 }
 
+/* The public entry points protect themselves (issue 13): NULL arguments, an uninitialised model, fields that size
+ * the loops changed after fj_model_init, n_sub out of 1 .. 1000; and the sane ranges of references and sensing. */
+static void test_protection(const double *x0) {
+    static fj_model m;
+    static fj_data d;
+    CHECK(fj_model_init(NULL, &d) == FJ_EARG && fj_model_init(&m, NULL) == FJ_EARG, "NULL accepted by init");
+    CHECK(fj_data_reset(NULL, &d, x0, 12) == FJ_EARG && fj_step(&m, NULL, 1) == FJ_EARG, "NULL accepted");
+    memset(&m, 0, sizeof m);
+    memset(&d, 0, sizeof d);
+    CHECK(fj_data_reset(&m, &d, x0, 12) == FJ_EINIT, "reset of a never initialised model accepted");
+    CHECK(fj_step(&m, &d, 1) == FJ_EINIT && fj_run(&m, &d, 1) == FJ_EINIT, "step of an uninitialised model");
+    /* n changed after init: fj_data_reset would write 6 n = 66 states into x[64] */
+    static double big[66];
+    paper_model(&m, "dsmc");
+    CHECK(fj_model_init(&m, &d) == FJ_OK, "init");
+    m.n = 11;
+    CHECK(fj_data_reset(&m, &d, big, 66) == FJ_EARG, "reset with n = 11 accepted");
+    CHECK(strstr(d.err.field, "n (changed") == d.err.field && d.err.value == 11.0, "err = %s", d.err.field);
+    CHECK(fj_step(&m, &d, 1) == FJ_EINIT, "step after a refused reset accepted");
+    m.n = 2;
+    CHECK(fj_data_reset(&m, &d, x0, 12) == FJ_OK, "reset");
+    m.nx = 64;
+    CHECK(fj_step(&m, &d, 1) == FJ_EARG, "step with nx changed accepted");
+    m.nx = 16;
+    /* n_sub: bounded at init and at every step */
+    for (int v = 0; v < 3; ++v) {
+        const int bad_sub[3] = {0, -3, 1001};
+        paper_model(&m, "dsmc");
+        CHECK(fj_model_init(&m, &d) == FJ_OK && fj_data_reset(&m, &d, x0, 12) == FJ_OK, "init");
+        m.n_sub = bad_sub[v];
+        CHECK(fj_step(&m, &d, 1) == FJ_EARG && strstr(d.err.field, "n_sub") == d.err.field, "step n_sub %d", bad_sub[v]);
+        CHECK(fj_model_init(&m, &d) == FJ_EARG && strcmp(d.err.field, "n_sub (must be 1 .. 1000)") == 0,
+              "init n_sub %d: %s", bad_sub[v], d.err.field);
+    }
+    paper_model(&m, "dsmc");
+    m.n_sub = 1000;
+    CHECK(fj_model_init(&m, &d) == FJ_OK && fj_data_reset(&m, &d, x0, 12) == FJ_OK && fj_step(&m, &d, 2) == FJ_OK,
+          "n_sub = 1000 refused");
+    m.drive[1].kind = 77;
+    CHECK(fj_step(&m, &d, 1) == FJ_EARG, "step with a drive kind changed after init accepted");
+    /* references: the sane magnitude bound FJ_REF_MAX */
+    const struct { int kind; double a, b, c, dd; const char *field; } refs[] = {
+        {FJ_REF_SINE, 1e300, 4.0, 0.0, 0.0, "ref[0].a (must be -1e6 .. 1e6 N m)"},
+        {FJ_REF_SINE, 10.0, 1e300, 0.0, 0.0, "ref[0].b (must be 0 .. 1e6 Hz)"},
+        {FJ_REF_SINE, 10.0, -1.0, 0.0, 0.0, "ref[0].b (must be 0 .. 1e6 Hz)"},
+        {FJ_REF_SINE, 10.0, 4.0, 1e300, 0.0, "ref[0].c (must be -1e6 .. 1e6 rad)"},
+        {FJ_REF_SINE, 10.0, 4.0, 0.0, -1e300, "ref[0].d (must be -1e6 .. 1e6 N m)"},
+        {FJ_REF_STEP, -1e7, 0.0, 0.0, 0.0, "ref[0].a (must be -1e6 .. 1e6 N m)"},
+    };
+    for (int i = 0; i < (int)(sizeof refs / sizeof refs[0]); ++i) {
+        paper_model(&m, "dsmc");
+        m.ref[0].kind = refs[i].kind;
+        m.ref[0].a = refs[i].a, m.ref[0].b = refs[i].b, m.ref[0].c = refs[i].c, m.ref[0].d = refs[i].dd;
+        CHECK(fj_model_init(&m, &d) == FJ_EARG && strcmp(d.err.field, refs[i].field) == 0, "ref %d: %s", i,
+              d.err.field);
+    }
+    paper_model(&m, "dsmc");
+    m.ref[0].kind = FJ_REF_SINE, m.ref[0].a = 1e6, m.ref[0].b = 1e6, m.ref[0].c = -1e6, m.ref[0].d = -1e6;
+    CHECK(fj_model_init(&m, &d) == FJ_OK, "bounds themselves refused: %s", d.err.field);
+    static const double tab[8] = {1.0, 0, 0, 0, 2e6, 0, 0, 0};
+    paper_model(&m, "dsmc");
+    m.ref[1].kind = FJ_REF_TABLE, m.ref[1].table = tab, m.ref[1].n_table = 2, m.ref[1].dt = 1e-3;
+    CHECK(fj_model_init(&m, &d) == FJ_EARG && strstr(d.err.field, "ref[1].table") == d.err.field, "table 2e6: %s",
+          d.err.field);
+    /* sensing: a quantization step or gain that under- or overflows */
+    const struct { int which; double v; const char *field; } sens[] = {
+        {0, 1e-300, "sensing[0].i_range (must be 1e-6 .. 1e6 A)"},
+        {0, 1e300, "sensing[0].i_range (must be 1e-6 .. 1e6 A)"},
+        {1, 1e-320, "sensing[0].tau_res (must be 0 or 1e-12 .. 1e6 N m)"},
+        {2, 1e-300, "sensing[0].diff.L (must be 1e-6 .. 1e30)"},
+        {2, 1e300, "sensing[0].diff.L (must be 1e-6 .. 1e30)"},
+    };
+    for (int i = 0; i < (int)(sizeof sens / sizeof sens[0]); ++i) {
+        paper_model(&m, "dsmc");
+        fj_sensing *sp = &m.sensing[0];
+        sp->kind = FJ_SENSE_MODEL;
+        sp->i_range = 60.0, sp->i_bits = 12, sp->diff.order = 2, sp->diff.L = 1e9;
+        if (sens[i].which == 0) sp->current = FJ_CURRENT_PHASE, sp->i_range = sens[i].v;
+        if (sens[i].which == 1) sp->torque = FJ_TORQUE_SENSOR, sp->tau_res = sens[i].v;
+        if (sens[i].which == 2) sp->deriv = FJ_DERIV_LEVANT, sp->diff.L = sens[i].v;
+        CHECK(fj_model_init(&m, &d) == FJ_EARG && strcmp(d.err.field, sens[i].field) == 0, "sensing %d: %s", i,
+              d.err.field);
+    }
+}
+
+/* A reference, measurement or drive output that is not finite stops the run at that sample with its time, the
+ * (finite) state there and what failed; the state check alone would have run on. */
+static void test_finite_inputs(const double *x0) {
+    static fj_model m;
+    static fj_data d;
+    /* an external reference set to NaN between calls: the state stays finite for a while, the run must stop at
+     * the first sample that sees it */
+    paper_model(&m, "dsmc");
+    CHECK(fj_model_init(&m, &d) == FJ_OK, "init");
+    CHECK(fj_data_reset(&m, &d, x0, 12) == FJ_OK, "reset");
+    CHECK(fj_step(&m, &d, 7) == FJ_OK, "step");
+    double x7[16];
+    memcpy(x7, d.x, sizeof x7);
+    m.ref[1].kind = FJ_REF_EXTERNAL;
+    d.ref_ext[1].tau_d = 5.0;
+    d.ref_ext[1].tau_d_ddot = INFINITY;
+    CHECK(fj_step(&m, &d, 5) == FJ_ENONFINITE, "an infinite reference ran on");
+    CHECK(d.fail_src == FJ_FAIL_REF && d.fail_k == 7 && fabs(d.fail_t - 7e-6) < 1e-18, "src %d k %lld t %g",
+          d.fail_src, (long long)d.fail_k, d.fail_t);
+    CHECK(memcmp(d.fail_x, x7, sizeof x7) == 0 && memcmp(d.x, x7, sizeof x7) == 0, "state at the failing sample");
+    /* a NaN torque reading (torque sensor whose quantization step is set to NaN after init) */
+    paper_model(&m, "dsmc");
+    m.sensing[0].kind = FJ_SENSE_MODEL;
+    m.sensing[0].torque = FJ_TORQUE_SENSOR;
+    CHECK(fj_model_init(&m, &d) == FJ_OK, "init sensor: %s", d.err.field);
+    CHECK(fj_data_reset(&m, &d, x0, 12) == FJ_OK, "reset");
+    CHECK(fj_step(&m, &d, 3) == FJ_OK, "step");
+    m.sensing[0].tau_bias = NAN;
+    CHECK(fj_step(&m, &d, 5) == FJ_ENONFINITE, "a NaN measurement ran on");
+    CHECK(d.fail_src == FJ_FAIL_MEAS && d.fail_k == 3, "src %d k %lld", d.fail_src, (long long)d.fail_k);
+    for (int i = 0; i < 16; ++i) CHECK(isfinite(d.fail_x[i]), "fail_x[%d] not finite", i);
+    /* a state NaN is still a state failure, one sample later */
+    paper_model(&m, "dsmc");
+    fj_model_init(&m, &d);
+    fj_data_reset(&m, &d, x0, 12);
+    fj_step(&m, &d, 2);
+    d.x[5] = NAN;
+    CHECK(fj_step(&m, &d, 3) == FJ_ENONFINITE && d.fail_src == FJ_FAIL_STATE, "state NaN: src %d", d.fail_src);
+}
+
 int main(void) {
     static fj_model m;
     static fj_data d;
@@ -170,6 +298,8 @@ int main(void) {
     CHECK(fabs(d.fail_t - 10e-6) < 1e-12, "fail_t = %g", d.fail_t);
     test_arm();
     test_park();
+    test_protection(x0);
+    test_finite_inputs(x0);
     printf("%d failed\n", failures);
     return failures ? 1 : 0;
 }

@@ -17,32 +17,37 @@ from pydantic import Field, model_validator
 from ..errors import ConfigError
 from ._base import _Strict
 
+#: bound of reference magnitudes: |amplitude|, |offset|, |values| [N m], frequency [Hz], |phase| [rad]. Far above
+#: any joint torque, far below overflow of a w^3 and of the metrics; the C core checks the same (FJ_REF_MAX).
+REF_MAX = 1e6
+
 
 class Step(_Strict):
     """tau_d = amplitude for t >= t_step, 0 before. ``amplitude`` [N m], ``t_step`` [s] (default 0)."""
 
     type: Literal["step"] = "step"
-    amplitude: float = Field(10.0, description="step height [N m]")
+    amplitude: float = Field(10.0, ge=-REF_MAX, le=REF_MAX, description="step height [N m]")
     t_step: float = Field(0.0, ge=0, description="time of the step [s]")
 
 
 class Sine(_Strict):
     """tau_d = amplitude sin(2 pi frequency t + phase) + offset.
 
-    ``amplitude`` [N m], ``frequency`` [Hz] (>= 0), ``phase`` [rad], ``offset`` [N m].
+    ``amplitude`` [N m], ``frequency`` [Hz] (>= 0), ``phase`` [rad], ``offset`` [N m]; each within +/- 1e6
+    (frequency 0 .. 1e6 Hz).
     """
 
     type: Literal["sine"] = "sine"
-    amplitude: float = Field(10.0, description="[N m]")
-    frequency: float = Field(4.0, ge=0, description="[Hz]")
-    phase: float = Field(0.0, description="[rad]")
-    offset: float = Field(0.0, description="[N m]")
+    amplitude: float = Field(10.0, ge=-REF_MAX, le=REF_MAX, description="[N m]")
+    frequency: float = Field(4.0, ge=0, le=REF_MAX, description="[Hz]")
+    phase: float = Field(0.0, ge=-REF_MAX, le=REF_MAX, description="[rad]")
+    offset: float = Field(0.0, ge=-REF_MAX, le=REF_MAX, description="[N m]")
 
 
 class Samples(_Strict):
     """tau_d given at uniform times t0 + i dt (linear interpolation between, held outside).
 
-    ``values`` [N m]; ``dt`` [s] > 0; ``t0`` [s]. Derivatives ``d1``, ``d2``, ``d3`` (N m/s, N m/s^2, N m/s^3) may be
+    ``values`` [N m], each within +/- 1e6; ``dt`` [s] > 0; ``t0`` [s] (any finite time). Derivatives ``d1``, ``d2``, ``d3`` (N m/s, N m/s^2, N m/s^3) may be
     given; any left out is computed from the samples by second-order finite differences (numpy.gradient).
     """
 
@@ -58,6 +63,9 @@ class Samples(_Strict):
     def _check(self):
         if len(self.values) < 2:
             raise ValueError(f"samples.values has {len(self.values)} entries; at least 2 are needed")
+        big = [v for v in self.values if abs(v) > REF_MAX]
+        if big:
+            raise ValueError(f"samples.values has {big[0]!r}; allowed: values within +/- {REF_MAX:g} N m")
         for name in ("d1", "d2", "d3"):
             v = getattr(self, name)
             if v is not None and len(v) != len(self.values):

@@ -28,16 +28,25 @@ class TorqueSensing(_Strict):
                                               deflection from the two encoders of ``Sensing.encoders``,
                                               tau_m = k (Q_motor(theta) - Q_link(q)), resolution
                                               k 2 pi / 2^bits
-    ``noise_std``   N m    0.0      >= 0      sensor: standard deviation of the Gaussian noise
-    ``bias``        N m    0.0      finite    sensor: constant bias
-    ``resolution``  N m    0.0      >= 0      sensor: quantization step (0: none)
+    ``noise_std``   N m    0.0      0 .. 1e6  sensor: standard deviation of the Gaussian noise
+    ``bias``        N m    0.0      +/- 1e6   sensor: constant bias
+    ``resolution``  N m    0.0      0, 1e-12  sensor: quantization step (0: none)
+                                    .. 1e6
     ==============  =====  =======  ========  =============================================================
     """
 
     source: Literal["ideal", "sensor", "encoders"] = "ideal"
-    noise_std: float = Field(0.0, ge=0, description="torque sensor noise standard deviation [N m]")
-    bias: float = Field(0.0, description="torque sensor bias [N m]")
-    resolution: float = Field(0.0, ge=0, description="torque sensor quantization step [N m] (0: none)")
+    noise_std: float = Field(0.0, ge=0, le=1e6, description="torque sensor noise standard deviation [N m]")
+    bias: float = Field(0.0, ge=-1e6, le=1e6, description="torque sensor bias [N m]")
+    resolution: float = Field(0.0, ge=0, le=1e6, description="torque sensor quantization step [N m] (0: none)")
+
+    @field_validator("resolution")
+    @classmethod
+    def _resolution(cls, v):
+        # a step below 1e-12 N m quantizes nothing and, near the smallest doubles, x / step overflows to Inf
+        if v != 0.0 and v < 1e-12:
+            raise ValueError(f"torque.resolution = {v!r}: allowed: 0 (none) or 1e-12 .. 1e6 N m")
+        return v
 
 
 class EncoderSensing(_Strict):
@@ -71,19 +80,19 @@ class CurrentSensing(_Strict):
     ==============  ====  ===========  ==========  ==========================================================
     ``source``      -     ideal        ideal,      ``ideal``: the state's i_d, i_q
                                        phase
-    ``range``       A     60.0         > 0         ADC full scale +/- range; readings clip to it
+    ``range``       A     60.0         1e-6 .. 1e6 ADC full scale +/- range; readings clip to it
     ``bits``        bit   12           1 .. 32     ADC resolution
-    ``noise_std``   A     0.06         >= 0        Gaussian noise standard deviation (default 0.1 % of
+    ``noise_std``   A     0.06         0 .. 1e6    Gaussian noise standard deviation (default 0.1 % of
                                                    ``range``)
-    ``offset``      A     [0, 0, 0]    finite      per-phase offset
-    ``gain_error``  -     [0, 0, 0]    > -1        per-phase relative gain error (reading (1 + g) i)
+    ``offset``      A     [0, 0, 0]    +/- 1e6     per-phase offset
+    ``gain_error``  -     [0, 0, 0]    > -1, <=1e3 per-phase relative gain error (reading (1 + g) i)
     ==============  ====  ===========  ==========  ==========================================================
     """
 
     source: Literal["ideal", "phase"] = "ideal"
-    range: float = Field(60.0, gt=0, description="ADC range +/- [A]")
+    range: float = Field(60.0, ge=1e-6, le=1e6, description="ADC range +/- [A]")
     bits: int = Field(12, ge=1, le=32, description="ADC resolution [bits]")
-    noise_std: float = Field(0.06, ge=0, description="noise standard deviation [A]")
+    noise_std: float = Field(0.06, ge=0, le=1e6, description="noise standard deviation [A]")
     offset: List[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="per-phase offset [A]")
     gain_error: List[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="per-phase gain error")
 
@@ -92,8 +101,10 @@ class CurrentSensing(_Strict):
     def _three(cls, v, info):
         if len(v) != 3:
             raise ValueError(f"{info.field_name} has {len(v)} entries; give one per phase (3)")
-        if info.field_name == "gain_error" and any(g <= -1.0 for g in v):
-            raise ValueError(f"gain_error = {v}: each entry must be > -1 (reading (1 + g) i)")
+        if info.field_name == "gain_error" and any(g <= -1.0 or g > 1e3 for g in v):
+            raise ValueError(f"gain_error = {v}: each entry must be > -1 and <= 1000 (reading (1 + g) i)")
+        if info.field_name == "offset" and any(abs(o) > 1e6 for o in v):
+            raise ValueError(f"offset = {v}: each entry must be within +/- 1e6 A")
         return v
 
 
@@ -111,11 +122,12 @@ class DerivativeSensing(_Strict):
     ``source``    -           ideal     ideal, levant,  ``ideal``: exact from the plant state
                                         linear
     ``order``     -           2         1 .. 5          differentiator order n (estimates up to f^(n))
-    ``L``         N m/s^(n+1) None      > 0 or None     Levant: bound of |tau^(n+1)|; None (order 2 only):
+    ``L``         N m/s^(n+1) None      1e-6 .. 1e30    Levant: bound of |tau^(n+1)|; None (order 2 only):
                                                         derived from the plant, L = ``L_factor`` k gamma k_t
                                                         (4/3) U0 / (J L), the largest |tau'''| the inverter
                                                         can cause (docs/sensing.md §4.3); other orders need L
-    ``L_factor``  -           2.0       > 0             safety factor of the derived L
+                                        or None         (the derived L must be in the same range)
+    ``L_factor``  -           2.0       1e-6 .. 1e6     safety factor of the derived L
     ``scheme``    -           implicit  implicit,       Levant discretization (docs/sensing.md §4.2); only
                                         euler, taylor   ``implicit`` is exact on polynomials
     ``T_f``       s           2e-5      >= 0            linear: low-pass time constant of each stage
@@ -124,8 +136,8 @@ class DerivativeSensing(_Strict):
 
     source: Literal["ideal", "levant", "linear"] = "ideal"
     order: int = Field(2, ge=1, le=5, description="differentiator order")
-    L: Optional[float] = Field(None, gt=0, description="Levant Lipschitz constant [N m/s^(n+1)]")
-    L_factor: float = Field(2.0, gt=0, description="safety factor of the derived L")
+    L: Optional[float] = Field(None, ge=1e-6, le=1e30, description="Levant Lipschitz constant [N m/s^(n+1)]")
+    L_factor: float = Field(2.0, ge=1e-6, le=1e6, description="safety factor of the derived L")
     scheme: Literal["implicit", "euler", "taylor"] = "implicit"
     T_f: float = Field(2e-5, ge=0, description="linear low-pass time constant [s]")
 

@@ -27,6 +27,10 @@ STATE_NAMES = ["q", "q_dot", "theta", "theta_dot", "i_d", "i_q"]
 #: samples per C call between progress updates (and checks for cancellation)
 CHUNK = 100_000
 
+#: fj_data.fail_src (fj_fail_src) -> SimulationDiverged.source
+_FAIL_SOURCE = {lib.FJ_FAIL_STATE: "state", lib.FJ_FAIL_REF: "reference", lib.FJ_FAIL_MEAS: "measurement",
+                lib.FJ_FAIL_OUT: "controller output"}
+
 #: largest record buffer one run may allocate [bytes]
 MAX_RECORD_BYTES = 4 * 2**30
 
@@ -195,7 +199,7 @@ class _Built:
         st = lib.fj_step(self.m, self.d, k)
         if st == lib.FJ_ENONFINITE:
             raise SimulationDiverged(self.d.fail_t, self.state_dict(self.d.fail_x),
-                                     self.state_dict(self.d.fail_x_prev))
+                                     self.state_dict(self.d.fail_x_prev), _FAIL_SOURCE.get(self.d.fail_src, "state"))
         if st != lib.FJ_OK:  # pragma: no cover
             raise FlexjointError(f"core returned status {st} ({STATUS.get(st, 'unknown')})")
 
