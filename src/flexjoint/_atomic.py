@@ -4,7 +4,10 @@ into place only when complete, so a crash, an error or Ctrl-C never leaves a hal
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
+import re
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Iterator
@@ -31,7 +34,8 @@ def atomic_path(path, prefix: str | None = None) -> Iterator[str]:
     mkstemp's 0600) and renamed onto ``path``; on any exception it is removed and the exception propagates."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=prefix or f".{path.name}.", suffix=".tmp", dir=path.parent)
+    # the writer's pid in the name: clean_stale() removes the files of processes that no longer exist
+    fd, tmp = tempfile.mkstemp(prefix=f"{prefix or f'.{path.name}.'}{os.getpid()}-", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         yield tmp
@@ -48,3 +52,83 @@ def atomic_write_text(path, text: str) -> Path:
     with atomic_path(path) as tmp:
         Path(tmp).write_text(text, encoding="utf-8")
     return Path(path)
+
+
+# ---------------------------------------------------------------------------------------------- destinations
+_STALE = re.compile(r"^\..*?[.-](\d+)-[^/]*\.tmp$")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
+
+
+def clean_stale(folder) -> int:
+    """Remove the temporary files and folders (``.<name>.<pid>-*.tmp``) that processes which no longer exist left
+    in ``folder`` (killed while writing); returns how many. A missing folder has none."""
+    n = 0
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return 0
+    for e in entries:
+        m = _STALE.match(e.name)
+        if not m or int(m.group(1)) == os.getpid() or _alive(int(m.group(1))):
+            continue
+        try:
+            if e.is_dir(follow_symlinks=False):
+                shutil.rmtree(e.path)
+            else:
+                os.unlink(e.path)
+            n += 1
+        except OSError:
+            pass
+    return n
+
+
+def check_destination(path, kind: str = "folder", what: str = "--out") -> Path:
+    """Fail before anything is computed or created when ``path`` cannot receive the output: ``kind`` 'folder' (it
+    must be a folder or not exist yet) or 'file' (it must not be a folder). The nearest existing ancestor must be a
+    folder in which a file can be created (a read-only file system or a missing permission is found here, not
+    after a long run). Creates nothing. Raises FlexjointError naming the path and the reason."""
+    from .errors import FlexjointError
+
+    p = Path(path)
+    if kind == "folder" and p.exists() and not p.is_dir():
+        raise FlexjointError(f"{what} {p}: exists and is not a folder; give a folder (it is created if missing)")
+    if kind == "file" and p.is_dir():
+        raise FlexjointError(f"{what} {p}: is a folder; give a file name such as {p / 'run.nc'}")
+    probe = p if kind == "folder" else p.parent
+    anc = probe
+    while not anc.exists():
+        if anc.parent == anc:
+            break
+        anc = anc.parent
+    if not anc.is_dir():
+        raise FlexjointError(f"{what} {p}: cannot be created, {anc} is a file, not a folder")
+    try:
+        fd, t = tempfile.mkstemp(prefix=f".flexjoint-probe.{os.getpid()}-", suffix=".tmp", dir=anc)
+        os.close(fd)
+        os.unlink(t)
+    except OSError as e:
+        reason = {errno.EROFS: "the file system is read-only", errno.EACCES: "permission denied",
+                  errno.EPERM: "permission denied", errno.ENOSPC: "no space left on the device"}.get(
+                      e.errno, e.strerror or str(e))
+        raise FlexjointError(f"{what} {p}: cannot write in {anc}: {reason} (errno {e.errno})") from None
+    return p
+
+
+def os_error_message(e: OSError) -> str:
+    """A one-line message for an OSError met while writing output (full disk, read-only folder, ...)."""
+    hint = {errno.ENOSPC: "no space left on the device: free some space and run again",
+            errno.EROFS: "the file system is read-only: choose another output folder",
+            errno.EACCES: "permission denied: choose another output folder",
+            errno.EDQUOT: "disk quota exceeded"}.get(e.errno, e.strerror or str(e))
+    where = f" ({e.filename})" if getattr(e, "filename", None) else ""
+    return f"cannot write the output{where}: {hint} (errno {e.errno}); files already complete were kept, " \
+           "nothing half-written was left behind"

@@ -42,6 +42,11 @@ def main(argv=None) -> int:
     except FlexjointError as e:
         print(f"flexjoint {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:  # full disk, read-only folder, ... met while writing: a message, never a traceback
+        from .._atomic import os_error_message
+
+        print(f"flexjoint {args.command}: error: {os_error_message(e)}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"flexjoint {args.command}: interrupted", file=sys.stderr)
         return 130

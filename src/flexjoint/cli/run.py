@@ -13,21 +13,10 @@ def add_arguments(p):
 
 def check_writable(out) -> None:
     """Fail before a long run, not after it, when the output cannot be written: the path must not be a directory
-    and its folder must be creatable and writable."""
-    import os
-    from pathlib import Path
+    and its folder must be creatable and writable. Creates nothing (the folder is made after the run)."""
+    from .._atomic import check_destination
 
-    from ..errors import FlexjointError
-
-    p = Path(out)
-    if p.is_dir():
-        raise FlexjointError(f"cannot write {out}: it is a directory; give a file name such as {p / 'run.nc'}")
-    try:
-        p.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise FlexjointError(f"cannot write {out}: cannot create its folder ({e.strerror or e})") from None
-    if not os.access(p.parent, os.W_OK):
-        raise FlexjointError(f"cannot write {out}: its folder {p.parent} is not writable")
+    check_destination(out, kind="file", what="--out")
 
 
 def main(args) -> int:
@@ -43,6 +32,14 @@ def main(args) -> int:
               f"(duration = {st.duration:g} s), so the steady-window metrics (rms_error_steady_full, "
               "max_error_steady_full) are empty", file=sys.stderr)
     res = simulate(sc, progress=not args.no_progress)
+    from pathlib import Path
+
+    parent = Path(args.out).parent
+    if not parent.exists():
+        print(f"flexjoint run: note: creating the folder {parent}", file=sys.stderr)
+    from .._atomic import clean_stale
+
+    clean_stale(parent)
     try:
         path = res.to_netcdf(args.out)  # temporary file renamed into place; removed on failure
     except OSError as e:

@@ -195,6 +195,10 @@ def preset(name: str, seed: int = 0) -> Sensing:
       second-order Levant differentiator (implicit scheme) with L derived from the plant (L_factor = 2,
       2.76e9 N m/s^3 at k = 10 000).
     """
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= 2**63 - 1:
+        from ..errors import ConfigError
+
+        raise ConfigError(f"sensing seed = {seed!r}: must be an integer from 0 to 2^63 - 1")
     if name == "ideal":
         return Sensing(seed=seed)
     if name == "realistic":

@@ -100,8 +100,18 @@ def _view(name: str) -> Callable:
 
 def write_netcdf(ds: xr.Dataset, path) -> Path:
     """Write ``ds`` to netCDF-4 atomically (temporary file, then rename)."""
-    with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine="netcdf4")
+    try:
+        with atomic_path(path) as tmp:
+            ds.to_netcdf(tmp, engine="netcdf4")
+    except RuntimeError as e:  # netCDF4/HDF5 report a full disk or an I/O failure as RuntimeError("HDF error")
+        import shutil
+
+        try:
+            free = shutil.disk_usage(Path(path).parent).free
+            hint = f"; {free / 2**20:.0f} MiB free on its device" + (" (full?)" if free < 64 * 2**20 else "")
+        except OSError:
+            hint = ""
+        raise FlexjointError(f"cannot write {path}: netCDF: {e}{hint}; nothing half-written was left") from None
     return Path(path)
 
 

@@ -84,9 +84,12 @@ def sensing_study(out_dir, duration=0.5, jobs=None, stiffness=presets.PAPER_STIF
     from .._atomic import atomic_write_text
     from ..sim.runner import simulate_many
 
+    from .._atomic import check_destination
+
     out_dir = Path(out_dir)
+    check_destination(out_dir, kind="folder", what="out")
+    labelled = scenarios(duration, stiffness, cases, seed)  # validates every input before anything is written
     out_dir.mkdir(parents=True, exist_ok=True)
-    labelled = scenarios(duration, stiffness, cases, seed)
     results = simulate_many([sc for _, sc in labelled], jobs=jobs, progress=progress, return_exceptions=True)
     frames, runs = [], {}
     for (label, sc), res in zip(labelled, results):

@@ -95,7 +95,11 @@ def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: O
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"out = {str(out)!r}: exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise ConfigError(f"jobs = {jobs!r}: must be an integer >= 1 (or None for the number of cores)")
+    from .._atomic import check_destination
+
+    check_destination(out, kind="folder", what="out")
     runs = study_runs(duration, sample_time)
     t0 = time.perf_counter()
     results = simulate_many([r["scenario"] for r in runs], jobs=jobs, progress=progress, return_exceptions=True)

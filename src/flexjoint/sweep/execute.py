@@ -12,7 +12,7 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from pathlib import Path
 from typing import Callable, List, Optional
 
-from .._atomic import atomic_write_text
+from .._atomic import atomic_write_text, check_destination, clean_stale
 from ..config.scenario import Scenario
 from ..errors import ConfigError, FlexjointError
 from .metrics import _extract_metrics
@@ -72,12 +72,45 @@ def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progres
     except ImportError:
         raise FlexjointError("sweeps write Parquet and need pyarrow: pip install 'flexjoint[sweep]'") from None
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    with _folder_lock(out_dir):
-        return _run_sweep(spec, out_dir, jobs, scheduler, progress, batch_size, on_batch)
+    # inputs and destination are checked, and the cluster reached, before anything is created in out_dir
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise ConfigError(f"jobs = {jobs!r}: must be an integer >= 1")
+    if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1):
+        raise ConfigError(f"batch_size = {batch_size!r}: must be an integer >= 1")
+    check_destination(out_dir, kind="folder", what="--out")
+    client = _connect(scheduler)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        with _folder_lock(out_dir):
+            return _run_sweep(spec, out_dir, jobs, client, progress, batch_size, on_batch)
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
 
 
-def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, scheduler, progress, batch_size, on_batch):
+#: seconds to wait for a dask scheduler before giving up (dask's own default is 30 s)
+CONNECT_TIMEOUT = 10
+
+
+def _connect(scheduler):
+    """None (local threads), or a dask.distributed Client: the given one, or one connected to the address, with a
+    short timeout and a FlexjointError naming the address when it cannot be reached."""
+    if scheduler is None:
+        return None
+    try:
+        from distributed import Client
+    except ImportError:
+        raise FlexjointError("--scheduler needs dask.distributed: pip install 'flexjoint[sweep]'") from None
+    if isinstance(scheduler, Client):
+        return scheduler
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, ValueError, TimeoutError) as e:
+        raise FlexjointError(f"--scheduler {scheduler}: cannot connect ({type(e).__name__}: {e}); is the scheduler "
+                             "running and the address right (e.g. tcp://host:8786)? nothing was written") from None
+
+
+def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_size, on_batch):
     out_dir = Path(out_dir)
     expected = {r.run_id for r in spec.runs}
     done_ids = set(completed_run_ids(out_dir)) if out_dir.exists() else set()
@@ -105,16 +138,9 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, scheduler, progress, batc
     schema = _schema(spec)
     record = spec.record
 
-    client = own_client = None
-    if scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise FlexjointError("--scheduler needs dask.distributed: pip install 'flexjoint[sweep]'") from None
-        if isinstance(scheduler, Client):
-            client = scheduler
-        else:
-            client = own_client = Client(scheduler)
+    clean_stale(out_dir)
+    clean_stale(out_dir / "timeseries")
+    if client is not None:
         workers = max(1, sum(client.nthreads().values()))
     else:
         workers = jobs or os.cpu_count() or 1
@@ -145,11 +171,23 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, scheduler, progress, batc
             from distributed import as_completed
 
             futs = [client.submit(run_batch, b, *args, pure=False) for b in batches]
+            lost = []
             try:
+                # a batch whose worker died (KilledWorker) or failed is counted; the others are still collected
                 for fut in as_completed(futs):
-                    finish(fut.result())
+                    try:
+                        res = fut.result()
+                    except Exception as e:  # noqa: BLE001 - reported below, after the finished batches are kept
+                        lost.append(e)
+                        continue
+                    finish(res)
             finally:
                 client.cancel([f for f in futs if not f.done()])
+            if lost:
+                e = lost[0]
+                raise FlexjointError(f"{len(lost)} of {len(futs)} batches did not finish on the cluster (first: "
+                                     f"{type(e).__name__}: {str(e)[:200]}); the finished ones are saved in "
+                                     f"{out_dir}: run the same command again to do the rest")
         else:
             with ThreadPoolExecutor(max_workers=workers) as ex:
                 pending = {ex.submit(run_batch, b, *args) for b in batches}
@@ -163,8 +201,6 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, scheduler, progress, batc
                         f.cancel()
     finally:
         bar.close()
-        if own_client is not None:
-            own_client.close()
 
     df = read_results(out_dir)
     atomic_write_text(out_dir / "summary.csv", summarize(df, spec).to_csv(index=False))

@@ -42,6 +42,12 @@ def load_spec(path: str | os.PathLike) -> SweepSpec:
         text = p.read_text()
     except FileNotFoundError:
         raise ConfigError(f"sweep spec not found: {p}") from None
+    except IsADirectoryError:
+        raise ConfigError(f"sweep spec {p}: is a folder; give the spec's TOML file") from None
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"sweep spec {p}: not a UTF-8 text file ({e.reason} at byte {e.start})") from None
+    except OSError as e:
+        raise ConfigError(f"cannot read sweep spec {p}: {e.strerror or e}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
