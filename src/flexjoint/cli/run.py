@@ -9,6 +9,7 @@ def add_arguments(p):
     p.add_argument("scenario", help="scenario TOML file (see examples/)")
     p.add_argument("--out", required=True, help="netCDF file to write (written atomically)")
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    p.add_argument("--yes", action="store_true", help="run even if the run is estimated to take over an hour")
 
 
 def check_writable(out) -> None:
@@ -31,7 +32,16 @@ def main(args) -> int:
         print(f"flexjoint run: note: settings.t_steady = {st.t_steady:g} s is not before the end of the run "
               f"(duration = {st.duration:g} s), so the steady-window metrics (rms_error_steady_full, "
               "max_error_steady_full) are empty", file=sys.stderr)
-    res = simulate(sc, progress=not args.no_progress)
+    from ..sim.runner import long_run_warning
+
+    long = long_run_warning(sc)
+    if long and not args.yes:
+        raise FlexjointError(f"{long}; pass --yes to run it anyway")
+    import warnings
+
+    with warnings.catch_warnings():  # the notes above were printed already
+        warnings.simplefilter("ignore", UserWarning)
+        res = simulate(sc, progress=not args.no_progress)
     from pathlib import Path
 
     parent = Path(args.out).parent

@@ -81,7 +81,16 @@ class Scenario(_Strict):
 
     @classmethod
     def from_toml(cls, text: str) -> "Scenario":
-        """A scenario from TOML *text* (for a file use :meth:`load`)."""
+        """A scenario from TOML *text* (``str``, or UTF-8 ``bytes``); for a file use :meth:`load`."""
+        if isinstance(text, (bytes, bytearray)):
+            try:
+                text = bytes(text).decode("utf-8")
+            except UnicodeDecodeError as e:
+                raise ConfigError(f"Scenario.from_toml(): the bytes given are not UTF-8 text ({e.reason} at byte "
+                                  f"{e.start}); a scenario is TOML text") from None
+        if not isinstance(text, (str, os.PathLike)):
+            raise ConfigError(f"Scenario.from_toml() takes TOML text (str or UTF-8 bytes), not "
+                              f"{type(text).__name__}; for a file use Scenario.load(path)")
         if isinstance(text, os.PathLike) or (isinstance(text, str) and "\n" not in text and text.endswith(".toml")):
             raise ConfigError(f"Scenario.from_toml() takes TOML text, and {str(text)!r} looks like a file name: "
                               "use Scenario.load(path)")
@@ -93,6 +102,12 @@ class Scenario(_Strict):
 
     def to_dict(self) -> dict:
         return self.model_dump(mode="python", exclude_none=True)
+
+    def validated(self) -> "Scenario":
+        """A copy validated again as a whole (ConfigError if invalid). Assignments are validated when made, but a
+        list changed in place (``sc.controllers.append(...)``, ``sc.plant.joints.pop()``) is not; simulate() runs
+        this copy."""
+        return validate(type(self), self.model_dump(mode="python", exclude_none=True, warnings=False))
 
     def to_toml(self) -> str:
         return tomli_w.dumps(self.to_dict())

@@ -20,6 +20,55 @@ from ..errors import ConfigError
 from .result import Result, _dataset
 
 
+#: simulate() warns (and ``flexjoint run`` asks for --yes) when a run is estimated to take longer than this [s]
+LONG_RUN_SECONDS = 3600.0
+#: runs of fewer samples are not timed beforehand (at the planar robot's speed they take minutes at most)
+_ESTIMATE_ABOVE = 50_000_000
+
+
+def estimate_run_time(scenario: Scenario, samples: int = 20_000) -> float:
+    """The wall time [s] the run would take on this machine, from the measured speed of ``samples`` samples of
+    the same scenario (without recording; threads and other load make the real time differ, so this is an
+    order of magnitude)."""
+    import time
+
+    b = _Built(scenario, record=False)
+    k = max(1, min(samples, b.n_samples))
+    t0 = time.perf_counter()
+    try:
+        b.advance(k)
+    except Exception:  # noqa: BLE001 - a run that fails early is not long
+        return 0.0
+    dt = time.perf_counter() - t0
+    return dt / k * b.n_samples
+
+
+def _human(seconds: float) -> str:
+    return f"{seconds / 3600:.1f} h" if seconds >= 3600 else f"{seconds / 60:.0f} min"
+
+
+def long_run_warning(scenario: Scenario) -> Optional[str]:
+    """A sentence when the run is estimated to take longer than LONG_RUN_SECONDS, else None."""
+    n = scenario.settings.n_samples
+    if n <= _ESTIMATE_ABOVE:
+        return None
+    est = estimate_run_time(scenario)
+    if est <= LONG_RUN_SECONDS:
+        return None
+    return (f"scenario {scenario.name!r}: {n:.3g} samples would take about {_human(est)} here (measured "
+            f"{n / est:.3g} samples/s on a short part of it); shorten settings.duration or raise "
+            "settings.sample_time if that is not intended")
+
+
+def _steady_note(scenario: Scenario) -> Optional[str]:
+    st = scenario.settings
+    if st.t_steady >= st.duration:
+        return (f"settings.t_steady = {st.t_steady:g} s is not before the end of the run (duration = "
+                f"{st.duration:g} s): the steady-window metrics (rms_error_steady_full, max_error_steady_full, "
+                "rms_error_steady, max_error_steady) are empty (NaN)")
+    return None
+
+
 class _Cancelled(Exception):
     """Raised inside a worker of simulate_many when the batch is being abandoned (Ctrl-C or another run's error)."""
 
@@ -29,6 +78,12 @@ def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False,
     samples just done. Raises :class:`~flexjoint.errors.SimulationDiverged` if the state goes non-finite."""
     if not isinstance(scenario, Scenario):
         raise TypeError(f"simulate() takes a flexjoint.Scenario, not {type(scenario).__name__}")
+    scenario = scenario.validated()  # lists changed in place since construction are checked here
+    import warnings
+
+    for note in (_steady_note(scenario), long_run_warning(scenario)):
+        if note:
+            warnings.warn(note, UserWarning, stacklevel=2)
     b = _Built(scenario, record=record)
     if progress is True:
         from tqdm import tqdm

@@ -44,7 +44,7 @@ class Simulator:
     def __init__(self, scenario: Scenario, record: bool = True):
         if not isinstance(scenario, Scenario):
             raise TypeError(f"Simulator() takes a flexjoint.Scenario, not {type(scenario).__name__}")
-        self.scenario = scenario
+        self.scenario = scenario = scenario.validated()  # lists changed in place are checked here
         self._b = _Built(scenario, record=record)
         self._chunks = []
 
