@@ -4,6 +4,7 @@ GIL) or a ``dask.distributed`` cluster; each finished batch is written as one Pa
 from __future__ import annotations
 
 import glob
+import itertools
 import math
 import os
 import sys
@@ -112,13 +113,18 @@ def _connect(scheduler):
 
 def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_size, on_batch):
     out_dir = Path(out_dir)
-    expected = {r.run_id for r in spec.runs}
+    runs = spec.runs
     done_ids = set(completed_run_ids(out_dir)) if out_dir.exists() else set()
-    stray = done_ids - expected
-    if stray:
-        raise ConfigError(f"--out {out_dir} already holds {len(stray)} runs that are not part of this sweep (another "
-                          "spec or base scenario); choose another output folder or delete its runs/")
-    todo = [r for r in spec.runs if r.run_id not in done_ids]
+    # which runs are done, from the run ids alone (no scenario is built for them)
+    done_idx = set()
+    if done_ids:
+        rid = runs.run_id if hasattr(runs, "run_id") else (lambda i: runs[i].run_id)
+        done_idx = {i for i in range(len(runs)) if rid(i) in done_ids}
+    if len(done_idx) != len(done_ids):
+        raise ConfigError(f"--out {out_dir} already holds {len(done_ids) - len(done_idx)} runs that are not part of "
+                          "this sweep (another spec or base scenario); choose another output folder or delete its "
+                          "runs/")
+    n_todo = len(runs) - len(done_idx)
     if done_ids:
         import pyarrow.parquet as pq
 
@@ -144,12 +150,26 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_s
         workers = max(1, sum(client.nthreads().values()))
     else:
         workers = jobs or os.cpu_count() or 1
-    size = batch_size or spec.batch_size or max(1, min(16, math.ceil(len(todo) / (4 * workers))))
-    batches = [[_task(r, spec) for r in b] for b in _batches(todo, size)]
+    size = batch_size or spec.batch_size or max(1, min(16, math.ceil(n_todo / (4 * workers))))
+
+    def batches():
+        """The batches still to do, built as they are submitted (memory bounded by the batches in flight)."""
+        b = []
+        for i in range(len(runs)):
+            if i in done_idx:
+                continue
+            b.append(_task(runs[i], spec))
+            if len(b) == size:
+                yield b
+                b = []
+        if b:
+            yield b
+
+    in_flight = 4 * workers  # batches submitted ahead of the ones finished
 
     from tqdm import tqdm
 
-    bar = tqdm(total=len(spec.runs), initial=len(spec.runs) - len(todo), unit="run", desc=spec.name,
+    bar = tqdm(total=len(runs), initial=len(runs) - n_todo, unit="run", desc=spec.name,
                disable=not progress, file=sys.stderr)
 
     def finish(results):
@@ -170,11 +190,17 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_s
         if client is not None:
             from distributed import as_completed
 
-            futs = [client.submit(run_batch, b, *args, pure=False) for b in batches]
-            lost = []
+            gen = batches()
+            futs = [client.submit(run_batch, b, *args, pure=False) for b in itertools.islice(gen, in_flight)]
+            n_sub, lost = len(futs), []
             try:
                 # a batch whose worker died (KilledWorker) or failed is counted; the others are still collected
-                for fut in as_completed(futs):
+                ac = as_completed(futs)
+                for fut in ac:
+                    for b in itertools.islice(gen, 1):
+                        futs.append(client.submit(run_batch, b, *args, pure=False))
+                        ac.add(futs[-1])
+                        n_sub += 1
                     try:
                         res = fut.result()
                     except Exception as e:  # noqa: BLE001 - reported below, after the finished batches are kept
@@ -185,17 +211,20 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_s
                 client.cancel([f for f in futs if not f.done()])
             if lost:
                 e = lost[0]
-                raise FlexjointError(f"{len(lost)} of {len(futs)} batches did not finish on the cluster (first: "
+                raise FlexjointError(f"{len(lost)} of {n_sub} batches did not finish on the cluster (first: "
                                      f"{type(e).__name__}: {str(e)[:200]}); the finished ones are saved in "
                                      f"{out_dir}: run the same command again to do the rest")
         else:
             with ThreadPoolExecutor(max_workers=workers) as ex:
-                pending = {ex.submit(run_batch, b, *args) for b in batches}
+                gen = batches()
+                pending = {ex.submit(run_batch, b, *args) for b in itertools.islice(gen, in_flight)}
                 try:
                     while pending:
                         doneset, pending = wait(pending, return_when=FIRST_COMPLETED)
                         for f in doneset:
                             finish(f.result())
+                            for b in itertools.islice(gen, 1):
+                                pending.add(ex.submit(run_batch, b, *args))
                 finally:
                     for f in pending:
                         f.cancel()

@@ -35,6 +35,8 @@ class Axis:
 
     path: str
     values: list
+    #: start/stop/num/spacing when the values were generated (spec_to_toml writes these, not millions of values)
+    gen: Optional[dict] = None
 
 
 @dataclass
@@ -221,7 +223,7 @@ def _parse_axis(a: dict, i: int) -> Axis:
         vals = np.geomspace(start, stop, num)
     else:
         vals = np.linspace(start, stop, num)
-    return Axis(path, [float(v) for v in vals])
+    return Axis(path, vals.astype(float).tolist(), gen=dict(start=start, stop=stop, num=num, spacing=spacing))
 
 
 def _parse_mc_param(p: dict, i: int) -> MCParam:
@@ -359,7 +361,7 @@ def spec_to_toml(spec: SweepSpec) -> str:
 
     data = {"name": spec.name, "base": {"file": "base_scenario.toml"}, "seed": spec.seed, "metrics": spec.metrics,
             "keep_timeseries": spec.keep_timeseries,
-            "axis": [{"path": a.path, "values": a.values} for a in spec.axes]}
+            "axis": [{"path": a.path, **(a.gen if a.gen else {"values": a.values})} for a in spec.axes]}
     if spec.mc_params:
         data["montecarlo"] = {"samples": spec.mc_samples, "param": [
             dict(path=p.path, distribution=p.distribution, relative=p.relative, truncate=p.truncate,

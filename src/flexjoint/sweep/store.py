@@ -30,6 +30,14 @@ def _column_values(vals: list):
     return [v if isinstance(v, str) else json.dumps(v, sort_keys=True) for v in vals], "string"
 
 
+def _axis_kind(spec: SweepSpec, a) -> str:
+    """The Parquet column type of axis ``a`` (computed once per spec: an axis may hold millions of values)."""
+    kinds = spec.__dict__.setdefault("_axis_kinds", {})
+    if a.path not in kinds:
+        kinds[a.path] = _column_values(a.values)[1]
+    return kinds[a.path]
+
+
 def _schema(spec: SweepSpec):
     import pyarrow as pa
 
@@ -38,7 +46,7 @@ def _schema(spec: SweepSpec):
     fixed = {n for n, _ in _FIXED_COLUMNS}
     for a in spec.axes:
         if a.path not in fixed:  # the 'case' axis is the fixed 'case' column
-            cols.append((a.path, _column_values(a.values)[1]))
+            cols.append((a.path, _axis_kind(spec, a)))
     for p in spec.mc_params:
         cols.append((p.column, "float64"))
     for j in range(1, spec.n_joints + 1):
