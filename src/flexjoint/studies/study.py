@@ -17,6 +17,9 @@ Writes into DIR, each file atomically (temporary name, then rename):
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
 import time
 from pathlib import Path
 from typing import Dict, List, Optional
@@ -87,8 +90,6 @@ def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: O
     Returns a dict: ``files`` (name -> Path of every file written), ``metrics`` (the DataFrame of metrics.csv),
     ``verdicts`` (claim number -> 'agrees' / 'differs'), ``failed`` (names of failed runs), ``settings``.
     """
-    from ..sim.runner import simulate_many
-
     for name, v in (("duration", duration), ("sample_time", sample_time)):
         if not isinstance(v, (int, float)) or not v > 0:
             raise ConfigError(f"{name} = {v!r}: must be a number > 0 [s]")
@@ -97,10 +98,50 @@ def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: O
         raise ConfigError(f"out = {str(out)!r}: exists and is not a directory")
     if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
         raise ConfigError(f"jobs = {jobs!r}: must be an integer >= 1 (or None for the number of cores)")
-    from .._atomic import check_destination
+
+    from .._atomic import check_destination, clean_stale
 
     check_destination(out, kind="folder", what="out")
     runs = study_runs(duration, sample_time)
+    # the folder is either the old result or the new one: the run writes into a fresh staging folder inside it,
+    # which replaces the old files only once complete (_install); a killed run's staging folder is removed here
+    clean_stale(out)
+    final = out
+    out.mkdir(parents=True, exist_ok=True)
+    out = Path(tempfile.mkdtemp(prefix=f".reproduce.{os.getpid()}-", suffix=".tmp", dir=final))
+    try:
+        res = _reproduce_into(out, runs, duration, sample_time, jobs, progress)
+        res["files"] = _install(out, final, res["files"])
+        return res
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+
+
+#: the report is moved in last and removed first: a folder without a report is visibly incomplete
+_LAST = ("report.md", "report.html")
+
+
+def _install(stage: Path, final: Path, files: Dict[str, Path]) -> Dict[str, Path]:
+    """Move the complete new files from ``stage`` into ``final``, replacing the old ones: the old report first
+    goes (so it never stands beside new metrics), the new report comes last; each move is an atomic rename."""
+    marker = final / ".incomplete"
+    marker.write_text("flexjoint reproduce is replacing the files of this folder; if this file stays, the run was "
+                      "interrupted while moving them: run it again\n")
+    for name in _LAST:
+        if (final / name).exists():
+            (final / name).unlink()
+    out = {}
+    names = sorted(files, key=lambda n: n in _LAST)
+    for name in names:
+        os.replace(stage / name, final / name)
+        out[name] = final / name
+    marker.unlink()
+    return out
+
+
+def _reproduce_into(out: Path, runs, duration, sample_time, jobs, progress) -> Dict:
+    from ..sim.runner import simulate_many
+
     t0 = time.perf_counter()
     results = simulate_many([r["scenario"] for r in runs], jobs=jobs, progress=progress, return_exceptions=True)
     wall = time.perf_counter() - t0
