@@ -20,9 +20,9 @@ def test_plot_result_axes_and_units(short_runs):
     fig = short_runs["dsmc"].plot()
     assert isinstance(fig, Figure)
     axes = fig.get_axes()
-    assert len(axes) == 6  # 3 rows x 2 joints
+    assert len(axes) == 8  # 4 rows x 2 joints
     ylabels = {ax.get_ylabel() for ax in axes}
-    assert {"joint torque [N m]", "current [A]", "voltage [V]"} <= ylabels
+    assert {"joint torque [N m]", "tracking error [N m]", "current [A]", "voltage [V]"} <= ylabels
     assert any(ax.get_xlabel() == "time [s]" for ax in axes)
     # torque panel of joint 1 holds the reference and the response, with the recorded values
     ax = axes[0]
@@ -68,3 +68,46 @@ def test_fig_emf_draws_the_voltage_limit(short_runs):
     ax = fig.get_axes()[0]
     limit = [ln for ln in ax.get_lines() if "available" in ln.get_label()]
     assert len(limit) == 1 and limit[0].get_ydata()[0] == pytest.approx(160.0)
+
+
+def test_plot_result_has_a_log_error_panel_per_joint(short_runs):
+    """Issue 13: the error panel shows |tau_d - tau| of each joint on a log axis (the data, recomputed here)."""
+    import numpy as np
+
+    res = short_runs["dsmc"]
+    fig = res.plot()
+    err_axes = [ax for ax in fig.get_axes() if ax.get_ylabel() == "tracking error [N m]"]
+    assert len(err_axes) == 2 and all(ax.get_yscale() == "log" for ax in err_axes)
+    for j, ax in enumerate(err_axes, start=1):
+        y = ax.get_lines()[0].get_ydata()
+        e = np.abs(res.dataset["tau_ref"].sel(joint=j).values - res.dataset["tau"].sel(joint=j).values)
+        np.testing.assert_array_equal(y[e > 0], e[e > 0])
+        assert np.all(y > 0)
+    assert [ax.get_ylabel() for ax in fig.get_axes()].count("current [A]") == 2  # i_q per joint
+
+
+def test_fig_error_is_log_scaled_per_joint_with_one_legend_outside(short_runs):
+    fig = P.fig_error(short_runs, title="t")
+    main = fig.get_axes()
+    assert [ax.get_title(loc="left") for ax in main] == ["(a) joint 1", "(b) joint 2"]
+    assert all(ax.get_yscale() == "log" and ax.get_legend() is None for ax in main)
+    assert len(fig.legends) == 1
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["PD", "DSMC", "SME"]
+
+
+def test_fig_emf_legend_does_not_cover_the_curves(short_runs):
+    """The legend sat inside the axes, over the curves; now it is a figure legend below the axes."""
+    fig = P.fig_emf(short_runs, joint=2)
+    fig.canvas.draw()
+    ax = fig.get_axes()[0]
+    assert ax.get_legend() is None and len(fig.legends) == 1
+    leg = fig.legends[0].get_window_extent()
+    assert leg.y1 <= ax.get_window_extent().y0 + 1  # entirely below the axes
+
+
+def test_study_titles_all_name_u0():
+    from flexjoint.studies import study
+
+    for stem, (case, k, caption) in study.FIGURES.items():
+        assert "U0 = " in caption, stem
+        assert "stiffer supply" not in caption

@@ -64,7 +64,8 @@ def test_report_has_six_verdicts_and_settings(out):
     assert "controller sample time T_s [s]: 2e-06" in md and "simulated duration [s]: 0.05" in md
     assert "A physical limit" in md and "fig_c600.png" in md
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == len(study.FIGURES) + 1
+    # each paper figure with its companion error figure, and the back-EMF figure
+    assert html.count("data:image/png;base64,") == 2 * len(study.FIGURES) + 1
     assert len(re.findall(r"Claim \d: <span class='(agrees|differs)'>", html)) == 6
 
 

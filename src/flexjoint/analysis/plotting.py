@@ -45,8 +45,8 @@ def plot_result(result, joints=None, figsize=None) -> Figure:
     sc = result.scenario
     joints = list(ds["joint"].values) if joints is None else list(joints)
     n = len(joints)
-    fig = _new_figure(figsize or (5.5 * n, 8.0))
-    axes = fig.subplots(3, n, sharex=True, squeeze=False)
+    fig = _new_figure(figsize or (5.5 * n, 10.0))
+    axes = fig.subplots(4, n, sharex=True, squeeze=False)
     t = ds["time"].values
     for c, joint in enumerate(joints):
         j = int(joint)
@@ -59,13 +59,18 @@ def plot_result(result, joints=None, figsize=None) -> Figure:
         ax.set_title(f"joint {j} ({ctrl.upper()}, k = {jp.k:g} N m/rad)")
         ax.legend(loc="best", fontsize=8)
         ax = axes[1, c]
+        err = np.abs(ds["tau_ref"].sel(joint=j).values - ds["tau"].sel(joint=j).values)
+        ax.semilogy(t, _floor(err), color="#D55E00", lw=1.0, label=r"$|\tau_d - \tau|$")
+        ax.set_ylabel("tracking error [N m]")
+        ax.legend(loc="upper right", fontsize=8)
+        ax = axes[2, c]
         ax.plot(t, ds["i_q"].sel(joint=j), color="#0072B2", lw=1.0, label=r"$i_q$")
         ax.plot(t, ds["i_d"].sel(joint=j), color="#009E73", lw=1.0, label=r"$i_d$")
         if ctrl in ("pd", "sme"):
             ax.plot(t, ds["i_q_ref"].sel(joint=j), color="black", ls=":", lw=1.0, label=r"$i_q^*$")
         ax.set_ylabel("current [A]")
         ax.legend(loc="best", fontsize=8)
-        ax = axes[2, c]
+        ax = axes[3, c]
         umax = 4.0 / 3.0 * jp.inverter.U0
         ax.plot(t, ds["u_q"].sel(joint=j), color="0.75", lw=0.5, label=r"$u_q$ (sampled)")
         ax.plot(t, ds["emf"].sel(joint=j), color="#D55E00", lw=1.2, label=r"back-EMF $\lambda_0\omega_e$")
@@ -78,6 +83,13 @@ def plot_result(result, joints=None, figsize=None) -> Figure:
         ax.grid(True, alpha=0.3)
     fig.suptitle(sc.name)
     return fig
+
+
+def _floor(err: np.ndarray) -> np.ndarray:
+    """|error| for a log axis: exact zeros (a reference met exactly, e.g. at t = 0) drawn at the smallest
+    positive value of the series, or 1e-12 N m."""
+    pos = err[err > 0]
+    return np.maximum(err, pos.min() if pos.size else 1e-12)
 
 
 # ---------------------------------------------------------------------------------------------- study figures
@@ -163,6 +175,35 @@ def fig_case(runs: Mapping[str, object], title: Optional[str] = None, inset: Opt
     return fig
 
 
+def fig_error(runs: Mapping[str, object], title: Optional[str] = None, figsize=(8.0, 6.0)) -> Figure:
+    """The companion of :func:`fig_case`: the tracking error |tau_d - tau| [N m] of every controller on a log
+    scale, panel (a) joint 1, (b) joint 2, so that differences of orders of magnitude (which controller tracks
+    best) can be seen. Failed runs are named in the legend."""
+    fig = _new_figure(figsize)
+    axes = fig.subplots(2, 1, sharex=True)
+    for p, ax in enumerate(axes):
+        joint = p + 1
+        for name, res in runs.items():
+            style = dict(STYLE.get(name, dict(label=name.upper())))
+            if not hasattr(res, "dataset"):
+                style["label"] += " (failed)"
+                ax.plot([], [], **style)
+                continue
+            ds = res.dataset
+            err = np.abs(ds["tau_ref"].sel(joint=joint).values - ds["tau"].sel(joint=joint).values)
+            ax.semilogy(ds["time"].values, _floor(err), **style)
+        ax.set_ylabel(r"$|\tau_{d,%d} - \tau_%d|$ [N m]" % (joint, joint))
+        ax.set_title(f"({'ab'[p]}) joint {joint}", loc="left")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    handles, labels = axes[0].get_legend_handles_labels()
+    if handles:  # one legend for both panels, outside the data
+        fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
+    if title:
+        fig.suptitle(title.replace(" (", "\n(", 1) if len(title) > 75 else title)
+    return fig
+
+
 def fig_emf(runs: Mapping[str, object], joint: int = 2, title: Optional[str] = None, figsize=(8.0, 3.6)) -> Figure:
     """Back-EMF |lambda0 omega_e| [V] of one joint for every controller against the available voltage (4/3) U0
     (the physical limit of docs/study.md). ``runs`` as in :func:`fig_case`."""
@@ -180,7 +221,9 @@ def fig_emf(runs: Mapping[str, object], joint: int = 2, title: Optional[str] = N
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"back-EMF $|\lambda_0\omega_e|$ [V]")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8, ncol=2)
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:  # below the axes: the curves reach the top right corner, where a legend inside covered them
+        fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
     if title:
         ax.set_title(textwrap.fill(title, 90), fontsize=10)
     return fig

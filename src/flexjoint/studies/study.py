@@ -45,15 +45,17 @@ T_STEADY = 0.1
 #: figure stem -> (case, stiffness, caption); captions follow the paper's
 FIGURES = {
     "fig1": ("a", 10000.0, "Figure 1. Step response of joint torque control (k = 10 000 N m/rad, U0 = 120 V)"),
-    "fig2": ("b", 10000.0, "Figure 2. Sinusoidal torque reference, small amplitude (k = 10 000 N m/rad)"),
+    "fig2": ("b", 10000.0, "Figure 2. Sinusoidal torque reference, small amplitude (k = 10 000 N m/rad, "
+                           "U0 = 120 V)"),
     "fig3": ("c", 10000.0, "Figure 3. Sinusoidal torque reference, large amplitude (k = 10 000 N m/rad, "
                            "U0 = 120 V)"),
-    "fig4": ("a", 1000.0, "Figure 4. Step response, very large joint compliance (k = 1 000 N m/rad)"),
+    "fig4": ("a", 1000.0, "Figure 4. Step response, very large joint compliance (k = 1 000 N m/rad, U0 = 120 V)"),
     "fig5": ("b", 1000.0, "Figure 5. Sinusoidal torque reference, small amplitude, very large joint compliance "
-                          "(k = 1 000 N m/rad)"),
+                          "(k = 1 000 N m/rad, U0 = 120 V)"),
     "fig6": ("c", 1000.0, "Figure 6. Sinusoidal torque reference, large amplitude, very large joint compliance "
                           "(k = 1 000 N m/rad, U0 = 120 V)"),
-    "fig_c600": ("c600", 10000.0, "Case c with a stiffer supply: large sine at U0 = 600 V (k = 10 000 N m/rad)"),
+    "fig_c600": ("c600", 10000.0, "Case c at 600 V: sinusoidal torque reference, large amplitude "
+                                  "(k = 10 000 N m/rad, U0 = 600 V)"),
 }
 
 
@@ -168,6 +170,13 @@ def _reproduce_into(out: Path, runs, duration, sample_time, jobs, progress) -> D
             files[f"{stem}.{ext}"] = _plot.savefig_atomic(fig, out / f"{stem}.{ext}")
         _plot.close(fig)
         figures.append((stem, caption))
+        # the companion error figure: |tau_d - tau| on a log scale, where the controllers' ranking can be read
+        fig = _plot.fig_error(runs_of(case, k), title="Tracking error: " + caption.split(". ", 1)[-1])
+        for ext in ("png", "svg"):
+            files[f"{stem}_error.{ext}"] = _plot.savefig_atomic(fig, out / f"{stem}_error.{ext}")
+        _plot.close(fig)
+        figures.append((f"{stem}_error", "Tracking error |tau_d - tau| on a log scale, the runs of the figure "
+                        f"above: {caption.split('. ', 1)[-1]}"))
     fig = _plot.fig_emf(runs_of("c", 10000.0), joint=2,
                         title="Joint 2, case c, k = 10 000 N m/rad, U0 = 120 V: back-EMF against the available "
                               "voltage")
