@@ -1,0 +1,148 @@
+"""Generate the field reference of docs/scenario.md from the pydantic models: every TOML field of a scenario
+with its type, default, allowed range and description, and each model's own parameter sheet (its docstring).
+
+    python -m flexjoint.config.docgen            rewrite the generated part of docs/scenario.md
+    python -m flexjoint.config.docgen --check    exit 1 if it is out of date
+
+Only the text between the BEGIN/END markers is generated; the recipes around it are written by hand.
+"""
+
+from __future__ import annotations
+
+import inspect
+import sys
+import types
+import typing
+from pathlib import Path
+
+from pydantic import BaseModel
+from pydantic_core import PydanticUndefined
+
+BEGIN = "<!-- BEGIN GENERATED: python -m flexjoint.config.docgen (do not edit by hand) -->"
+END = "<!-- END GENERATED -->"
+
+
+def _strip(t):
+    while typing.get_origin(t) is typing.Annotated:
+        t = typing.get_args(t)[0]
+    return t
+
+
+def _members(t) -> list:
+    t = _strip(t)
+    if typing.get_origin(t) in (typing.Union, getattr(types, "UnionType", typing.Union)):
+        return [_strip(a) for a in typing.get_args(t) if a is not type(None)]
+    return [t]
+
+
+def _type_name(t) -> str:
+    t = _strip(t)
+    o = typing.get_origin(t)
+    if o in (list, typing.List):
+        return f"list of {_type_name(typing.get_args(t)[0])}"
+    if o is typing.Literal:
+        return " \\| ".join(repr(a) for a in typing.get_args(t))
+    if o in (typing.Union, getattr(types, "UnionType", typing.Union)):
+        args = [a for a in typing.get_args(t) if a is not type(None)]
+        opt = len(args) < len(typing.get_args(t))
+        return " or ".join(_type_name(a) for a in args) + (" (optional)" if opt else "")
+    if isinstance(t, type) and issubclass(t, BaseModel):
+        return f"table ({t.__name__})"
+    return getattr(t, "__name__", str(t))
+
+
+def _range(f) -> str:
+    parts = []
+    for m in f.metadata:
+        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+            v = getattr(m, attr, None)
+            if v is not None:
+                parts.append(f"{sym} {v:g}" if isinstance(v, (int, float)) else f"{sym} {v}")
+    return ", ".join(parts)
+
+
+def _default(f) -> str:
+    if f.default is not PydanticUndefined:
+        return "required" if f.default is Ellipsis else repr(f.default)
+    if f.default_factory is not None:
+        try:
+            v = f.default_factory()
+        except TypeError:
+            return "(computed)"
+        return f"{type(v).__name__}()" if isinstance(v, BaseModel) else repr(
+            [x.__class__.__name__ + "()" if isinstance(x, BaseModel) else x for x in v] if isinstance(v, list) else v)
+    return "required"
+
+
+def _models(root) -> list:
+    """(TOML path, model) pairs, depth first, each model once per path."""
+    out = []
+
+    def walk(model, path):
+        out.append((path, model))
+        for name, f in model.model_fields.items():
+            for m in _members(f.annotation):
+                o = typing.get_origin(m)
+                if o in (list, typing.List):
+                    for e in _members(typing.get_args(m)[0]):
+                        if isinstance(e, type) and issubclass(e, BaseModel):
+                            tag = e.model_fields.get("type")
+                            sub = f"{path}.{name}[]" + (f" (type = {tag.default!r})" if tag is not None and
+                                                        tag.default is not None else "")
+                            walk(e, sub.lstrip("."))
+                elif isinstance(m, type) and issubclass(m, BaseModel):
+                    walk(m, f"{path}.{name}".lstrip("."))
+
+    walk(root, "")
+    return out
+
+
+def render() -> str:
+    from .scenario import Scenario
+
+    lines = [BEGIN, "", "## Field reference", "",
+             "Generated from the pydantic models of `flexjoint.config`. `[]` marks a list with one entry per joint "
+             "(an array of tables in TOML: `[[controllers]]`); unknown fields, NaN and Inf are refused everywhere. "
+             "Ranges are those the models check; some fields have further checks (named in each model's sheet).", ""]
+    for path, model in _models(Scenario):
+        title = path or "scenario (top level)"
+        lines += [f"### `{title}` — {model.__name__}", "", "| field | type | default | allowed | description |",
+                  "|---|---|---|---|---|"]
+        for name, f in model.model_fields.items():
+            desc = (f.description or "").replace("|", "\\|")
+            lines.append(f"| `{name}` | {_type_name(f.annotation)} | `{_default(f)}` | {_range(f)} | {desc} |")
+        doc = inspect.cleandoc(model.__doc__ or "")
+        if doc:
+            lines += ["", "```text", *doc.splitlines(), "```"]
+        lines.append("")
+    lines.append(END)
+    return "\n".join(lines) + "\n"
+
+
+def page_path() -> Path:
+    return Path(__file__).resolve().parents[3] / "docs" / "scenario.md"
+
+
+def update(text: str) -> str:
+    """``text`` (the page) with its generated part replaced by :func:`render`."""
+    a, b = text.index(BEGIN), text.index(END) + len(END) + 1
+    return text[:a] + render() + text[b:]
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    p = page_path()
+    text = p.read_text()
+    new = update(text)
+    if "--check" in argv:
+        if new != text:
+            print(f"{p} is out of date: run python -m flexjoint.config.docgen", file=sys.stderr)
+            return 1
+        return 0
+    if new != text:
+        p.write_text(new)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
