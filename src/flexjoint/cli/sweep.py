@@ -20,6 +20,8 @@ def add_arguments(p) -> None:
     p.add_argument("--batch-size", type=int, default=None, help="runs per task (default: automatic)")
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     p.add_argument("--no-plots", action="store_true", help="do not write the PNG maps")
+    p.add_argument("--logy", action="store_true", default=None,
+                   help="log y axis on the metric plots (default: when the values span a factor of 20 or more)")
 
 
 def main(args) -> int:
@@ -37,7 +39,13 @@ def main(args) -> int:
     if not args.no_plots and len(df):
         from ..sweep.plots import write_plots
 
-        written = write_plots(df, spec, args.out)
+        written = write_plots(df, spec, args.out, logy=args.logy)
+    if len(df) and spec.success_abs is not None:
+        from ..sweep.summary import threshold_crossings
+
+        numeric = [c for c in spec.axis_columns if c in df and df[c].dtype.kind in "fiu" and df[c].nunique() > 1]
+        for c in threshold_crossings(df, spec, numeric[0]) if numeric else []:
+            print(f"sweep {spec.name}: {c['sentence']}", file=sys.stderr)
     print(f"sweep {spec.name}: {len(df)} runs in {args.out} ({n_new} new, {n_before} already there, "
           f"{n_failed} failed); {n_new / dt if dt > 0 else 0:.2f} runs/s; {len(written)} plots", file=sys.stderr)
     return 0

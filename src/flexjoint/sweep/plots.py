@@ -63,10 +63,13 @@ def _n_joints(df, metric) -> int:
 
 
 def plot_metric_vs_param(df, metric: str, x: str, by: str = "controller", row: Optional[str] = None,
-                         bands=((0.05, 0.95), (0.25, 0.75))):
+                         bands=((0.05, 0.95), (0.25, 0.75)), threshold: Optional[float] = None,
+                         logy: Optional[bool] = None, crossings=()):
     """``metric`` (per joint) against the axis column ``x``: median over everything else at each x (the Monte
     Carlo samples), shaded quantile bands; lines by ``by``, panel rows by ``row``, panel columns by joint. Failed
-    runs are left out and marked with a red x at the bottom of the panel."""
+    runs are left out and marked with a red x at the bottom of the panel. ``threshold``: a horizontal line at that
+    value (the sweep's absolute success bound); ``logy``: log y axis (default: when the positive values span a
+    factor of 20 or more); ``crossings``: x values marked by dotted vertical lines."""
     import matplotlib.pyplot as plt
 
     nj = _n_joints(df, metric)
@@ -101,6 +104,14 @@ def plot_metric_vs_param(df, metric: str, x: str, by: str = "controller", row: O
                             color="red", ms=6)
             if logx:
                 ax.set_xscale("log")
+            if threshold is not None:
+                ax.axhline(threshold, color="black", ls="--", lw=1.0,
+                           label=f"bound {threshold:g} {_UNITS.get(metric, '')}".rstrip())
+            for xc in crossings:
+                ax.axvline(xc, color="0.4", ls=":", lw=1.0)
+            vals = _metric_frame(dr[dr["status"] == "ok"], metric, j).to_numpy(float)
+            if logy or (logy is None and _is_log(vals)):
+                ax.set_yscale("log")
             title = f"joint {j}" + (f", {row} = {rv}" if rv is not None else "")
             ax.set_title(title, fontsize=9)
             ax.grid(True, alpha=0.3)
@@ -207,8 +218,9 @@ def plot_success_map(df, spec, x: str, y: str, facet: Optional[str] = "controlle
             a[yv.index(yy), xv.index(xx)] = val
         arrs[f] = a
     return _draw_maps(fv, xv, yv, arrs, x, y, facet if facet in df else None,
-                      f"tracks within {spec.success_percent:g} %\n({spec.success_metric} <= "
-                      f"{spec.success_percent:g} % of the reference amplitude on every joint)",
+                      f"tracks {spec.success_label}\n({spec.success_metric} <= "
+                      + (f"{spec.success_label[7:]} on every joint)" if spec.success_abs is not None else
+                         f"{spec.success_percent:g} % of the reference amplitude on every joint)"),
                       "fraction of runs", vmin=0, vmax=1, cmap="RdYlGn")
 
 
@@ -223,7 +235,7 @@ def _save(fig, path: Path) -> Path:
         plt.close(fig)
 
 
-def write_plots(df, spec, out_dir) -> List[Path]:
+def write_plots(df, spec, out_dir, logy: Optional[bool] = None) -> List[Path]:
     """The standard plots of a sweep into ``out_dir`` (PNG, Agg backend): for each metric, metric vs the first
     numeric axis (or Monte Carlo parameter) per controller; with two more axes than the controller, a heat map of
     each metric and a success map over the first two of them (else over the numeric axis and the controller)."""
@@ -240,9 +252,15 @@ def write_plots(df, spec, out_dir) -> List[Path]:
     row = cat[0] if cat else None
     by = "controller"
     if x is not None:
+        from .summary import threshold_crossings
+
         for m in spec.metrics:
             if df[[c for c in df.columns if c.startswith(m + ".j")]].notna().any().any() or (df.status != "ok").any():
-                written.append(_save(plot_metric_vs_param(df, m, x, by=by, row=row),
+                is_s = m == spec.success_metric and spec.success_abs is not None
+                xc = [c["x"] for c in threshold_crossings(df, spec, x)] if is_s else []
+                written.append(_save(plot_metric_vs_param(df, m, x, by=by, row=row, logy=logy,
+                                                          threshold=spec.success_abs if is_s else None,
+                                                          crossings=xc),
                                      out_dir / f"{m}_vs_{_safe(x)}.png"))
     others = [c for c in axes if c != "controllers.*.type"]
     if len(others) >= 2:

@@ -26,7 +26,8 @@ _MC_KEYS = {"samples", "param"}
 MAX_RUNS = 10_000_000
 _DIST_PARAMS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "lognormal": ("median", "sigma")}
 _MC_PARAM_KEYS = {"path", "distribution", "mean", "std", "median", "sigma", "low", "high", "truncate", "relative"}
-_PRESET_KEYS = {"preset", "case", "controller", "stiffness", "supply_voltage", "settings"}
+_PRESET_KEYS = {"preset", "case", "controller", "stiffness", "supply_voltage", "settings", "reference",
+                "references"}
 
 
 @dataclass
@@ -116,6 +117,26 @@ class SweepSpec:
     success_percent: float
     preset_case: Optional[str] = None
     runs: List[Run] = field(default_factory=list)
+    #: success.tracks_within: an absolute bound of the success metric in its own unit (replaces the percentage)
+    success_abs: Optional[float] = None
+
+    @property
+    def success_label(self) -> str:
+        """'within 0.5 N m' or 'within 5 %'."""
+        if self.success_abs is not None:
+            from ..analysis.metrics import UNITS
+
+            return f"within {self.success_abs:g} {UNITS.get(self.success_metric, '')}".rstrip()
+        return f"within {self.success_percent:g} %"
+
+    @property
+    def success_column(self) -> str:
+        """The summary column of the success fraction: tracks_within_5pct, tracks_within_0.5Nm."""
+        if self.success_abs is not None:
+            from ..analysis.metrics import UNITS
+
+            return f"tracks_within_{self.success_abs:g}{UNITS.get(self.success_metric, '').replace(' ', '')}"
+        return f"tracks_within_{self.success_percent:g}pct"
 
     @property
     def axis_columns(self) -> List[str]:
@@ -184,6 +205,22 @@ def _parse_base(base, base_dir: Path):
     sc = paper_scenario(case, base.get("controller", "dsmc"),
                         stiffness=_num(base.get("stiffness", 10000.0), "base.stiffness"),
                         supply_voltage=_num(base.get("supply_voltage", 120.0), "base.supply_voltage"), **settings)
+    # base.reference (one table for every joint) or base.references (one per joint) replace the case's references
+    if "reference" in base and "references" in base:
+        raise ConfigError("base: give reference (every joint) or references (one per joint), not both")
+    if "reference" in base or "references" in base:
+        refs = base.get("references") or [base["reference"]] * sc.plant.n
+        if not isinstance(refs, list) or not all(isinstance(r, dict) for r in refs):
+            raise ConfigError("base.references: must be a list of tables, one per joint (or give base.reference)")
+        ref0 = refs[0]
+        if isinstance(ref0, dict) and set(ref0) <= {"type", "amplitude", "frequency", "phase", "offset", "t_step"}:
+            # fields left out keep the case's values: base.reference = { frequency = 5.0 } changes the frequency
+            cur = [r.model_dump() for r in sc.references]
+            refs = [dict(c, **r) if r.get("type", c["type"]) == c["type"] else r for c, r in zip(cur, refs)]
+        sc = sc.with_updates(references=refs)
+        from ..config.presets import match_case
+
+        case = match_case([r.model_dump(exclude_none=True) for r in sc.references])
     return sc, case
 
 
@@ -332,7 +369,7 @@ def read_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepSp
     if batch is not None and _num(batch, "batch_size", integer=True) < 1:
         raise ConfigError(f"batch_size = {batch}: must be an integer >= 1")
     succ = data.get("success", {}) or {}
-    _check_keys(succ, {"metric", "within_percent"}, "success")
+    _check_keys(succ, {"metric", "within_percent", "tracks_within"}, "success")
     s_metric = succ.get("metric", "rms_error_steady")
     if s_metric not in avail:
         raise ConfigError(f"success.metric = {s_metric!r}: unknown metric; allowed: {', '.join(sorted(avail))}")
@@ -341,6 +378,7 @@ def read_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepSp
         raise ConfigError(f"success.within_percent = {s_pct}: must be > 0")
     if s_metric not in metrics:
         metrics = list(metrics) + [s_metric]
+    s_abs = _tracks_within(succ, s_metric) if "tracks_within" in succ else None
 
     n_grid = 1
     for a in axes:
@@ -350,8 +388,34 @@ def read_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepSp
                           f"{n_grid * mc_samples} runs; allowed at most {MAX_RUNS}: split it into several sweeps")
     spec = SweepSpec(name=str(data.get("name", "sweep")), text=text, base=base, axes=axes, mc_samples=mc_samples,
                      mc_params=mc_params, seed=seed, metrics=list(metrics), keep_timeseries=keep, batch_size=batch,
-                     success_metric=s_metric, success_percent=float(s_pct), preset_case=preset_case)
+                     success_metric=s_metric, success_percent=float(s_pct), preset_case=preset_case,
+                     success_abs=s_abs)
     return spec
+
+
+def _tracks_within(succ: dict, metric: str) -> float:
+    """success.tracks_within: "0.5 N m" (a number and the metric's unit) or a bare number in that unit."""
+    from ..analysis.metrics import UNITS
+
+    v = succ["tracks_within"]
+    unit = UNITS.get(metric, "")
+    if "within_percent" in succ:
+        raise ConfigError("success: give tracks_within (an absolute bound) or within_percent, not both")
+    if isinstance(v, str):
+        parts = v.strip().split(None, 1)
+        try:
+            num = float(parts[0])
+        except (ValueError, IndexError):
+            raise ConfigError(f"success.tracks_within = {v!r}: must be a number and the unit of {metric}, "
+                              f"e.g. \"0.5 {unit}\"") from None
+        given = parts[1].strip() if len(parts) > 1 else ""
+        if given.replace(" ", "") != unit.replace(" ", ""):
+            raise ConfigError(f"success.tracks_within = {v!r}: the unit must be that of {metric}, {unit!r}")
+    else:
+        num = float(_num(v, "success.tracks_within"))
+    if not (num > 0) or not np.isfinite(num):
+        raise ConfigError(f"success.tracks_within = {v!r}: must be a finite number > 0 [{unit}]")
+    return num
 
 
 def spec_to_toml(spec: SweepSpec) -> str:
