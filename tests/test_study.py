@@ -97,3 +97,27 @@ def test_bad_arguments_are_config_errors(tmp_path):
     with pytest.raises(fj.ConfigError, match="not a directory"):
         study.reproduce(f)
     assert metrics.COLUMNS[0] == "run"
+
+
+def test_each_claim_has_a_small_table_of_its_runs():
+    """Issue 13: one table per claim (its runs: controller x joint, with the metrics its checks use) instead of a
+    line of numbers; the table's values are those of the metrics table."""
+    import pandas as pd
+    from flexjoint.studies import report
+
+    rows = []
+    for case in ("a", "b", "c"):
+        for k in (10000.0, 1000.0):
+            for ctrl in ("pd", "dsmc", "sme"):
+                for j in (1, 2):
+                    rows.append(dict(run=f"{case}-{ctrl}-{k:g}", case=case, controller=ctrl, stiffness=k,
+                                     supply_voltage=120.0, joint=j, status="ok", rms_error_steady=0.123 * j,
+                                     max_error_steady=0.2, delay=0.0021, rise_time=0.004, overshoot=1.5,
+                                     settling_time=0.01, rise_roughness=1.0))
+    df = pd.DataFrame(rows)
+    r, cols = report.claim_rows(df, 3)
+    assert set(r["case"]) == {"c"} and set(r["stiffness"]) == {10000.0} and len(r) == 6
+    md = report._md_table(r, cols)
+    assert md.count("\n") == 1 + 6 and "| DSMC | 10000 | 2 | 0.246 | 0.2 | 2.1 |" in md  # delay 2.1 ms
+    r, cols = report.claim_rows(df, 4)
+    assert set(r["stiffness"]) == {10000.0, 1000.0} and "rise [ms]" in report._md_table(r, cols)

@@ -460,6 +460,25 @@ def _html_table(df, cols) -> str:
     return "\n".join(out)
 
 
+#: the runs each claim is about: (case, stiffness) pairs; claims 4-6 compare k = 1 000 with k = 10 000
+CLAIM_RUNS = {1: (("a", K_HI),), 2: (("b", K_HI),), 3: (("c", K_HI),), 4: (("a", K_HI), ("a", K_LO)),
+              5: (("b", K_HI), ("b", K_LO)), 6: (("c", K_HI), ("c", K_LO))}
+_KEY_COLS = [("controller", "ctrl", None, None), ("stiffness", "k [N m/rad]", None, None), ("joint", "joint", None, None)]
+STEP_CLAIM_TABLE = _KEY_COLS + [("rise_time", "rise [ms]", 1e3, 3), ("overshoot", "overshoot [%]", 1, 3),
+                                ("settling_time", "settling 2% [ms]", 1e3, 3), ("rise_roughness", "roughness", 1, 3)]
+SINE_CLAIM_TABLE = _KEY_COLS + [("rms_error_steady", "RMS e, t>=t_s [N m]", 1, 3),
+                                ("max_error_steady", "max abs e, t>=t_s [N m]", 1, 3), ("delay", "delay [ms]", 1e3, 3)]
+
+
+def claim_rows(df: pd.DataFrame, number: int):
+    """The metrics rows claim ``number`` is about, and the table columns that show its numbers."""
+    runs = CLAIM_RUNS[number]
+    mask = np.zeros(len(df), bool)
+    for case, k in runs:
+        mask |= ((df["case"] == case) & (df["stiffness"].astype(float) == float(k))).to_numpy()
+    return df[mask], (STEP_CLAIM_TABLE if runs[0][0] == "a" else SINE_CLAIM_TABLE)
+
+
 LIMIT_TABLE = [
     ("case", "case", None, None), ("controller", "ctrl", None, None), ("stiffness", "k [N m/rad]", None, None),
     ("supply_voltage", "U0 [V]", None, None), ("joint", "joint", None, None),
@@ -517,6 +536,9 @@ def render_markdown(df: pd.DataFrame, settings: Mapping, figures: Sequence[tuple
         for n in c.notes:
             L.append(f"- Note: {n}")
         L.append("")
+        rows, cols = claim_rows(df, c.number)
+        if len(rows):
+            L += [_md_table(rows, cols), ""]
     L += ["## A physical limit the paper does not discuss", ""]
     for para in _limit_text(df):
         L += [para, ""]
@@ -567,6 +589,9 @@ def render_html(df: pd.DataFrame, settings: Mapping, figures: Sequence[tuple], c
         for n in c.notes:
             H.append(f"<li>Note: {e(n)}</li>")
         H.append("</ul>")
+        rows, cols = claim_rows(df, c.number)
+        if len(rows):
+            H.append(_html_table(rows, cols))
     H.append("<h2>A physical limit the paper does not discuss</h2>"
              + "".join(f"<p>{e(s)}</p>" for s in _limit_text(df)))
     H.append(_html_table(physical_limit(df)["rows"], LIMIT_TABLE) + f"<p>{e(_CAVEAT)}</p>")
