@@ -9,7 +9,7 @@ def add_arguments(p):
     p.add_argument("scenario", help="scenario TOML file (see examples/)")
     p.add_argument("--out", required=True, help="netCDF file to write (written atomically)")
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
-    p.add_argument("--yes", action="store_true", help="run even if the run is estimated to take over an hour")
+    p.add_argument("--yes", action="store_true", help="run even if the run is estimated to take over 10 minutes")
 
 
 def check_writable(out) -> None:

@@ -21,7 +21,8 @@ from .result import Result, _dataset
 
 
 #: simulate() warns (and ``flexjoint run`` asks for --yes) when a run is estimated to take longer than this [s]
-LONG_RUN_SECONDS = 3600.0
+#: (10 min: the paper robot runs about 2.5e6 samples/s here, so 1e10 samples take about 35 min)
+LONG_RUN_SECONDS = 600.0
 #: runs of fewer samples are not timed beforehand (at the planar robot's speed they take minutes at most)
 _ESTIMATE_ABOVE = 50_000_000
 
