@@ -194,7 +194,7 @@ def fig_error(runs: Mapping[str, object], title: Optional[str] = None, figsize=(
             ax.semilogy(ds["time"].values, _floor(err), **style)
         ax.set_ylabel(r"$|\tau_{d,%d} - \tau_%d|$ [N m]" % (joint, joint))
         ax.set_title(f"({'ab'[p]}) joint {joint}", loc="left")
-        ax.grid(True, which="both", alpha=0.3)
+        ax.grid(True, which="major", alpha=0.3)
     axes[-1].set_xlabel("time [s]")
     handles, labels = axes[0].get_legend_handles_labels()
     if handles:  # one legend for both panels, outside the data
