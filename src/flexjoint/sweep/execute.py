@@ -50,10 +50,6 @@ def run_batch(tasks: List[dict], metrics: List[str], record: bool, keep_timeseri
     return out
 
 
-def _batches(items: list, size: int) -> List[list]:
-    return [items[i:i + size] for i in range(0, len(items), size)]
-
-
 def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progress: bool = True,
               batch_size: Optional[int] = None, on_batch: Optional[Callable[[Path, List[dict]], None]] = None):
     """Run a sweep and return all its rows (pandas DataFrame, one row per run, ordered by index).
