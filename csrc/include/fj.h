@@ -26,6 +26,9 @@
 
 #define FJ_NREC 36
 #define FJ_MAGIC 1718249524
+/* bound of reference magnitudes checked by fj_model_init: |amplitude|, |offset|, |table values| [N m], sine
+ * frequency [Hz], |phase| [rad] */
+#define FJ_REF_MAX 1000000
 
 /* ------------------------------------------------------------------ references (fj_ref.c) */
 typedef enum {
@@ -225,6 +228,16 @@ typedef struct {
     double e_inv_sw;             /* its switching part [J] */
 } fj_accum;
 
+/* What was not finite when fj_step returned FJ_ENONFINITE. FJ_FAIL_STATE: the state at fail_t (fail_x), the last
+ * finite one in fail_x_prev; otherwise the state at t_k = fail_t was finite (fail_x = fail_x_prev = it) and that
+ * sample's reference, measurement (sensing layer) or drive output was not. */
+typedef enum {
+    FJ_FAIL_STATE = 0,
+    FJ_FAIL_REF = 1,
+    FJ_FAIL_MEAS = 2,
+    FJ_FAIL_OUT = 3
+} fj_fail_src;
+
 typedef struct {
     double x[FJ_MAX_STATE];            /* state, layout in fj_plant.h (8 n entries) */
     int64_t k;                         /* samples done; t = k T_s */
@@ -251,6 +264,7 @@ typedef struct {
     fj_pwm_data pwm[FJ_MAX_JOINTS];    /* FJ_OUT_DUTY slots: duties and leg states */
     double p_inv[FJ_MAX_JOINTS];       /* inverter loss power of the last sample [W] */
     double v_leg[FJ_MAX_JOINTS][3];    /* FJ_OUT_DUTY slots: mean terminal voltages over the last sample [V] */
+    int fail_src;                      /* fj_fail_src after FJ_ENONFINITE: what was not finite */
 } fj_data;
 
 /* ------------------------------------------------------------------ engine */

@@ -9,25 +9,15 @@ def add_arguments(p):
     p.add_argument("scenario", help="scenario TOML file (see examples/)")
     p.add_argument("--out", required=True, help="netCDF file to write (written atomically)")
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    p.add_argument("--yes", action="store_true", help="run even if the run is estimated to take over 10 minutes")
 
 
 def check_writable(out) -> None:
     """Fail before a long run, not after it, when the output cannot be written: the path must not be a directory
-    and its folder must be creatable and writable."""
-    import os
-    from pathlib import Path
+    and its folder must be creatable and writable. Creates nothing (the folder is made after the run)."""
+    from .._atomic import check_destination
 
-    from ..errors import FlexjointError
-
-    p = Path(out)
-    if p.is_dir():
-        raise FlexjointError(f"cannot write {out}: it is a directory; give a file name such as {p / 'run.nc'}")
-    try:
-        p.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise FlexjointError(f"cannot write {out}: cannot create its folder ({e.strerror or e})") from None
-    if not os.access(p.parent, os.W_OK):
-        raise FlexjointError(f"cannot write {out}: its folder {p.parent} is not writable")
+    check_destination(out, kind="file", what="--out")
 
 
 def main(args) -> int:
@@ -42,7 +32,24 @@ def main(args) -> int:
         print(f"flexjoint run: note: settings.t_steady = {st.t_steady:g} s is not before the end of the run "
               f"(duration = {st.duration:g} s), so the steady-window metrics (rms_error_steady_full, "
               "max_error_steady_full) are empty", file=sys.stderr)
-    res = simulate(sc, progress=not args.no_progress)
+    from ..sim.runner import long_run_warning
+
+    long = long_run_warning(sc)
+    if long and not args.yes:
+        raise FlexjointError(f"{long}; pass --yes to run it anyway")
+    import warnings
+
+    with warnings.catch_warnings():  # the notes above were printed already
+        warnings.simplefilter("ignore", UserWarning)
+        res = simulate(sc, progress=not args.no_progress)
+    from pathlib import Path
+
+    parent = Path(args.out).parent
+    if not parent.exists():
+        print(f"flexjoint run: note: creating the folder {parent}", file=sys.stderr)
+    from .._atomic import clean_stale
+
+    clean_stale(parent)
     try:
         path = res.to_netcdf(args.out)  # temporary file renamed into place; removed on failure
     except OSError as e:

@@ -4,6 +4,7 @@ GIL) or a ``dask.distributed`` cluster; each finished batch is written as one Pa
 from __future__ import annotations
 
 import glob
+import itertools
 import math
 import os
 import sys
@@ -12,7 +13,7 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from pathlib import Path
 from typing import Callable, List, Optional
 
-from .._atomic import atomic_write_text
+from .._atomic import atomic_write_text, check_destination, clean_stale
 from ..config.scenario import Scenario
 from ..errors import ConfigError, FlexjointError
 from .metrics import _extract_metrics
@@ -49,10 +50,6 @@ def run_batch(tasks: List[dict], metrics: List[str], record: bool, keep_timeseri
     return out
 
 
-def _batches(items: list, size: int) -> List[list]:
-    return [items[i:i + size] for i in range(0, len(items), size)]
-
-
 def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progress: bool = True,
               batch_size: Optional[int] = None, on_batch: Optional[Callable[[Path, List[dict]], None]] = None):
     """Run a sweep and return all its rows (pandas DataFrame, one row per run, ordered by index).
@@ -72,20 +69,58 @@ def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progres
     except ImportError:
         raise FlexjointError("sweeps write Parquet and need pyarrow: pip install 'flexjoint[sweep]'") from None
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    with _folder_lock(out_dir):
-        return _run_sweep(spec, out_dir, jobs, scheduler, progress, batch_size, on_batch)
+    # inputs and destination are checked, and the cluster reached, before anything is created in out_dir
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise ConfigError(f"jobs = {jobs!r}: must be an integer >= 1")
+    if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1):
+        raise ConfigError(f"batch_size = {batch_size!r}: must be an integer >= 1")
+    check_destination(out_dir, kind="folder", what="--out")
+    client = _connect(scheduler)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        with _folder_lock(out_dir):
+            return _run_sweep(spec, out_dir, jobs, client, progress, batch_size, on_batch)
+    finally:
+        if client is not None and client is not scheduler:
+            client.close()
 
 
-def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, scheduler, progress, batch_size, on_batch):
+#: seconds to wait for a dask scheduler before giving up (dask's own default is 30 s)
+CONNECT_TIMEOUT = 10
+
+
+def _connect(scheduler):
+    """None (local threads), or a dask.distributed Client: the given one, or one connected to the address, with a
+    short timeout and a FlexjointError naming the address when it cannot be reached."""
+    if scheduler is None:
+        return None
+    try:
+        from distributed import Client
+    except ImportError:
+        raise FlexjointError("--scheduler needs dask.distributed: pip install 'flexjoint[sweep]'") from None
+    if isinstance(scheduler, Client):
+        return scheduler
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, ValueError, TimeoutError) as e:
+        raise FlexjointError(f"--scheduler {scheduler}: cannot connect ({type(e).__name__}: {e}); is the scheduler "
+                             "running and the address right (e.g. tcp://host:8786)? nothing was written") from None
+
+
+def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_size, on_batch):
     out_dir = Path(out_dir)
-    expected = {r.run_id for r in spec.runs}
+    runs = spec.runs
     done_ids = set(completed_run_ids(out_dir)) if out_dir.exists() else set()
-    stray = done_ids - expected
-    if stray:
-        raise ConfigError(f"--out {out_dir} already holds {len(stray)} runs that are not part of this sweep (another "
-                          "spec or base scenario); choose another output folder or delete its runs/")
-    todo = [r for r in spec.runs if r.run_id not in done_ids]
+    # which runs are done, from the run ids alone (no scenario is built for them)
+    done_idx = set()
+    if done_ids:
+        rid = runs.run_id if hasattr(runs, "run_id") else (lambda i: runs[i].run_id)
+        done_idx = {i for i in range(len(runs)) if rid(i) in done_ids}
+    if len(done_idx) != len(done_ids):
+        raise ConfigError(f"--out {out_dir} already holds {len(done_ids) - len(done_idx)} runs that are not part of "
+                          "this sweep (another spec or base scenario); choose another output folder or delete its "
+                          "runs/")
+    n_todo = len(runs) - len(done_idx)
     if done_ids:
         import pyarrow.parquet as pq
 
@@ -105,25 +140,32 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, scheduler, progress, batc
     schema = _schema(spec)
     record = spec.record
 
-    client = own_client = None
-    if scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise FlexjointError("--scheduler needs dask.distributed: pip install 'flexjoint[sweep]'") from None
-        if isinstance(scheduler, Client):
-            client = scheduler
-        else:
-            client = own_client = Client(scheduler)
+    clean_stale(out_dir)
+    clean_stale(out_dir / "timeseries")
+    if client is not None:
         workers = max(1, sum(client.nthreads().values()))
     else:
         workers = jobs or os.cpu_count() or 1
-    size = batch_size or spec.batch_size or max(1, min(16, math.ceil(len(todo) / (4 * workers))))
-    batches = [[_task(r, spec) for r in b] for b in _batches(todo, size)]
+    size = batch_size or spec.batch_size or max(1, min(16, math.ceil(n_todo / (4 * workers))))
+
+    def batches():
+        """The batches still to do, built as they are submitted (memory bounded by the batches in flight)."""
+        b = []
+        for i in range(len(runs)):
+            if i in done_idx:
+                continue
+            b.append(_task(runs[i], spec))
+            if len(b) == size:
+                yield b
+                b = []
+        if b:
+            yield b
+
+    in_flight = 4 * workers  # batches submitted ahead of the ones finished
 
     from tqdm import tqdm
 
-    bar = tqdm(total=len(spec.runs), initial=len(spec.runs) - len(todo), unit="run", desc=spec.name,
+    bar = tqdm(total=len(runs), initial=len(runs) - n_todo, unit="run", desc=spec.name,
                disable=not progress, file=sys.stderr)
 
     def finish(results):
@@ -144,27 +186,46 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, scheduler, progress, batc
         if client is not None:
             from distributed import as_completed
 
-            futs = [client.submit(run_batch, b, *args, pure=False) for b in batches]
+            gen = batches()
+            futs = [client.submit(run_batch, b, *args, pure=False) for b in itertools.islice(gen, in_flight)]
+            n_sub, lost = len(futs), []
             try:
-                for fut in as_completed(futs):
-                    finish(fut.result())
+                # a batch whose worker died (KilledWorker) or failed is counted; the others are still collected
+                ac = as_completed(futs)
+                for fut in ac:
+                    for b in itertools.islice(gen, 1):
+                        futs.append(client.submit(run_batch, b, *args, pure=False))
+                        ac.add(futs[-1])
+                        n_sub += 1
+                    try:
+                        res = fut.result()
+                    except Exception as e:  # noqa: BLE001 - reported below, after the finished batches are kept
+                        lost.append(e)
+                        continue
+                    finish(res)
             finally:
                 client.cancel([f for f in futs if not f.done()])
+            if lost:
+                e = lost[0]
+                raise FlexjointError(f"{len(lost)} of {n_sub} batches did not finish on the cluster (first: "
+                                     f"{type(e).__name__}: {str(e)[:200]}); the finished ones are saved in "
+                                     f"{out_dir}: run the same command again to do the rest")
         else:
             with ThreadPoolExecutor(max_workers=workers) as ex:
-                pending = {ex.submit(run_batch, b, *args) for b in batches}
+                gen = batches()
+                pending = {ex.submit(run_batch, b, *args) for b in itertools.islice(gen, in_flight)}
                 try:
                     while pending:
                         doneset, pending = wait(pending, return_when=FIRST_COMPLETED)
                         for f in doneset:
                             finish(f.result())
+                            for b in itertools.islice(gen, 1):
+                                pending.add(ex.submit(run_batch, b, *args))
                 finally:
                     for f in pending:
                         f.cancel()
     finally:
         bar.close()
-        if own_client is not None:
-            own_client.close()
 
     df = read_results(out_dir)
     atomic_write_text(out_dir / "summary.csv", summarize(df, spec).to_csv(index=False))
