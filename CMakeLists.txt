@@ -32,7 +32,7 @@ add_library(fj_ctrl OBJECT ${FJ_CTRL_SOURCES})
 target_include_directories(fj_ctrl PUBLIC csrc/ctrl)
 target_compile_options(fj_ctrl PRIVATE ${FJ_COPTS})
 
-add_library(fj_dyn OBJECT csrc/dyn/fj_dyn.c csrc/dyn/fj_planar2.c)
+add_library(fj_dyn OBJECT csrc/dyn/fj_dyn.c csrc/dyn/fj_planar2.c csrc/dyn/fj_serial.c)
 target_include_directories(fj_dyn PUBLIC csrc/dyn)
 target_compile_options(fj_dyn PRIVATE ${FJ_COPTS})
 

@@ -16,9 +16,9 @@ $(PY):
 install-run: $(PY)
 	$(PY) -m pip install .
 
-# Everything: the package with the test tools (Pinocchio, import-linter) and the sweep tools (Dask, Parquet).
+# Everything: the package with the test tools (Pinocchio, import-linter), the sweep tools (Dask, Parquet) and the URDF tools (yourdfpy, example-robot-data).
 install: $(PY)
-	$(PY) -m pip install ".[test,sweep]"
+	$(PY) -m pip install ".[test,sweep,robots]"
 
 # The main job: reproduce the seed paper's study (figures, metrics table, report) into $(OUT)/.
 run: install-run

@@ -2,7 +2,7 @@
 #include "fj_dyn_impl.h"
 
 /* one entry per fj_arm_kind, in enum order */
-static const fj_arm_def *const fj_arms[] = {&fj_arm_planar2};
+static const fj_arm_def *const fj_arms[] = {&fj_arm_planar2, &fj_arm_serial};
 enum { FJ_N_ARMS = (int)(sizeof fj_arms / sizeof fj_arms[0]) };
 
 const fj_arm_def *fj_arm_def_of(int kind) { return (kind >= 0 && kind < FJ_N_ARMS) ? fj_arms[kind] : NULL; }
@@ -29,6 +29,22 @@ fj_status fj_arm_check(const fj_arm *a, fj_error *err) {
     return def->check(a, err);
 }
 
+fj_status fj_arm_init(fj_arm *a, fj_error *err) {
+    const fj_status st = fj_arm_check(a, err);
+    if (st != FJ_OK) return st;
+    const fj_arm_def *def = fj_arm_def_of(a->kind);
+    if (def->prepare) def->prepare(a);
+    return FJ_OK;
+}
+
+/* the arm's entry if it may be evaluated (a serial arm must have been through fj_arm_init) */
+static const fj_arm_def *usable(const fj_arm *a) {
+    const fj_arm_def *def = fj_arm_def_of(a->kind);
+    if (!def || a->n < 1 || a->n > FJ_MAX_JOINTS) return NULL;
+    if (def->prepare && a->ready != FJ_SERIAL_READY) return NULL;
+    return def;
+}
+
 static void friction(const fj_arm *a, const double *qd, double *F) {
     const double inv_eps = 1.0 / a->eps_c;
     for (int i = 0; i < a->n; ++i) F[i] = fj_friction(a, i, qd[i], fj_tanh_sat(qd[i] * inv_eps));
@@ -36,21 +52,21 @@ static void friction(const fj_arm *a, const double *qd, double *F) {
 
 fj_status fj_arm_terms(const fj_arm *a, const double *q, const double *qd, double *M, double *Cqd, double *G,
                        double *F) {
-    const fj_arm_def *def = fj_arm_def_of(a->kind);
-    if (!def || a->n < 1 || a->n > FJ_MAX_JOINTS) return FJ_EKIND;
+    const fj_arm_def *def = usable(a);
+    if (!def) return fj_arm_def_of(a->kind) ? FJ_EINIT : FJ_EKIND;
     def->terms(a, q, qd, M, Cqd, G);
     friction(a, qd, F);
     return FJ_OK;
 }
 
 double fj_arm_potential(const fj_arm *a, const double *q) {
-    const fj_arm_def *def = fj_arm_def_of(a->kind);
+    const fj_arm_def *def = usable(a);
     return def ? def->potential(a, q) : NAN;
 }
 
 fj_status fj_arm_forward(const fj_arm *a, const double *q, const double *qd, const double *tau, double *qdd) {
-    const fj_arm_def *def = fj_arm_def_of(a->kind);
-    if (!def || a->n < 1 || a->n > FJ_MAX_JOINTS) return FJ_EKIND;
+    const fj_arm_def *def = usable(a);
+    if (!def) return fj_arm_def_of(a->kind) ? FJ_EINIT : FJ_EKIND;
     double F[FJ_MAX_JOINTS];
     friction(a, qd, F);
     def->forward(a, q, qd, tau, F, qdd);

@@ -10,7 +10,8 @@
 
 #include <stdint.h>
 
-#define FJ_MAX_JOINTS 8
+#define FJ_MAX_JOINTS 12
+#define FJ_SERIAL_READY 1936028268
 
 /* ------------------------------------------------------------------ status codes and error report */
 typedef enum {
@@ -30,8 +31,15 @@ typedef struct {
 
 /* ------------------------------------------------------------------ arms */
 typedef enum {
-    FJ_ARM_PLANAR2 = 0  /* planar two-link arm, point masses at the distal link ends (fj_planar2.c) */
+    FJ_ARM_PLANAR2 = 0, /* planar two-link arm, point masses at the distal link ends (fj_planar2.c) */
+    FJ_ARM_SERIAL = 1   /* kinematic chain of revolute joints with arbitrary axes, rigid bodies (fj_serial.c) */
 } fj_arm_kind;
+
+/* FJ_ARM_SERIAL forward dynamics algorithm (docs/serial.md: the measured comparison) */
+typedef enum {
+    FJ_SERIAL_ABA = 0,  /* articulated-body algorithm, O(n) */
+    FJ_SERIAL_CRBA = 1  /* composite-rigid-body M + RNEA bias + Cholesky solve */
+} fj_serial_algo;
 
 typedef struct {
     int kind;                     /* fj_arm_kind */
@@ -40,6 +48,23 @@ typedef struct {
     double M1, M2;                /* point masses at the distal ends of link 1, 2 [kg] */
     double L1, L2;                /* link lengths [m] */
     double g;                     /* gravity [m/s^2], acting in the plane, angles from the horizontal */
+    /* FJ_ARM_SERIAL: body i (0 .. n-1) turns about joint i; its parent is body i-1, body -1 the base (world).
+     * Joint i's frame in its parent's frame at q_i = 0: rotation R0[i] (row-major, columns = the joint frame's axes)
+     * and origin p0[i]; body i's frame = joint i's frame rotated by q_i about axis[i] (unit, joint frame). Fixed
+     * joints are folded into their parent body before (Python: flexjoint.Arm.from_urdf). */
+    double R0[FJ_MAX_JOINTS][9];  /* rotation of joint i's frame in the parent body's frame [-] */
+    double p0[FJ_MAX_JOINTS][3];  /* origin of joint i's frame in the parent body's frame [m] */
+    double axis[FJ_MAX_JOINTS][3];/* unit rotation axis of joint i, in its frame [-] */
+    double mass[FJ_MAX_JOINTS];   /* mass of body i [kg] */
+    double com[FJ_MAX_JOINTS][3]; /* centre of mass of body i, body frame [m] */
+    double inertia[FJ_MAX_JOINTS][6]; /* rotational inertia about the com, body frame: xx, xy, xz, yy, yz, zz [kg m^2] */
+    double gravity[3];            /* gravity in the base frame [m/s^2], e.g. (0, 0, -9.81) */
+    int algo;                     /* fj_serial_algo */
+    /* FJ_ARM_SERIAL, derived by fj_arm_init, do not set */
+    int ready;                    /* FJ_SERIAL_READY after fj_arm_init */
+    double mc_[FJ_MAX_JOINTS][3]; /* first moment m c [kg m] */
+    double Io_[FJ_MAX_JOINTS][6]; /* rotational inertia about the body frame's origin (xx, xy, xz, yy, yz, zz) */
+    int zaxis_[FJ_MAX_JOINTS];    /* axis[i] == (0, 0, 1) exactly: the rotation's fast form */
     /* every kind: link friction F_i = k_v,i q_dot_i + k_c,i tanh(q_dot_i / eps_c) */
     double k_v[FJ_MAX_JOINTS];    /* viscous link friction [N m s/rad] */
     double k_c[FJ_MAX_JOINTS];    /* Coulomb link friction [N m] */
@@ -48,12 +73,14 @@ typedef struct {
 
 /* Validates the arm's parameters for its kind (FJ_EKIND for an unknown kind, FJ_EARG with err naming the field). */
 fj_status fj_arm_check(const fj_arm *a, fj_error *err);
+/* fj_arm_check, then derives the kind's internal fields (FJ_ARM_SERIAL: needed before the functions below). */
+fj_status fj_arm_init(fj_arm *a, fj_error *err);
 /* M (n x n, row-major), C(q, q_dot) q_dot, G(q) and the friction F(q_dot), for the arm's kind. */
 fj_status fj_arm_terms(const fj_arm *a, const double *q, const double *qd, double *M, double *Cqd, double *G,
                        double *F);
 /* Gravity potential V(q) [J]. */
 double fj_arm_potential(const fj_arm *a, const double *q);
-/* q_ddot = M(q)^-1 (tau - C(q, q_dot) q_dot - G(q) - F(q_dot)). */
+/* q_ddot = M(q)^-1 (tau - C(q, q_dot) q_dot - G(q) - F(q_dot)). FJ_EINIT for a serial arm not through fj_arm_init. */
 fj_status fj_arm_forward(const fj_arm *a, const double *q, const double *qd, const double *tau, double *qdd);
 
 #endif

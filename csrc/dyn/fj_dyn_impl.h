@@ -16,12 +16,15 @@ typedef struct {
     void (*forward)(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
                     double *qdd);
     double (*potential)(const fj_arm *a, const double *q);
+    /* derive the kind's internal fields after a successful check (NULL: none) */
+    void (*prepare)(fj_arm *a);
 } fj_arm_def;
 
 /* the entry of a kind, NULL if unknown */
 const fj_arm_def *fj_arm_def_of(int kind);
 
 extern const fj_arm_def fj_arm_planar2;
+extern const fj_arm_def fj_arm_serial;
 
 /* Link friction F_i = k_v q_dot + k_c tanh(q_dot / eps_c)   [assumption: smooth Coulomb], th = tanh(q_dot/eps_c). */
 static inline double fj_friction(const fj_arm *a, int i, double qd, double th) {

@@ -38,4 +38,4 @@ static double potential(const fj_arm *a, const double *q) {
     return a->g * ((a->M1 + a->M2) * a->L1 * sin(q[0]) + a->M2 * a->L2 * sin(q[0] + q[1]));
 }
 
-const fj_arm_def fj_arm_planar2 = {"planar2", check, terms, forward, potential};
+const fj_arm_def fj_arm_planar2 = {"planar2", check, terms, forward, potential, NULL};

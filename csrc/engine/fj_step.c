@@ -234,7 +234,8 @@ fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
     if (!m || !d) return FJ_EARG;
     if (m->magic != FJ_MAGIC || d->magic != FJ_MAGIC) return FJ_EINIT;
     if (n_samples < 0) return fj_err_set(&d->err, "n_samples", ">= 0", (double)n_samples);
-    if (m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO) return run_planar2(m, d, n_samples);
+    if (m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO && !fj_plant_damped(&m->plant))
+        return run_planar2(m, d, n_samples);
     return run_generic(m, d, n_samples);
 }
 

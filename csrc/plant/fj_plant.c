@@ -10,7 +10,7 @@ static fj_status joint_range(fj_error *err, const char *name, int j, const char 
 }
 
 fj_status fj_plant_init(fj_plant *p, fj_error *err) {
-    const fj_status st = fj_arm_check(&p->arm, err);
+    const fj_status st = fj_arm_init(&p->arm, err);
     if (st != FJ_OK) return st;
     if (p->n != p->arm.n) return fj_err_set(err, "n (must equal arm.n)", NULL, p->n);
     static const char *const pos = "a finite number > 0", *const nonneg = "a finite number >= 0";
@@ -19,6 +19,7 @@ fj_status fj_plant_init(fj_plant *p, fj_error *err) {
     for (int i = 0; i < p->n; ++i) {
         const fj_joint *jp = &p->joint[i];
         POS_(k);
+        NONNEG_(d);
         POS_(J);
         POS_(gamma);
         NONNEG_(k_omega);

@@ -12,11 +12,12 @@
 
 #define FJ_NX_PER_JOINT 6
 #define FJ_NE_PER_JOINT 2
-#define FJ_MAX_STATE 64
+#define FJ_MAX_STATE 96
 
 /* One elastic joint with its motor and inverter (docs/model.md §3-5). */
 typedef struct {
     double k;        /* joint stiffness [N m/rad] */
+    double d;        /* joint damping [N m s/rad]: tau = k (theta - q) + d (theta_dot - q_dot); 0 = the paper's joint */
     double J;        /* motor+gear inertia reflected to the link side [kg m^2] */
     double gamma;    /* gear ratio [-] */
     double k_omega;  /* motor-side viscous disturbance coefficient tau_ds = k_omega theta_dot [N m s/rad] */

@@ -18,6 +18,8 @@ typedef struct {
     const fj_arm *arm;
     double k_v[FJ_MAX_JOINTS], k_c[FJ_MAX_JOINTS], inv_eps_c;
     double k[FJ_MAX_JOINTS];       /* stiffness [N m/rad] */
+    double d[FJ_MAX_JOINTS];       /* joint damping [N m s/rad] */
+    int damped;                    /* some d[i] != 0: the planar fast path (no damping term) does not apply */
     double inv_J[FJ_MAX_JOINTS];   /* 1/J [1/(kg m^2)] */
     double gkt[FJ_MAX_JOINTS];     /* gamma k_t [N m/A] (link side) */
     double k_om[FJ_MAX_JOINTS];    /* k_omega [N m s/rad] */
@@ -33,12 +35,16 @@ static inline void fj_plant_consts_init(const fj_plant *pl, fj_plant_consts *c) 
     c->arm = a;
     c->arm_def = fj_arm_def_of(a->kind);
     if (a->kind == FJ_ARM_PLANAR2) fj_planar2_consts_init(a, &c->arm2);
+    else c->arm2 = (fj_planar2_consts){0.0, 0.0, 0.0, 0.0, 0.0};
     c->inv_eps_c = 1.0 / a->eps_c;
+    c->damped = 0;
     for (int i = 0; i < pl->n && i < FJ_MAX_JOINTS; ++i) {
         const fj_joint *jp = &pl->joint[i];
         c->k_v[i] = a->k_v[i];
         c->k_c[i] = a->k_c[i];
         c->k[i] = jp->k;
+        c->d[i] = jp->d;
+        c->damped |= jp->d != 0.0;
         c->inv_J[i] = 1.0 / jp->J;
         c->gkt[i] = jp->gamma * pl->k_t[i];
         c->k_om[i] = jp->k_omega;
@@ -48,6 +54,13 @@ static inline void fj_plant_consts_init(const fj_plant *pl, fj_plant_consts *c) 
         c->RL[i] = jp->R / jp->L;
         c->lamL[i] = jp->lambda0 / jp->L;
     }
+}
+
+/* some joint has damping d != 0 (the planar fast path then does not apply) */
+static inline int fj_plant_damped(const fj_plant *pl) {
+    for (int i = 0; i < pl->n && i < FJ_MAX_JOINTS; ++i)
+        if (pl->joint[i].d != 0.0) return 1;
+    return 0;
 }
 
 /* Motor-side rows of the mechanical derivative and its losses, after q_ddot (docs/model.md §3):
@@ -81,21 +94,26 @@ static inline void fj_mech_planar2(const fj_plant_consts *p, const double *x, do
     fj_motor_rows(p, n, x, tau, F, dx);
 }
 
-/* The same for any arm kind through its table entry (the generic path): trig and friction evaluated here. */
+/* The same for any arm kind through its table entry (the generic path): trig and friction evaluated here, and the
+ * joint damping of a spring-damper joint:
+ *   tau = k (theta - q) + d (theta_dot - q_dot),   dE_loss/dt += d (theta_dot - q_dot)^2
+ * (with d = 0 the added terms are exact zeros: the same tau as the undamped joint, bit for bit). */
 static inline void fj_mech_generic(const fj_plant_consts *p, int n, const double *x, double *dx) {
-    const double *q = x, *qd = x + n, *th = x + 2 * n;
-    double tau[FJ_MAX_JOINTS], F[FJ_MAX_JOINTS];
+    const double *q = x, *qd = x + n, *th = x + 2 * n, *thd = x + 3 * n;
+    double tau[FJ_MAX_JOINTS], F[FJ_MAX_JOINTS], dv[FJ_MAX_JOINTS];
     for (int i = 0; i < n; ++i) {
-        tau[i] = p->k[i] * (th[i] - q[i]);
+        dv[i] = thd[i] - qd[i];
+        tau[i] = p->k[i] * (th[i] - q[i]) + p->d[i] * dv[i];
         F[i] = p->k_v[i] * qd[i] + p->k_c[i] * fj_tanh_sat(qd[i] * p->inv_eps_c);
     }
     p->arm_def->forward(p->arm, q, qd, tau, F, dx + n);
     fj_motor_rows(p, n, x, tau, F, dx);
+    for (int i = 0; i < n; ++i) dx[7 * n + i] += p->d[i] * dv[i] * dv[i];
 }
 
 /* The mechanical part at a state with nothing precomputed (start of a step, reset, building blocks). */
 static inline void fj_mech_at(const fj_plant_consts *p, int n, const double *x, double *dx) {
-    if (p->arm->kind == FJ_ARM_PLANAR2) {
+    if (p->arm->kind == FJ_ARM_PLANAR2 && !p->damped) {
         double s1, c1, s2, c2;
         fj_sincos_rr(x[0], &s1, &c1);
         fj_sincos_rr(x[1], &s2, &c2);
@@ -141,7 +159,9 @@ static inline void fj_elec_impl(const fj_plant_consts *p, int n, const double *x
 
 /* docs/model.md §8 true signals at t_k: tau = k (theta - q), tau_dot = k (theta_dot - q_dot),
  * tau_ddot = k (theta_ddot - q_ddot) from the mechanical derivative xdot (independent of the voltages being chosen),
- * i_d, i_q, and theta_e = P gamma theta + theta_e0 with its cos/sin. */
+ * i_d, i_q, and theta_e = P gamma theta + theta_e0 with its cos/sin. A damped joint (d != 0) adds
+ * d (theta_dot - q_dot) to tau and d (theta_ddot - q_ddot) to tau_dot; its tau_ddot leaves out d times the jerk
+ * difference, which the state does not give (docs/serial.md). */
 static inline void fj_measure_ideal_impl(const fj_plant *pl, const double *x, const double *xdot, int j,
                                          fjc_meas *meas) {
     const int n = pl->n;
@@ -149,6 +169,10 @@ static inline void fj_measure_ideal_impl(const fj_plant *pl, const double *x, co
     meas->tau = jp->k * (x[2 * n + j] - x[j]);
     meas->tau_dot = jp->k * (x[3 * n + j] - x[n + j]);
     meas->tau_ddot = jp->k * (xdot[3 * n + j] - xdot[n + j]);
+    if (jp->d != 0.0) {
+        meas->tau += jp->d * (x[3 * n + j] - x[n + j]);
+        meas->tau_dot += jp->d * (xdot[3 * n + j] - xdot[n + j]);
+    }
     meas->i_d = x[4 * n + j];
     meas->i_q = x[5 * n + j];
     meas->theta_e = jp->P * jp->gamma * x[2 * n + j] + jp->theta_e0;

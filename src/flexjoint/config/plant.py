@@ -7,7 +7,9 @@ paper does not give, are an assumption (``docs/model.md`` §7). Every model reje
 
 from __future__ import annotations
 
-from typing import List
+from typing import List, Literal, Optional, Union
+
+import numpy as np
 
 from pydantic import Field, model_validator
 
@@ -42,8 +44,112 @@ class Arm(_Strict):
     @model_validator(mode="after")
     def _kind(self):
         if self.kind != "planar2":
-            raise ValueError(f"arm.kind = {self.kind!r}: unknown arm; allowed: 'planar2'")
+            raise ValueError(f"arm.kind = {self.kind!r}: unknown arm; allowed: 'planar2' (a serial arm is a "
+                             "SerialArm, from Arm.from_urdf)")
         return self
+
+    @staticmethod
+    def from_urdf(path, lock=None, **fields) -> "SerialArm":
+        """The serial arm of a URDF (:func:`flexjoint.config.urdf.parse_urdf`): revolute and continuous joints,
+        fixed joints and the joints in ``lock`` (names, or a dict name -> position) folded into their parent link.
+        ``fields`` set the other :class:`SerialArm` fields (gravity, base_xyz, base_rpy, eps_c, algo)."""
+        from .urdf import parse_urdf
+
+        return SerialArm(**parse_urdf(path, lock), urdf=str(path), **fields)
+
+
+Vec3 = List[float]
+
+
+class SerialArm(_Strict):
+    """A serial chain of n revolute joints with arbitrary axes, rigid bodies (docs/serial.md), usually from
+    :meth:`Arm.from_urdf`. Per joint i: the joint frame in the parent body's frame at q_i = 0 (``R0`` row-major,
+    ``p0`` [m]), the unit ``axis`` in the joint frame, the body's ``mass`` [kg], ``com`` [m] and ``inertia`` about
+    the com (xx, xy, xz, yy, yz, zz) [kg m^2] in the body frame, and the URDF's limits (``lower``, ``upper`` [rad],
+    ``velocity`` [rad/s], ``effort`` [N m]; None where the URDF gives none), kept for sizing and diagnostics.
+
+    ============  ======  ==============  ==================================================================
+    field         unit    default         meaning
+    ============  ======  ==============  ==================================================================
+    ``gravity``   m/s^2   (0, 0, -9.81)   gravity in the world frame
+    ``base_xyz``  m       (0, 0, 0)       position of the URDF's root link in the world
+    ``base_rpy``  rad     (0, 0, 0)       orientation of the root link (URDF roll-pitch-yaw, fixed axes x-y-z)
+    ``eps_c``     rad/s   0.01            smoothing rate of the tanh Coulomb link friction
+    ``algo``      -       "aba"           forward dynamics: "aba" or "crba" (docs/serial.md §3: measured)
+    ============  ======  ==============  ==================================================================
+    """
+
+    kind: Literal["serial"] = "serial"
+    name: str = "serial"
+    urdf: Optional[str] = None
+    joint_names: List[str]
+    link_names: List[str]
+    R0: List[List[float]]
+    p0: List[Vec3]
+    axis: List[Vec3]
+    mass: List[float]
+    com: List[Vec3]
+    inertia: List[List[float]]
+    lower: List[Optional[float]]
+    upper: List[Optional[float]]
+    velocity: List[Optional[float]]
+    effort: List[Optional[float]]
+    continuous: List[bool]
+    gravity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, -9.81])
+    base_xyz: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    base_rpy: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    eps_c: float = Field(0.01, gt=0, description="Coulomb friction smoothing rate [rad/s]")
+    algo: Literal["aba", "crba"] = "aba"
+
+    @model_validator(mode="after")
+    def _shapes(self):
+        n = len(self.joint_names)
+        for name, width in (("R0", 9), ("p0", 3), ("axis", 3), ("com", 3), ("inertia", 6)):
+            v = getattr(self, name)
+            if len(v) != n or any(len(r) != width for r in v):
+                raise ValueError(f"arm.{name}: {len(v)} rows; allowed: {n} rows of {width} numbers (one per joint)")
+        for name in ("link_names", "mass", "lower", "upper", "velocity", "effort", "continuous"):
+            if len(getattr(self, name)) != n:
+                raise ValueError(f"arm.{name}: {len(getattr(self, name))} entries; allowed: {n} (one per joint)")
+        for name in ("gravity", "base_xyz", "base_rpy"):
+            if len(getattr(self, name)) != 3:
+                raise ValueError(f"arm.{name}: allowed: 3 numbers")
+        return self
+
+    @property
+    def n(self) -> int:
+        return len(self.joint_names)
+
+    def base_rotation(self) -> np.ndarray:
+        """World rotation of the root link: Rz(yaw) Ry(pitch) Rx(roll) (URDF rpy)."""
+        r, p, y = self.base_rpy
+        cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+        Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1.0]])
+        Ry = np.array([[cp, 0, sp], [0, 1.0, 0], [-sp, 0, cp]])
+        Rx = np.array([[1.0, 0, 0], [0, cr, -sr], [0, sr, cr]])
+        return Rz @ Ry @ Rx
+
+    def chain(self, align: bool = True) -> dict:
+        """The arrays the C arm takes: the base pose folded into joint 0's frame, body frames turned so that every
+        axis is +z when ``align`` (the fast form; the dynamics in joint coordinates are the same)."""
+        from .urdf import align_z
+
+        n = self.n
+        R0 = np.array(self.R0, dtype=float).reshape(n, 3, 3)
+        p0 = np.array(self.p0, dtype=float)
+        Rb = self.base_rotation()
+        R0[0] = Rb @ R0[0]
+        p0[0] = Rb @ p0[0] + np.asarray(self.base_xyz, dtype=float)
+        ax = np.array(self.axis, dtype=float)
+        ax /= np.linalg.norm(ax, axis=1)[:, None]
+        com = np.array(self.com, dtype=float)
+        I6 = np.array(self.inertia, dtype=float)
+        I = np.array([[[a[0], a[1], a[2]], [a[1], a[3], a[4]], [a[2], a[4], a[5]]] for a in I6])
+        if align:
+            R0, p0, ax, com, I = align_z(R0, p0, ax, com, I)
+        return dict(R0=R0.reshape(n, 9), p0=p0, axis=ax, mass=np.array(self.mass, dtype=float), com=com,
+                    inertia=np.array([[M[0, 0], M[0, 1], M[0, 2], M[1, 1], M[1, 2], M[2, 2]] for M in I]),
+                    gravity=np.array(self.gravity, dtype=float))
 
 
 class Motor(_Strict):
@@ -96,6 +202,7 @@ class Joint(_Strict):
     field          unit       default   allowed  meaning
     =============  =========  ========  =======  ===============================================
     ``k``          N m/rad    10000     > 0      joint stiffness (robustness case: 1000)
+    ``d``          N m s/rad  0         >= 0     joint damping (spring-damper joint; 0 in the paper)
     ``J``          kg m^2     1.5       > 0      motor + gear inertia reflected to the link side
     ``gamma``      -          40        > 0      gear ratio
     ``k_omega``    N m s/rad  1.0       >= 0     motor-side disturbance tau_ds = k_omega theta_dot
@@ -107,6 +214,7 @@ class Joint(_Strict):
     """
 
     k: float = Field(10000.0, gt=0, description="joint stiffness [N m/rad]")
+    d: float = Field(0.0, ge=0, description="joint damping, tau = k (theta - q) + d (theta_dot - q_dot) [N m s/rad]")
     J: float = Field(1.5, gt=0, description="reflected motor inertia [kg m^2]")
     gamma: float = Field(40.0, gt=0, description="gear ratio [-]")
     k_omega: float = Field(1.0, ge=0, description="motor-side viscous coefficient [N m s/rad]")
@@ -119,11 +227,16 @@ class Joint(_Strict):
 class Plant(_Strict):
     """The robot: an arm and one elastic joint + PMSM + inverter per link (two for the planar arm)."""
 
-    arm: Arm = Field(default_factory=Arm)
+    arm: Union[Arm, SerialArm] = Field(default_factory=Arm)
     joints: List[Joint] = Field(default_factory=lambda: [Joint(), Joint()])
 
     @model_validator(mode="after")
     def _two_joints(self):
+        if isinstance(self.arm, SerialArm):
+            if len(self.joints) != self.arm.n:
+                raise ValueError(f"plant.joints has {len(self.joints)} entries; the serial arm {self.arm.name!r} has "
+                                 f"{self.arm.n} joints")
+            return self
         if len(self.joints) != 2:
             raise ValueError(f"plant.joints has {len(self.joints)} entries; the planar2 arm needs exactly 2")
         return self

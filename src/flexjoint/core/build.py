@@ -14,11 +14,11 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..config.controllers import SME
-from ..config.plant import Plant
+from ..config.plant import Plant, SerialArm
 from ..config.scenario import Scenario
 from ..config.sensing import Sensing
 from ..errors import ConfigError, FlexjointError, SimulationDiverged
-from ._core import NREC, ffi, lib
+from ._core import MAX_JOINTS, NREC, ffi, lib
 from .enums import STATUS, code, drive_kind
 
 #: names of the physical state, in the order of the state layout x[i n + j] (docs/model.md §1)
@@ -56,20 +56,47 @@ def sme_params(c: SME, plant: Plant, j: int, k_t: Optional[float] = None) -> dic
 RESOLVE = {"sme": sme_params}
 
 
+def fill_serial_arm(a, arm: SerialArm) -> None:
+    """Write the serial arm ``arm`` into the C struct ``fj_arm`` ``a`` (kind, chain arrays, gravity, algorithm;
+    friction zero: the caller sets it per joint)."""
+    if arm.n > MAX_JOINTS:
+        raise ConfigError(f"arm {arm.name!r}: {arm.n} movable joints; allowed: at most {MAX_JOINTS} (FJ_MAX_JOINTS)")
+    c = arm.chain()
+    a.kind = code("arm", "serial")
+    a.n = arm.n
+    a.eps_c = arm.eps_c
+    a.algo = lib.FJ_SERIAL_CRBA if arm.algo == "crba" else lib.FJ_SERIAL_ABA
+    for i in range(arm.n):
+        for k in range(9):
+            a.R0[i][k] = c["R0"][i, k]
+        for k in range(3):
+            a.p0[i][k] = c["p0"][i, k]
+            a.axis[i][k] = c["axis"][i, k]
+            a.com[i][k] = c["com"][i, k]
+        for k in range(6):
+            a.inertia[i][k] = c["inertia"][i, k]
+        a.mass[i] = c["mass"][i]
+    for k in range(3):
+        a.gravity[k] = c["gravity"][k]
+
+
 def fill_plant(cp, plant: Plant) -> None:
     """Write ``plant`` into the C struct ``fj_plant`` ``cp``."""
     n = plant.n
     cp.n = n
     arm = plant.arm
     a = cp.arm
-    a.kind = code("arm", arm.kind)
-    a.n = n
-    a.M1, a.M2, a.L1, a.L2, a.g, a.eps_c = arm.M1, arm.M2, arm.L1, arm.L2, arm.g, arm.eps_c
+    if isinstance(arm, SerialArm):
+        fill_serial_arm(a, arm)
+    else:
+        a.kind = code("arm", arm.kind)
+        a.n = n
+        a.M1, a.M2, a.L1, a.L2, a.g, a.eps_c = arm.M1, arm.M2, arm.L1, arm.L2, arm.g, arm.eps_c
     for j, jp in enumerate(plant.joints):
         a.k_v[j] = jp.k_v
         a.k_c[j] = jp.k_c
         cj = cp.joint[j]
-        cj.k, cj.J, cj.gamma, cj.k_omega = jp.k, jp.J, jp.gamma, jp.k_omega
+        cj.k, cj.d, cj.J, cj.gamma, cj.k_omega = jp.k, jp.d, jp.J, jp.gamma, jp.k_omega
         mo = jp.motor
         cj.R, cj.L, cj.lambda0, cj.P, cj.theta_e0 = mo.R, mo.L, mo.lambda0, mo.P, mo.theta_e0
         cj.U0 = jp.inverter.U0

@@ -1,0 +1,453 @@
+/* Arm kind FJ_ARM_SERIAL: a kinematic chain of n revolute joints with arbitrary axes (docs/serial.md).
+ *
+ * Body i turns about joint i and hangs on body i-1 (body -1: the base). Every quantity of body i is expressed in
+ * its own frame; spatial motion vectors are (omega, v) with v the velocity of the frame's origin, spatial forces
+ * (n, f) with the moment n about the origin (Featherstone's convention, 3-vectors only, no 6x6 matrices but the
+ * articulated inertias of the ABA). With E_i the rotation from the parent's coordinates to body i's and p_i the
+ * joint's origin in the parent's frame:
+ *   motion  X (w, v) = (E w, E (v + w x p)),      force  X^T (n, f) = (E^T n + p x E^T f, E^T f),
+ *   body inertia I (w, v) = (Io w + mc x v, m v - mc x w)   (Io about the origin, mc the first moment),
+ *   joint i's motion subspace S_i = (a_i, 0).
+ * The algorithms: RNEA (inverse dynamics, the bias C(q, q_dot) q_dot + G(q)), CRBA (M(q), composite inertias
+ * carried down the chain), the ABA (forward dynamics in three O(n) passes) and, for comparison, forward dynamics by
+ * CRBA + RNEA + Cholesky. Gravity enters as the base's acceleration -g. No allocation, fixed-size stack arrays. */
+#include "fj_dyn_impl.h"
+
+enum { N = FJ_MAX_JOINTS };
+
+typedef struct {
+    double x, y, z;
+} v3;
+
+static inline v3 mk(double x, double y, double z) { v3 r = {x, y, z}; return r; }
+static inline v3 ld(const double *p) { return mk(p[0], p[1], p[2]); }
+static inline v3 add(v3 a, v3 b) { return mk(a.x + b.x, a.y + b.y, a.z + b.z); }
+static inline v3 sub(v3 a, v3 b) { return mk(a.x - b.x, a.y - b.y, a.z - b.z); }
+static inline v3 scl(double s, v3 a) { return mk(s * a.x, s * a.y, s * a.z); }
+static inline double dot(v3 a, v3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+static inline v3 cross(v3 a, v3 b) { return mk(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x); }
+
+/* 3x3 row-major matrices */
+typedef struct {
+    double m[9];
+} m3;
+
+static inline v3 mv(const m3 *A, v3 v) {
+    const double *m = A->m;
+    return mk(m[0] * v.x + m[1] * v.y + m[2] * v.z, m[3] * v.x + m[4] * v.y + m[5] * v.z,
+              m[6] * v.x + m[7] * v.y + m[8] * v.z);
+}
+static inline v3 mtv(const m3 *A, v3 v) {
+    const double *m = A->m;
+    return mk(m[0] * v.x + m[3] * v.y + m[6] * v.z, m[1] * v.x + m[4] * v.y + m[7] * v.z,
+              m[2] * v.x + m[5] * v.y + m[8] * v.z);
+}
+/* symmetric 3x3 stored as (xx, xy, xz, yy, yz, zz) */
+static inline v3 sv(const double *S, v3 v) {
+    return mk(S[0] * v.x + S[1] * v.y + S[2] * v.z, S[1] * v.x + S[3] * v.y + S[4] * v.z,
+              S[2] * v.x + S[4] * v.y + S[5] * v.z);
+}
+
+/* E_i: rotation from the parent's coordinates to body i's, E = (R0 Rot(a, q))^T. */
+static inline void joint_E(const fj_arm *a, int i, double q, m3 *E) {
+    const double *R = a->R0[i];
+    double s, c;
+    fj_sincos_rr(q, &s, &c);
+    if (a->zaxis_[i]) {
+        /* R0 Rz: columns c R0[:,0] + s R0[:,1], -s R0[:,0] + c R0[:,1], R0[:,2]; E's rows are those columns */
+        for (int k = 0; k < 3; ++k) {
+            const double r0 = R[3 * k], r1 = R[3 * k + 1];
+            E->m[k] = c * r0 + s * r1;
+            E->m[3 + k] = c * r1 - s * r0;
+            E->m[6 + k] = R[3 * k + 2];
+        }
+        return;
+    }
+    /* Rodrigues: Rot = c 1 + s [a]x + (1 - c) a a^T */
+    const double *ax = a->axis[i];
+    const double t = 1.0 - c;
+    const double x = ax[0], y = ax[1], z = ax[2];
+    const double Q[9] = {c + t * x * x, t * x * y - s * z, t * x * z + s * y,
+                         t * x * y + s * z, c + t * y * y, t * y * z - s * x,
+                         t * x * z - s * y, t * y * z + s * x, c + t * z * z};
+    /* E[r][k] = (R0 Q)[k][r] = sum_l R0[k][l] Q[l][r] */
+    for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k)
+            E->m[3 * r + k] = R[3 * k] * Q[r] + R[3 * k + 1] * Q[3 + r] + R[3 * k + 2] * Q[6 + r];
+}
+
+/* ------------------------------------------------------------------ RNEA: tau = M qdd + C qd + G (gravity if grav) */
+static void rnea(const fj_arm *a, const double *q, const double *qd, const double *qdd, int grav, double *tau) {
+    const int n = a->n;
+    m3 E[N];
+    v3 nn[N], ff[N];
+    v3 w = mk(0, 0, 0), v = w, al = w;
+    v3 acc = grav ? scl(-1.0, ld(a->gravity)) : w;
+    for (int i = 0; i < n; ++i) {
+        joint_E(a, i, q[i], &E[i]);
+        const v3 p = ld(a->p0[i]), ax = ld(a->axis[i]);
+        const v3 sqd = scl(qd[i], ax);
+        const v3 wi = add(mv(&E[i], w), sqd);
+        const v3 vi = mv(&E[i], add(v, cross(w, p)));
+        const v3 ali = add(add(mv(&E[i], al), qdd ? scl(qdd[i], ax) : mk(0, 0, 0)), cross(wi, sqd));
+        const v3 acci = add(mv(&E[i], add(acc, cross(al, p))), cross(vi, sqd));
+        const v3 mc = ld(a->mc_[i]);
+        const double m = a->mass[i];
+        const double *Io = a->Io_[i];
+        /* I a + v x* I v */
+        const v3 nI = add(sv(Io, ali), cross(mc, acci));
+        const v3 fI = sub(scl(m, acci), cross(mc, ali));
+        const v3 nL = add(sv(Io, wi), cross(mc, vi));
+        const v3 fL = sub(scl(m, vi), cross(mc, wi));
+        nn[i] = add(nI, add(cross(wi, nL), cross(vi, fL)));
+        ff[i] = add(fI, cross(wi, fL));
+        w = wi, v = vi, al = ali, acc = acci;
+    }
+    for (int i = n - 1; i >= 0; --i) {
+        tau[i] = dot(ld(a->axis[i]), nn[i]);
+        if (i > 0) {
+            const v3 fp = mtv(&E[i], ff[i]);
+            nn[i - 1] = add(nn[i - 1], add(mtv(&E[i], nn[i]), cross(ld(a->p0[i]), fp)));
+            ff[i - 1] = add(ff[i - 1], fp);
+        }
+    }
+}
+
+/* ------------------------------------------------------------------ CRBA: M (n x n row-major) */
+/* R S R^T for symmetric S (6 entries), R = E^T */
+static inline void rot_sym(const m3 *E, const double *S, double *out) {
+    /* columns of R^T ... compute T = S E (3x3), out = E^T T */
+    double T[9];
+    for (int r = 0; r < 3; ++r) {
+        const v3 col = sv(S, mk(E->m[r], E->m[3 + r], E->m[6 + r])); /* S times column r of E */
+        T[r] = col.x, T[3 + r] = col.y, T[6 + r] = col.z;
+    }
+    /* out = E^T T: out[i][j] = sum_k E[k][i] T[k][j] */
+    const double *e = E->m;
+    out[0] = e[0] * T[0] + e[3] * T[3] + e[6] * T[6];
+    out[1] = e[0] * T[1] + e[3] * T[4] + e[6] * T[7];
+    out[2] = e[0] * T[2] + e[3] * T[5] + e[6] * T[8];
+    out[3] = e[1] * T[1] + e[4] * T[4] + e[7] * T[7];
+    out[4] = e[1] * T[2] + e[4] * T[5] + e[7] * T[8];
+    out[5] = e[2] * T[2] + e[5] * T[5] + e[8] * T[8];
+}
+
+static void crba(const fj_arm *a, const double *q, double *M, m3 *E) {
+    const int n = a->n;
+    double m[N], Ic[N][6];
+    v3 h[N];
+    for (int i = 0; i < n; ++i) {
+        joint_E(a, i, q[i], &E[i]);
+        m[i] = a->mass[i];
+        h[i] = ld(a->mc_[i]);
+        for (int k = 0; k < 6; ++k) Ic[i][k] = a->Io_[i][k];
+    }
+    /* composite inertias, carried to the parent: m' = m, h' = R h + m p,
+     * I' = R I R^T - (p h_r^T + h_r p^T) + 2 (h_r . p) 1 + m (|p|^2 1 - p p^T), h_r = R h */
+    for (int i = n - 1; i > 0; --i) {
+        const v3 p = ld(a->p0[i]);
+        const v3 hr = mtv(&E[i], h[i]);
+        double Ir[6];
+        rot_sym(&E[i], Ic[i], Ir);
+        const double mi = m[i], hp = dot(hr, p), pp = dot(p, p);
+        const double dg = 2.0 * hp + mi * pp;
+        Ic[i - 1][0] += Ir[0] - 2.0 * p.x * hr.x + dg - mi * p.x * p.x;
+        Ic[i - 1][1] += Ir[1] - (p.x * hr.y + hr.x * p.y) - mi * p.x * p.y;
+        Ic[i - 1][2] += Ir[2] - (p.x * hr.z + hr.x * p.z) - mi * p.x * p.z;
+        Ic[i - 1][3] += Ir[3] - 2.0 * p.y * hr.y + dg - mi * p.y * p.y;
+        Ic[i - 1][4] += Ir[4] - (p.y * hr.z + hr.y * p.z) - mi * p.y * p.z;
+        Ic[i - 1][5] += Ir[5] - 2.0 * p.z * hr.z + dg - mi * p.z * p.z;
+        h[i - 1] = add(h[i - 1], add(hr, scl(mi, p)));
+        m[i - 1] += mi;
+    }
+    /* F = Ic_i S_i = (Io a, a x h), carried down the chain: M_ij = S_j . F_j */
+    for (int i = n - 1; i >= 0; --i) {
+        const v3 ax = ld(a->axis[i]);
+        v3 fn = sv(Ic[i], ax), ff = cross(ax, h[i]);
+        M[i * n + i] = dot(ax, fn);
+        for (int j = i; j > 0; --j) {
+            const v3 fp = mtv(&E[j], ff);
+            fn = add(mtv(&E[j], fn), cross(ld(a->p0[j]), fp));
+            ff = fp;
+            const double mij = dot(ld(a->axis[j - 1]), fn);
+            M[i * n + (j - 1)] = mij;
+            M[(j - 1) * n + i] = mij;
+        }
+    }
+}
+
+/* ------------------------------------------------------------------ ABA */
+/* articulated inertia [A B; B^T C] (A, C symmetric, all stored full 3x3) and bias force (pn, pf) */
+typedef struct {
+    double A[9], B[9], C[9];
+} art;
+
+static void aba(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F, double *qdd) {
+    const int n = a->n;
+    m3 E[N];
+    art IA[N];
+    v3 pn[N], pf[N], cw[N], cv[N], Ut[N], Ub[N];
+    double D[N], u[N];
+    /* pass 1: velocities, bias accelerations c = v x S qd, rigid inertias, bias forces v x* I v */
+    v3 w = mk(0, 0, 0), v = w;
+    for (int i = 0; i < n; ++i) {
+        joint_E(a, i, q[i], &E[i]);
+        const v3 p = ld(a->p0[i]), ax = ld(a->axis[i]);
+        const v3 sqd = scl(qd[i], ax);
+        const v3 wi = add(mv(&E[i], w), sqd);
+        const v3 vi = mv(&E[i], add(v, cross(w, p)));
+        cw[i] = cross(wi, sqd);
+        cv[i] = cross(vi, sqd);
+        const v3 mc = ld(a->mc_[i]);
+        const double m = a->mass[i];
+        const double *Io = a->Io_[i];
+        const v3 nL = add(sv(Io, wi), cross(mc, vi));
+        const v3 fL = sub(scl(m, vi), cross(mc, wi));
+        pn[i] = add(cross(wi, nL), cross(vi, fL));
+        pf[i] = cross(wi, fL);
+        art *I = &IA[i];
+        const double A[9] = {Io[0], Io[1], Io[2], Io[1], Io[3], Io[4], Io[2], Io[4], Io[5]};
+        for (int k = 0; k < 9; ++k) I->A[k] = A[k];
+        /* B = [mc]x, C = m 1 */
+        I->B[0] = 0.0, I->B[1] = -mc.z, I->B[2] = mc.y;
+        I->B[3] = mc.z, I->B[4] = 0.0, I->B[5] = -mc.x;
+        I->B[6] = -mc.y, I->B[7] = mc.x, I->B[8] = 0.0;
+        for (int k = 0; k < 9; ++k) I->C[k] = 0.0;
+        I->C[0] = I->C[4] = I->C[8] = m;
+        w = wi, v = vi;
+    }
+    /* pass 2: articulated inertias from the tip */
+    for (int i = n - 1; i >= 0; --i) {
+        art *I = &IA[i];
+        const v3 ax = ld(a->axis[i]);
+        /* U = IA S = (A a, B^T a) */
+        const v3 ut = mk(I->A[0] * ax.x + I->A[1] * ax.y + I->A[2] * ax.z,
+                         I->A[3] * ax.x + I->A[4] * ax.y + I->A[5] * ax.z,
+                         I->A[6] * ax.x + I->A[7] * ax.y + I->A[8] * ax.z);
+        const v3 ub = mk(I->B[0] * ax.x + I->B[3] * ax.y + I->B[6] * ax.z,
+                         I->B[1] * ax.x + I->B[4] * ax.y + I->B[7] * ax.z,
+                         I->B[2] * ax.x + I->B[5] * ax.y + I->B[8] * ax.z);
+        Ut[i] = ut, Ub[i] = ub;
+        D[i] = dot(ax, ut);
+        u[i] = tau[i] - F[i] - dot(ax, pn[i]);
+        if (i == 0) break;
+        const double iD = 1.0 / D[i];
+        /* Ia = IA - U U^T / D */
+        const double U[6] = {ut.x, ut.y, ut.z, ub.x, ub.y, ub.z};
+        double A[9], B[9], C[9];
+        for (int r = 0; r < 3; ++r)
+            for (int k = 0; k < 3; ++k) {
+                A[3 * r + k] = I->A[3 * r + k] - U[r] * U[k] * iD;
+                B[3 * r + k] = I->B[3 * r + k] - U[r] * U[3 + k] * iD;
+                C[3 * r + k] = I->C[3 * r + k] - U[3 + r] * U[3 + k] * iD;
+            }
+        /* pa = pA + Ia c + U u / D */
+        const double uD = u[i] * iD;
+        const v3 c_w = cw[i], c_v = cv[i];
+        v3 pan = add(pn[i], scl(uD, ut)), paf = add(pf[i], scl(uD, ub));
+        pan = add(pan, mk(A[0] * c_w.x + A[1] * c_w.y + A[2] * c_w.z + B[0] * c_v.x + B[1] * c_v.y + B[2] * c_v.z,
+                          A[3] * c_w.x + A[4] * c_w.y + A[5] * c_w.z + B[3] * c_v.x + B[4] * c_v.y + B[5] * c_v.z,
+                          A[6] * c_w.x + A[7] * c_w.y + A[8] * c_w.z + B[6] * c_v.x + B[7] * c_v.y + B[8] * c_v.z));
+        paf = add(paf, mk(B[0] * c_w.x + B[3] * c_w.y + B[6] * c_w.z + C[0] * c_v.x + C[1] * c_v.y + C[2] * c_v.z,
+                          B[1] * c_w.x + B[4] * c_w.y + B[7] * c_w.z + C[3] * c_v.x + C[4] * c_v.y + C[5] * c_v.z,
+                          B[2] * c_w.x + B[5] * c_w.y + B[8] * c_w.z + C[6] * c_v.x + C[7] * c_v.y + C[8] * c_v.z));
+        /* to the parent: rotate the blocks (X' = R X R^T, R = E^T), then shift by p:
+         *   B_p = B' + [p]x C',  A_p = A' + [p]x B'^T - B_p [p]x,  C_p = C' */
+        const double *e = E[i].m;
+        double Ar[9], Br[9], Cr[9], T[9];
+#define ROT_(X, OUT)                                                                                               \
+    for (int r = 0; r < 3; ++r)                                                                                    \
+        for (int k = 0; k < 3; ++k) T[3 * r + k] = X[3 * r] * e[k] + X[3 * r + 1] * e[3 + k] + X[3 * r + 2] * e[6 + k]; \
+    for (int r = 0; r < 3; ++r)                                                                                    \
+        for (int k = 0; k < 3; ++k) OUT[3 * r + k] = e[r] * T[k] + e[3 + r] * T[3 + k] + e[6 + r] * T[6 + k];
+        ROT_(A, Ar)
+        ROT_(B, Br)
+        ROT_(C, Cr)
+#undef ROT_
+        const v3 p = ld(a->p0[i]);
+        double Bp[9], Ap[9];
+        /* [p]x X: column k -> p x X[:, k] */
+        for (int k = 0; k < 3; ++k) {
+            const v3 cc = cross(p, mk(Cr[k], Cr[3 + k], Cr[6 + k]));
+            Bp[k] = Br[k] + cc.x, Bp[3 + k] = Br[3 + k] + cc.y, Bp[6 + k] = Br[6 + k] + cc.z;
+        }
+        /* [p]x B'^T: column k of B'^T is row k of B' */
+        for (int k = 0; k < 3; ++k) {
+            const v3 cb = cross(p, mk(Br[3 * k], Br[3 * k + 1], Br[3 * k + 2]));
+            Ap[k] = Ar[k] + cb.x, Ap[3 + k] = Ar[3 + k] + cb.y, Ap[6 + k] = Ar[6 + k] + cb.z;
+        }
+        /* - B_p [p]x: row r of B_p [p]x = (B_p[r,:] as a vector) x p ... (x^T [p]x = (x cross p)^T) */
+        for (int r = 0; r < 3; ++r) {
+            const v3 rb = cross(mk(Bp[3 * r], Bp[3 * r + 1], Bp[3 * r + 2]), p);
+            Ap[3 * r] -= rb.x, Ap[3 * r + 1] -= rb.y, Ap[3 * r + 2] -= rb.z;
+        }
+        art *P = &IA[i - 1];
+        for (int k = 0; k < 9; ++k) {
+            P->A[k] += Ap[k];
+            P->B[k] += Bp[k];
+            P->C[k] += Cr[k];
+        }
+        const v3 fp = mtv(&E[i], paf);
+        pn[i - 1] = add(pn[i - 1], add(mtv(&E[i], pan), cross(p, fp)));
+        pf[i - 1] = add(pf[i - 1], fp);
+    }
+    /* pass 3: accelerations from the base (base acceleration -g) */
+    v3 al = mk(0, 0, 0), acc = scl(-1.0, ld(a->gravity));
+    for (int i = 0; i < n; ++i) {
+        const v3 p = ld(a->p0[i]), ax = ld(a->axis[i]);
+        const v3 aw = add(mv(&E[i], al), cw[i]);
+        const v3 av = add(mv(&E[i], add(acc, cross(al, p))), cv[i]);
+        qdd[i] = (u[i] - dot(Ut[i], aw) - dot(Ub[i], av)) / D[i];
+        al = add(aw, scl(qdd[i], ax));
+        acc = av;
+    }
+}
+
+/* forward dynamics by CRBA + RNEA bias + Cholesky (M = L L^T) */
+static void crba_forward(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
+                         double *qdd) {
+    const int n = a->n;
+    double M[N * N], b[N];
+    m3 E[N];
+    crba(a, q, M, E);
+    rnea(a, q, qd, NULL, 1, b);
+    for (int i = 0; i < n; ++i) b[i] = tau[i] - F[i] - b[i];
+    /* in-place Cholesky, lower triangle */
+    for (int j = 0; j < n; ++j) {
+        double d = M[j * n + j];
+        for (int k = 0; k < j; ++k) d -= M[j * n + k] * M[j * n + k];
+        d = sqrt(d);
+        M[j * n + j] = d;
+        const double id = 1.0 / d;
+        for (int i = j + 1; i < n; ++i) {
+            double s = M[i * n + j];
+            for (int k = 0; k < j; ++k) s -= M[i * n + k] * M[j * n + k];
+            M[i * n + j] = s * id;
+        }
+    }
+    for (int i = 0; i < n; ++i) {
+        double s = b[i];
+        for (int k = 0; k < i; ++k) s -= M[i * n + k] * b[k];
+        b[i] = s / M[i * n + i];
+    }
+    for (int i = n - 1; i >= 0; --i) {
+        double s = b[i];
+        for (int k = i + 1; k < n; ++k) s -= M[k * n + i] * qdd[k];
+        qdd[i] = s / M[i * n + i];
+    }
+}
+
+/* ------------------------------------------------------------------ the table entry */
+static fj_status bad(fj_error *err, const char *what, int i, const char *range, double v) {
+    char f[32];
+    snprintf(f, sizeof f, "arm.%.12s[%d]", what, i);
+    return fj_err_set(err, f, range, v);
+}
+
+static fj_status check(const fj_arm *a, fj_error *err) {
+    if (a->algo != FJ_SERIAL_ABA && a->algo != FJ_SERIAL_CRBA)
+        return fj_err_set(err, "arm.algo", "0 (ABA) or 1 (CRBA)", a->algo);
+    for (int k = 0; k < 3; ++k)
+        if (!isfinite(a->gravity[k])) return bad(err, "gravity", k, "finite", a->gravity[k]);
+    for (int i = 0; i < a->n; ++i) {
+        for (int k = 0; k < 9; ++k)
+            if (!isfinite(a->R0[i][k])) return bad(err, "R0", i, "finite", a->R0[i][k]);
+        /* R0 orthonormal with det +1 */
+        const v3 c0 = mk(a->R0[i][0], a->R0[i][3], a->R0[i][6]), c1 = mk(a->R0[i][1], a->R0[i][4], a->R0[i][7]),
+                 c2 = mk(a->R0[i][2], a->R0[i][5], a->R0[i][8]);
+        const double orth = fabs(dot(c0, c0) - 1) + fabs(dot(c1, c1) - 1) + fabs(dot(c2, c2) - 1) +
+                            fabs(dot(c0, c1)) + fabs(dot(c0, c2)) + fabs(dot(c1, c2)) +
+                            fabs(dot(cross(c0, c1), c2) - 1);
+        if (!(orth < 1e-9)) return bad(err, "R0", i, "a rotation matrix (orthonormal, det +1)", orth);
+        for (int k = 0; k < 3; ++k) {
+            if (!isfinite(a->p0[i][k])) return bad(err, "p0", i, "finite", a->p0[i][k]);
+            if (!isfinite(a->com[i][k])) return bad(err, "com", i, "finite", a->com[i][k]);
+        }
+        const v3 ax = ld(a->axis[i]);
+        if (!(fabs(dot(ax, ax) - 1.0) < 1e-12)) return bad(err, "axis", i, "a unit vector", sqrt(dot(ax, ax)));
+        if (!(a->mass[i] > 0.0 && isfinite(a->mass[i]))) return bad(err, "mass", i, "a finite number > 0", a->mass[i]);
+        const double *I = a->inertia[i];
+        for (int k = 0; k < 6; ++k)
+            if (!isfinite(I[k])) return bad(err, "inertia", i, "finite", I[k]);
+        /* positive definite (Sylvester) and the triangle inequalities of principal moments */
+        const double d1 = I[0], d2 = I[0] * I[3] - I[1] * I[1];
+        const double d3 = I[0] * (I[3] * I[5] - I[4] * I[4]) - I[1] * (I[1] * I[5] - I[4] * I[2]) +
+                          I[2] * (I[1] * I[4] - I[3] * I[2]);
+        if (!(d1 > 0.0 && d2 > 0.0 && d3 > 0.0))
+            return bad(err, "inertia", i, "positive definite", d3 <= 0.0 ? d3 : d2 <= 0.0 ? d2 : d1);
+    }
+    return FJ_OK;
+}
+
+/* derived: first moments, inertias about the body origins Io = Ic + m (|c|^2 1 - c c^T), the z-axis flags */
+static void prepare(fj_arm *a) {
+    for (int i = 0; i < a->n; ++i) {
+        const double m = a->mass[i];
+        const double *c = a->com[i], *I = a->inertia[i];
+        const double cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+        for (int k = 0; k < 3; ++k) a->mc_[i][k] = m * c[k];
+        a->Io_[i][0] = I[0] + m * (cc - c[0] * c[0]);
+        a->Io_[i][1] = I[1] - m * c[0] * c[1];
+        a->Io_[i][2] = I[2] - m * c[0] * c[2];
+        a->Io_[i][3] = I[3] + m * (cc - c[1] * c[1]);
+        a->Io_[i][4] = I[4] - m * c[1] * c[2];
+        a->Io_[i][5] = I[5] + m * (cc - c[2] * c[2]);
+        a->zaxis_[i] = a->axis[i][0] == 0.0 && a->axis[i][1] == 0.0 && a->axis[i][2] == 1.0;
+    }
+    a->ready = FJ_SERIAL_READY;
+}
+
+static void terms(const fj_arm *a, const double *q, const double *qd, double *M, double *Cqd, double *G) {
+    m3 E[N];
+    crba(a, q, M, E);
+    double zero[N] = {0};
+    rnea(a, q, zero, NULL, 1, G);
+    rnea(a, q, qd, NULL, 0, Cqd);
+}
+
+static void forward(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
+                    double *qdd) {
+    if (a->algo == FJ_SERIAL_CRBA) crba_forward(a, q, qd, tau, F, qdd);
+    else aba(a, q, qd, tau, F, qdd);
+}
+
+/* V = -sum_i m_i g . (p_i + R_i c_i), the bodies' poses in the base frame by forward kinematics */
+static double potential(const fj_arm *a, const double *q) {
+    double Rw[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    v3 pw = mk(0, 0, 0);
+    const v3 g = ld(a->gravity);
+    double V = 0.0;
+    for (int i = 0; i < a->n; ++i) {
+        m3 E;
+        joint_E(a, i, q[i], &E);
+        const m3 W = {{Rw[0], Rw[1], Rw[2], Rw[3], Rw[4], Rw[5], Rw[6], Rw[7], Rw[8]}};
+        pw = add(pw, mv(&W, ld(a->p0[i])));
+        /* R_w,i = R_w,p E^T */
+        double Rn[9];
+        for (int r = 0; r < 3; ++r)
+            for (int k = 0; k < 3; ++k)
+                Rn[3 * r + k] = Rw[3 * r] * E.m[3 * k] + Rw[3 * r + 1] * E.m[3 * k + 1] + Rw[3 * r + 2] * E.m[3 * k + 2];
+        for (int k = 0; k < 9; ++k) Rw[k] = Rn[k];
+        const m3 Wn = {{Rw[0], Rw[1], Rw[2], Rw[3], Rw[4], Rw[5], Rw[6], Rw[7], Rw[8]}};
+        const v3 cw = add(pw, mv(&Wn, ld(a->com[i])));
+        V -= a->mass[i] * dot(g, cw);
+    }
+    return V;
+}
+
+const fj_arm_def fj_arm_serial = {"serial", check, terms, forward, potential, prepare};
+
+/* Test/bench hooks (declared in tests and the bench, not public): forward dynamics by a chosen algorithm, and the
+ * RNEA with q_ddot. */
+void fj_serial_forward_algo(const fj_arm *a, int algo, const double *q, const double *qd, const double *tau,
+                            double *qdd);
+void fj_serial_forward_algo(const fj_arm *a, int algo, const double *q, const double *qd, const double *tau,
+                            double *qdd) {
+    double F[N] = {0};
+    if (algo == FJ_SERIAL_CRBA) crba_forward(a, q, qd, tau, F, qdd);
+    else aba(a, q, qd, tau, F, qdd);
+}
+void fj_serial_rnea(const fj_arm *a, const double *q, const double *qd, const double *qdd, double *tau);
+void fj_serial_rnea(const fj_arm *a, const double *q, const double *qd, const double *qdd, double *tau) {
+    rnea(a, q, qd, qdd, 1, tau);
+}

@@ -1,0 +1,230 @@
+"""Serial arms from URDF: parsing, folding fixed and locked joints, checks (docs/serial.md §1).
+
+The parser is `yourdfpy <https://github.com/clemense/yourdfpy>`_ (an extra: ``pip install flexjoint[robots]``): it is
+maintained, pure Python on top of lxml, reads every URDF element we need (inertials, joint origins, axes, limits)
+into plain numpy arrays, and can skip meshes entirely (``load_meshes=False``), so a URDF loads without its
+mesh files or a scene graph. It does not validate the kinematic structure; that is done here, with errors naming
+the element.
+
+Folding rule: every fixed joint, and every joint named in ``lock`` (frozen at the position given, 0 by default),
+merges its child link into its parent: masses add, the centre of mass is the mass-weighted mean, the inertia is
+carried to the common centre of mass by the parallel-axis theorem. The movable joints left (revolute and continuous)
+must form one chain from the root link; any other joint type (prismatic, floating, planar) is refused unless locked
+(prismatic only). The link a movable joint moves needs an ``<inertial>`` with mass > 0 and a positive-definite
+inertia; a link attached by a fixed or locked joint may be massless (a tool frame).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Dict, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from ..errors import ConfigError
+
+MOVABLE = ("revolute", "continuous")
+
+
+def _rot(axis: np.ndarray, q: float) -> np.ndarray:
+    """Rotation by q about the unit axis (Rodrigues)."""
+    x, y, z = axis
+    K = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + np.sin(q) * K + (1.0 - np.cos(q)) * (K @ K)
+
+
+def _tf(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, p
+    return T
+
+
+def _load(path: Path):
+    try:
+        import yourdfpy
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ConfigError("reading a URDF needs the 'robots' extra: pip install 'flexjoint[robots]' "
+                          f"(yourdfpy missing: {e})") from e
+    if not path.is_file():
+        raise ConfigError(f"URDF {str(path)!r}: no such file")
+    try:
+        return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
+                                  build_collision_scene_graph=False, load_collision_meshes=False).robot
+    except Exception as e:
+        raise ConfigError(f"URDF {str(path)!r} could not be parsed: {e}") from e
+
+
+def parse_urdf(path: Union[str, Path], lock: Union[None, Sequence[str], Mapping[str, float]] = None) -> dict:
+    """The serial chain of the URDF at ``path`` as flat per-joint arrays (the fields of
+    :class:`~flexjoint.config.plant.SerialArm`), with the joints in ``lock`` frozen and merged."""
+    path = Path(path)
+    robot = _load(path)
+    where = f"URDF {path.name!r}"
+    links = {ln.name: ln for ln in robot.links}
+    joints = list(robot.joints)
+    locks: Dict[str, float] = {}
+    if lock is not None:
+        locks = {str(k): float(v) for k, v in lock.items()} if isinstance(lock, Mapping) else \
+            {str(k): 0.0 for k in lock}
+    names = {j.name for j in joints}
+    for k in locks:
+        if k not in names:
+            raise ConfigError(f"{where}: lock names joint {k!r}, which the URDF does not have; joints: "
+                              f"{sorted(names)}")
+    child_of: Dict[str, object] = {}
+    children: Dict[str, List] = {n: [] for n in links}
+    for j in joints:
+        for role, ln in (("parent", j.parent), ("child", j.child)):
+            if ln not in links:
+                raise ConfigError(f"{where}: joint {j.name!r} names unknown {role} link {ln!r}")
+        if j.child in child_of:
+            raise ConfigError(f"{where}: link {j.child!r} is the child of two joints ({child_of[j.child].name!r}, "
+                              f"{j.name!r})")
+        child_of[j.child] = j
+        children[j.parent].append(j)
+        if j.type not in MOVABLE + ("fixed",):
+            if j.type == "prismatic" and j.name in locks:
+                continue
+            allowed = "revolute, continuous, fixed, or prismatic if locked"
+            raise ConfigError(f"{where}: joint {j.name!r} has type {j.type!r}; allowed: {allowed}")
+    roots = [n for n in links if n not in child_of]
+    if len(roots) != 1:
+        raise ConfigError(f"{where}: the links must form one tree with one root link; root links found: {roots}")
+
+    def origin(j) -> np.ndarray:
+        return np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
+
+    def axis_of(j) -> np.ndarray:
+        a = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float)
+        nrm = np.linalg.norm(a)
+        if not nrm > 0:
+            raise ConfigError(f"{where}: joint {j.name!r} has a zero axis")
+        return a / nrm
+
+    def fixed_motion(j) -> np.ndarray:
+        """Transform across a fixed or locked joint (origin, then the motion at the lock position)."""
+        T = origin(j)
+        if j.type == "fixed":
+            return T
+        v = locks[j.name]
+        a = axis_of(j)
+        if j.type == "prismatic":
+            return T @ _tf(np.eye(3), a * v)
+        return T @ _tf(_rot(a, v), np.zeros(3))
+
+    def link_inertial(ln, moved: bool):
+        """(mass, com, inertia about com) of a link in its own frame, checked; None if massless."""
+        ine = ln.inertial
+        if ine is None or ine.mass is None:
+            if moved:
+                raise ConfigError(f"{where}: link {ln.name!r} has no <inertial> (mass, inertia); a link moved by a "
+                                  "joint needs one")
+            return None
+        m = float(ine.mass)
+        if not np.isfinite(m) or m < 0 or (moved and m == 0):
+            raise ConfigError(f"{where}: link {ln.name!r} has mass {m!r}; allowed: a finite number > 0")
+        if m == 0:
+            return None
+        T = np.eye(4) if ine.origin is None else np.asarray(ine.origin, dtype=float)
+        I = np.zeros((3, 3)) if ine.inertia is None else np.asarray(ine.inertia, dtype=float)
+        I = 0.5 * (I + I.T)
+        ev = np.linalg.eigvalsh(I)
+        if not (np.all(np.isfinite(I)) and ev[0] > 0):
+            raise ConfigError(f"{where}: link {ln.name!r} has an inertia that is not positive definite "
+                              f"(eigenvalues {ev.tolist()}); allowed: a symmetric positive-definite matrix")
+        R = T[:3, :3]
+        return m, T[:3, 3].copy(), R @ I @ R.T
+
+    def collect(link_name: str, T: np.ndarray, parts: list, moving: list, first: bool):
+        """Walk the links rigidly attached to ``link_name`` (frame T in the body frame): their inertials into
+        ``parts``, the movable joints leaving them into ``moving`` (with their origin in the body frame)."""
+        ln = links[link_name]
+        parts.append((link_inertial(ln, first), T))
+        for j in children[link_name]:
+            if j.type in MOVABLE and j.name not in locks:
+                moving.append((j, T @ origin(j)))
+            else:
+                collect(j.child, T @ fixed_motion(j), parts, moving, False)
+
+    # the base: the root link and what is fixed to it (its inertials are not used or checked: the base does not move)
+    moving: list = []
+    ln_root = roots[0]
+    _collect_base(links, children, locks, ln_root, np.eye(4), moving, origin, fixed_motion)
+    out = dict(joint_names=[], link_names=[], R0=[], p0=[], axis=[], mass=[], com=[], inertia=[],
+               lower=[], upper=[], velocity=[], effort=[], continuous=[])
+    prev = ln_root
+    while moving:
+        if len(moving) > 1:
+            raise ConfigError(f"{where}: the movable joints form a tree, not a chain: link {prev!r} (with the links "
+                              f"fixed to it) carries joints {[j.name for j, _ in moving]}; lock all but one branch")
+        j, Tj = moving[0]
+        parts, moving = [], []
+        collect(j.child, np.eye(4), parts, moving, True)
+        m, c, I = _merge([(p, T) for p, T in parts if p is not None])
+        out["joint_names"].append(j.name)
+        out["link_names"].append(j.child)
+        out["R0"].append(Tj[:3, :3].reshape(-1).tolist())
+        out["p0"].append(Tj[:3, 3].tolist())
+        out["axis"].append(axis_of(j).tolist())
+        out["mass"].append(m)
+        out["com"].append(c.tolist())
+        out["inertia"].append([I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2]])
+        lim = j.limit
+        cont = j.type == "continuous"
+        out["continuous"].append(cont)
+        out["lower"].append(None if cont or lim is None or lim.lower is None else float(lim.lower))
+        out["upper"].append(None if cont or lim is None or lim.upper is None else float(lim.upper))
+        out["velocity"].append(None if lim is None or lim.velocity is None else float(lim.velocity))
+        out["effort"].append(None if lim is None or lim.effort is None else float(lim.effort))
+        prev = j.child
+    if not out["joint_names"]:
+        raise ConfigError(f"{where}: no movable (revolute or continuous) joint left after folding fixed and locked "
+                          "joints")
+    out["name"] = getattr(robot, "name", path.stem) or path.stem
+    return out
+
+
+def _collect_base(links, children, locks, name, T, moving, origin, fixed_motion):
+    for j in children[name]:
+        if j.type in MOVABLE and j.name not in locks:
+            moving.append((j, T @ origin(j)))
+        else:
+            _collect_base(links, children, locks, j.child, T @ fixed_motion(j), moving, origin, fixed_motion)
+
+
+def _merge(parts):
+    """Mass, centre of mass and inertia about it of rigidly joined parts ((m, c, I) in frames T of the body)."""
+    m = sum(p[0] for p, _ in parts)
+    c = sum(p[0] * (T[:3, :3] @ p[1] + T[:3, 3]) for p, T in parts) / m
+    I = np.zeros((3, 3))
+    for (mk, ck, Ik), T in parts:
+        R = T[:3, :3]
+        d = R @ ck + T[:3, 3] - c
+        I += R @ Ik @ R.T + mk * (d @ d * np.eye(3) - np.outer(d, d))
+    return m, c, I
+
+
+def align_z(R0: np.ndarray, p0: np.ndarray, axis: np.ndarray, com: np.ndarray, inertia: np.ndarray):
+    """The same chain with every body frame turned so that its joint axis is +z (the serial arm's fast form of the
+    joint rotation; M, bias and forward dynamics do not depend on the body frames). Arrays per joint: R0 (n, 3, 3),
+    p0 (n, 3), axis (n, 3), com (n, 3), inertia (n, 3, 3); returns new arrays in the same shapes."""
+    n = len(axis)
+    R0, p0, com, inertia = R0.copy(), p0.copy(), com.copy(), inertia.copy()
+    ax = np.tile([0.0, 0.0, 1.0], (n, 1))
+    for i in range(n):
+        a = axis[i]
+        if np.array_equal(a, [0.0, 0.0, 1.0]):
+            continue
+        # Ra: a rotation with Ra e_z = a (the shortest one; a half turn about x for a = -z)
+        z = np.array([0.0, 0.0, 1.0])
+        v = np.cross(z, a)
+        s, cth = np.linalg.norm(v), float(z @ a)
+        Ra = np.diag([1.0, -1.0, -1.0]) if s < 1e-15 and cth < 0 else _rot(v / s, np.arctan2(s, cth)) if s > 0 \
+            else np.eye(3)
+        R0[i] = R0[i] @ Ra
+        com[i] = Ra.T @ com[i]
+        inertia[i] = Ra.T @ inertia[i] @ Ra
+        if i + 1 < n:
+            R0[i + 1] = Ra.T @ R0[i + 1]
+            p0[i + 1] = Ra.T @ p0[i + 1]
+    return R0, p0, ax, com, inertia
