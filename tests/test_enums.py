@@ -10,7 +10,7 @@ import typing
 import pytest
 
 from flexjoint.config import references, sensing
-from flexjoint.config.plant import Arm
+from flexjoint.config.plant import Arm, SerialArm
 from flexjoint.core._core import ffi, lib
 from flexjoint.core.enums import ALIASES, ENUMS, STATUS, code, constants
 from flexjoint.errors import FlexjointError
@@ -30,7 +30,7 @@ CONFIG_NAMES = {
     "deriv": _literal(sensing.DerivativeSensing, "source"),
     "scheme": _literal(sensing.DerivativeSensing, "scheme"),
     "reference": tuple(_literal(m, "type")[0] for m in typing.get_args(typing.get_args(references.Reference)[0])),
-    "arm": (Arm().kind,),  # a validated str: 'planar2' is the only allowed value
+    "arm": (Arm().kind,) + _literal(SerialArm, "kind"),  # Arm.kind: a validated str, 'planar2' only
     "sensing": ("ideal", "model"),  # chosen by Sensing.is_ideal, not a config field
 }
 #: constants no config field selects: the reference value set between steps by flexjoint.Simulator

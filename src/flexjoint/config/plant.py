@@ -11,7 +11,8 @@ from typing import List, Literal, Optional, Union
 
 import numpy as np
 
-from pydantic import Field, model_validator
+from pydantic import Discriminator, Field, Tag, model_validator
+from typing_extensions import Annotated
 
 from ._base import _Strict
 
@@ -214,20 +215,32 @@ class Joint(_Strict):
     """
 
     k: float = Field(10000.0, gt=0, description="joint stiffness [N m/rad]")
-    d: float = Field(0.0, ge=0, description="joint damping, tau = k (theta - q) + d (theta_dot - q_dot) [N m s/rad]")
     J: float = Field(1.5, gt=0, description="reflected motor inertia [kg m^2]")
     gamma: float = Field(40.0, gt=0, description="gear ratio [-]")
     k_omega: float = Field(1.0, ge=0, description="motor-side viscous coefficient [N m s/rad]")
     k_v: float = Field(1.0, ge=0, description="viscous link friction [N m s/rad]")
     k_c: float = Field(0.5, ge=0, description="Coulomb link friction [N m]")
+    d: float = Field(0.0, ge=0, description="joint damping, tau = k (theta - q) + d (theta_dot - q_dot) [N m s/rad]")
     motor: Motor = Field(default_factory=Motor)
     inverter: Inverter = Field(default_factory=Inverter)
+
+
+def _arm_tag(v) -> str:
+    kind = v.get("kind", "planar2") if isinstance(v, dict) else getattr(v, "kind", "planar2")
+    return "serial" if kind == "serial" else "planar2"
+
+
+#: the arm of a plant: the planar two-link arm or a serial arm, chosen by ``kind``
+AnyArm = Annotated[Union[Annotated[Arm, Tag("planar2")], Annotated[SerialArm, Tag("serial")]],
+                   Discriminator(_arm_tag)]
+#: the tags of AnyArm (error locations drop them)
+ARM_TAGS = {"planar2": Arm, "serial": SerialArm}
 
 
 class Plant(_Strict):
     """The robot: an arm and one elastic joint + PMSM + inverter per link (two for the planar arm)."""
 
-    arm: Union[Arm, SerialArm] = Field(default_factory=Arm)
+    arm: AnyArm = Field(default_factory=Arm)
     joints: List[Joint] = Field(default_factory=lambda: [Joint(), Joint()])
 
     @model_validator(mode="after")

@@ -18,7 +18,7 @@ from .controllers import Controller
 from .._atomic import atomic_write_text  # noqa: F401  (re-exported: used by sweep, studies)
 from ..errors import ConfigError
 from ._base import _Strict
-from .plant import Plant
+from .plant import ARM_TAGS, Plant
 from .settings import InitialState, Settings
 from .references import Reference
 from .sensing import Sensing, check_controllers
@@ -123,7 +123,7 @@ def format_validation_error(exc: ValidationError, source: Optional[str] = None, 
     is allowed, with the field's meaning and unit taken from its description when the model is known."""
     lines = []
     for err in exc.errors():
-        loc_items = [x for x in err["loc"] if not (isinstance(x, str) and x in _TAGS)]
+        loc_items = [x for x in err["loc"] if not (isinstance(x, str) and (x in _TAGS or x in ARM_TAGS))]
         loc = ".".join(str(x) for x in loc_items)
         finfo, owner = _lookup(model, err["loc"]) if model is not None else (None, None)
         allowed = _allowed(finfo, err)
@@ -226,6 +226,9 @@ def _lookup(model, loc):
                 t = typing.get_args(lst[0])[0]
                 continue
             models = [c for c in cands if isinstance(c, type) and issubclass(c, BaseModel)]
+            if item in ARM_TAGS:
+                t = ARM_TAGS[item]
+                continue
             if item in _TAGS:
                 pick = [c for c in models if "type" in c.model_fields and c.model_fields["type"].default == item]
                 if pick:
