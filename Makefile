@@ -39,6 +39,7 @@ bench: install
 	cmake --build build/bench -j $(JOBS) > /dev/null
 	build/bench/fj_bench
 	$(PY) bench/bench_engine.py
+	$(PY) bench/bench_serial.py
 
 clean:
 	rm -rf build $(VENV) $(OUT)

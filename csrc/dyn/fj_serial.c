@@ -451,3 +451,19 @@ void fj_serial_rnea(const fj_arm *a, const double *q, const double *qd, const do
 void fj_serial_rnea(const fj_arm *a, const double *q, const double *qd, const double *qdd, double *tau) {
     rnea(a, q, qd, qdd, 1, tau);
 }
+
+/* Bench hook: n_calls forward dynamics by algorithm algo, cycling through n_states states (q, qd, tau rows of n
+ * values each, in qs), the results summed into *sink (so nothing is optimised away). One C call for many
+ * evaluations: the caller's call overhead is amortised. */
+void fj_serial_bench(const fj_arm *a, int algo, const double *qs, int64_t n_states, int64_t n_calls, double *sink);
+void fj_serial_bench(const fj_arm *a, int algo, const double *qs, int64_t n_states, int64_t n_calls, double *sink) {
+    const int n = a->n;
+    double qdd[N], F[N] = {0}, s = 0.0;
+    for (int64_t c = 0; c < n_calls; ++c) {
+        const double *r = qs + (c % n_states) * 3 * n;
+        if (algo == FJ_SERIAL_CRBA) crba_forward(a, r, r + n, r + 2 * n, F, qdd);
+        else aba(a, r, r + n, r + 2 * n, F, qdd);
+        s += qdd[n - 1];
+    }
+    *sink = s;
+}
