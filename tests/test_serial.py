@@ -41,14 +41,18 @@ def pin_model(name):
     return model, model.createData()
 
 
-@pytest.mark.parametrize("robot", ["panda", "ur5"])
-def test_dynamics_match_pinocchio(robot):
+@pytest.mark.parametrize("robot, align", [("panda", True), ("ur5", True), ("ur5", False)],
+                         ids=["panda", "ur5", "ur5-unaligned"])
+def test_dynamics_match_pinocchio(robot, align):
+    """align: body frames turned so that every axis is +z (the fast ABA); unaligned: the UR5's y axes through
+    Rodrigues' rotation and the general ABA."""
     model, data = pin_model(robot)
-    arm_aba = presets.serial_arm(robot)
+    arm_aba = presets.serial_arm(robot, align_axes=align)
     assert model.nq == arm_aba.n == {"panda": 7, "ur5": 6}[robot]
     assert [model.names[i] for i in range(1, model.njoints)] == arm_aba.joint_names
     c_aba = dyn.prepared(arm_aba)
-    c_crba = dyn.prepared(presets.serial_arm(robot, algo="crba"))
+    assert c_aba.a.allz_ == (1 if align else 0)
+    c_crba = dyn.prepared(presets.serial_arm(robot, algo="crba", align_axes=align))
     rng = np.random.default_rng(7)
     worst = dict(M=0.0, b=0.0, aba=0.0, crba=0.0)
     for _ in range(N_STATES):

@@ -303,6 +303,128 @@ static void aba(const fj_arm *a, const double *q, const double *qd, const double
     }
 }
 
+/* The ABA when every axis is +z (the form flexjoint.Arm.from_urdf gives, docs/serial.md §1): S = e_z, so U is a
+ * column of the articulated inertia, D an entry, c has no z part; A and C kept as symmetric 3x3 (6 entries). The
+ * same equations as aba(), fewer operations. */
+typedef struct {
+    double A[6], B[9], C[6];
+} artz;
+
+static const int SYM[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+
+/* E^T X E for a general 3x3 X */
+static inline void rot_gen(const m3 *E, const double *X, double *out) {
+    const double *e = E->m;
+    double T[9];
+    for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k) T[3 * r + k] = X[3 * r] * e[k] + X[3 * r + 1] * e[3 + k] + X[3 * r + 2] * e[6 + k];
+    for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k) out[3 * r + k] = e[r] * T[k] + e[3 + r] * T[3 + k] + e[6 + r] * T[6 + k];
+}
+
+static void aba_z(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
+                  double *qdd) {
+    const int n = a->n;
+    m3 E[N];
+    artz IA[N];
+    v3 pn[N], pf[N], cw[N], cv[N], Ut[N], Ub[N];
+    double D[N], u[N];
+    v3 w = mk(0, 0, 0), v = w;
+    for (int i = 0; i < n; ++i) {
+        joint_E(a, i, q[i], &E[i]);
+        const v3 p = ld(a->p0[i]);
+        const double qdi = qd[i];
+        v3 wi = mv(&E[i], w);
+        wi.z += qdi;
+        const v3 vi = mv(&E[i], add(v, cross(w, p)));
+        cw[i] = mk(qdi * wi.y, -qdi * wi.x, 0.0);
+        cv[i] = mk(qdi * vi.y, -qdi * vi.x, 0.0);
+        const v3 mc = ld(a->mc_[i]);
+        const double m = a->mass[i];
+        const double *Io = a->Io_[i];
+        const v3 nL = add(sv(Io, wi), cross(mc, vi));
+        const v3 fL = sub(scl(m, vi), cross(mc, wi));
+        pn[i] = add(cross(wi, nL), cross(vi, fL));
+        pf[i] = cross(wi, fL);
+        artz *I = &IA[i];
+        for (int k = 0; k < 6; ++k) I->A[k] = Io[k];
+        I->B[0] = 0.0, I->B[1] = -mc.z, I->B[2] = mc.y;
+        I->B[3] = mc.z, I->B[4] = 0.0, I->B[5] = -mc.x;
+        I->B[6] = -mc.y, I->B[7] = mc.x, I->B[8] = 0.0;
+        I->C[0] = m, I->C[1] = 0.0, I->C[2] = 0.0, I->C[3] = m, I->C[4] = 0.0, I->C[5] = m;
+        w = wi, v = vi;
+    }
+    for (int i = n - 1; i >= 0; --i) {
+        artz *I = &IA[i];
+        const v3 ut = mk(I->A[2], I->A[4], I->A[5]);
+        const v3 ub = mk(I->B[6], I->B[7], I->B[8]);
+        Ut[i] = ut, Ub[i] = ub;
+        D[i] = ut.z;
+        u[i] = tau[i] - F[i] - pn[i].z;
+        if (i == 0) break;
+        const double iD = 1.0 / D[i];
+        const double U[6] = {ut.x, ut.y, ut.z, ub.x, ub.y, ub.z};
+        double A[6], B[9], C[6];
+        for (int r = 0; r < 3; ++r)
+            for (int k = r; k < 3; ++k) {
+                A[SYM[r][k]] = I->A[SYM[r][k]] - U[r] * U[k] * iD;
+                C[SYM[r][k]] = I->C[SYM[r][k]] - U[3 + r] * U[3 + k] * iD;
+            }
+        for (int r = 0; r < 3; ++r)
+            for (int k = 0; k < 3; ++k) B[3 * r + k] = I->B[3 * r + k] - U[r] * U[3 + k] * iD;
+        /* pa = pA + Ia c + U u / D  (c_z = 0) */
+        const double uD = u[i] * iD;
+        const double cwx = cw[i].x, cwy = cw[i].y, cvx = cv[i].x, cvy = cv[i].y;
+        const v3 pan = mk(pn[i].x + uD * ut.x + A[0] * cwx + A[1] * cwy + B[0] * cvx + B[1] * cvy,
+                          pn[i].y + uD * ut.y + A[1] * cwx + A[3] * cwy + B[3] * cvx + B[4] * cvy,
+                          pn[i].z + uD * ut.z + A[2] * cwx + A[4] * cwy + B[6] * cvx + B[7] * cvy);
+        const v3 paf = mk(pf[i].x + uD * ub.x + B[0] * cwx + B[3] * cwy + C[0] * cvx + C[1] * cvy,
+                          pf[i].y + uD * ub.y + B[1] * cwx + B[4] * cwy + C[1] * cvx + C[3] * cvy,
+                          pf[i].z + uD * ub.z + B[2] * cwx + B[5] * cwy + C[2] * cvx + C[4] * cvy);
+        /* to the parent: rotate, then shift by p (as in aba()) */
+        double Ar[6], Br[9], Cr[6];
+        rot_sym(&E[i], A, Ar);
+        rot_gen(&E[i], B, Br);
+        rot_sym(&E[i], C, Cr);
+        const v3 p = ld(a->p0[i]);
+        double Bp[9];
+        for (int k = 0; k < 3; ++k) {
+            const v3 cc = cross(p, mk(Cr[SYM[0][k]], Cr[SYM[1][k]], Cr[SYM[2][k]]));
+            Bp[k] = Br[k] + cc.x, Bp[3 + k] = Br[3 + k] + cc.y, Bp[6 + k] = Br[6 + k] + cc.z;
+        }
+        /* A_p[r][k] = A'[r][k] + (p x B'[k, :])_r - (B_p[r, :] x p)_k, upper triangle */
+        v3 pb[3], bp[3];
+        for (int k = 0; k < 3; ++k) {
+            pb[k] = cross(p, mk(Br[3 * k], Br[3 * k + 1], Br[3 * k + 2]));
+            bp[k] = cross(mk(Bp[3 * k], Bp[3 * k + 1], Bp[3 * k + 2]), p);
+        }
+        artz *P = &IA[i - 1];
+        const double pbr[3][3] = {{pb[0].x, pb[1].x, pb[2].x}, {pb[0].y, pb[1].y, pb[2].y},
+                                  {pb[0].z, pb[1].z, pb[2].z}};
+        const double bpr[3][3] = {{bp[0].x, bp[0].y, bp[0].z}, {bp[1].x, bp[1].y, bp[1].z},
+                                  {bp[2].x, bp[2].y, bp[2].z}};
+        for (int r = 0; r < 3; ++r)
+            for (int k = r; k < 3; ++k) {
+                P->A[SYM[r][k]] += Ar[SYM[r][k]] + pbr[r][k] - bpr[r][k];
+                P->C[SYM[r][k]] += Cr[SYM[r][k]];
+            }
+        for (int k = 0; k < 9; ++k) P->B[k] += Bp[k];
+        const v3 fp = mtv(&E[i], paf);
+        pn[i - 1] = add(pn[i - 1], add(mtv(&E[i], pan), cross(p, fp)));
+        pf[i - 1] = add(pf[i - 1], fp);
+    }
+    v3 al = mk(0, 0, 0), acc = scl(-1.0, ld(a->gravity));
+    for (int i = 0; i < n; ++i) {
+        const v3 p = ld(a->p0[i]);
+        const v3 aw = add(mv(&E[i], al), cw[i]);
+        const v3 av = add(mv(&E[i], add(acc, cross(al, p))), cv[i]);
+        qdd[i] = (u[i] - dot(Ut[i], aw) - dot(Ub[i], av)) / D[i];
+        al = aw;
+        al.z += qdd[i];
+        acc = av;
+    }
+}
+
 /* forward dynamics by CRBA + RNEA bias + Cholesky (M = L L^T) */
 static void crba_forward(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
                          double *qdd) {
@@ -381,6 +503,7 @@ static fj_status check(const fj_arm *a, fj_error *err) {
 
 /* derived: first moments, inertias about the body origins Io = Ic + m (|c|^2 1 - c c^T), the z-axis flags */
 static void prepare(fj_arm *a) {
+    a->allz_ = 1;
     for (int i = 0; i < a->n; ++i) {
         const double m = a->mass[i];
         const double *c = a->com[i], *I = a->inertia[i];
@@ -393,6 +516,7 @@ static void prepare(fj_arm *a) {
         a->Io_[i][4] = I[4] - m * c[1] * c[2];
         a->Io_[i][5] = I[5] + m * (cc - c[2] * c[2]);
         a->zaxis_[i] = a->axis[i][0] == 0.0 && a->axis[i][1] == 0.0 && a->axis[i][2] == 1.0;
+        a->allz_ &= a->zaxis_[i];
     }
     a->ready = FJ_SERIAL_READY;
 }
@@ -408,6 +532,7 @@ static void terms(const fj_arm *a, const double *q, const double *qd, double *M,
 static void forward(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
                     double *qdd) {
     if (a->algo == FJ_SERIAL_CRBA) crba_forward(a, q, qd, tau, F, qdd);
+    else if (a->allz_) aba_z(a, q, qd, tau, F, qdd);
     else aba(a, q, qd, tau, F, qdd);
 }
 
@@ -445,6 +570,7 @@ void fj_serial_forward_algo(const fj_arm *a, int algo, const double *q, const do
                             double *qdd) {
     double F[N] = {0};
     if (algo == FJ_SERIAL_CRBA) crba_forward(a, q, qd, tau, F, qdd);
+    else if (a->allz_) aba_z(a, q, qd, tau, F, qdd);
     else aba(a, q, qd, tau, F, qdd);
 }
 void fj_serial_rnea(const fj_arm *a, const double *q, const double *qd, const double *qdd, double *tau);
@@ -452,7 +578,7 @@ void fj_serial_rnea(const fj_arm *a, const double *q, const double *qd, const do
     rnea(a, q, qd, qdd, 1, tau);
 }
 
-/* Bench hook: n_calls forward dynamics by algorithm algo, cycling through n_states states (q, qd, tau rows of n
+/* Bench hook: n_calls forward dynamics by algorithm algo (2: the general ABA even if every axis is z), cycling through n_states states (q, qd, tau rows of n
  * values each, in qs), the results summed into *sink (so nothing is optimised away). One C call for many
  * evaluations: the caller's call overhead is amortised. */
 void fj_serial_bench(const fj_arm *a, int algo, const double *qs, int64_t n_states, int64_t n_calls, double *sink);
@@ -462,6 +588,7 @@ void fj_serial_bench(const fj_arm *a, int algo, const double *qs, int64_t n_stat
     for (int64_t c = 0; c < n_calls; ++c) {
         const double *r = qs + (c % n_states) * 3 * n;
         if (algo == FJ_SERIAL_CRBA) crba_forward(a, r, r + n, r + 2 * n, F, qdd);
+        else if (a->allz_ && algo != 2) aba_z(a, r, r + n, r + 2 * n, F, qdd);
         else aba(a, r, r + n, r + 2 * n, F, qdd);
         s += qdd[n - 1];
     }

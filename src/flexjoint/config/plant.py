@@ -77,6 +77,7 @@ class SerialArm(_Strict):
     ``base_rpy``  rad     (0, 0, 0)       orientation of the root link (URDF roll-pitch-yaw, fixed axes x-y-z)
     ``eps_c``     rad/s   0.01            smoothing rate of the tanh Coulomb link friction
     ``algo``      -       "aba"           forward dynamics: "aba" or "crba" (docs/serial.md §3: measured)
+    ``align_axes`` -      true            turn the body frames so every axis is +z (the fast form; same dynamics)
     ============  ======  ==============  ==================================================================
     """
 
@@ -101,6 +102,7 @@ class SerialArm(_Strict):
     base_rpy: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     eps_c: float = Field(0.01, gt=0, description="Coulomb friction smoothing rate [rad/s]")
     algo: Literal["aba", "crba"] = "aba"
+    align_axes: bool = True
 
     @model_validator(mode="after")
     def _shapes(self):
@@ -130,7 +132,7 @@ class SerialArm(_Strict):
         Rx = np.array([[1.0, 0, 0], [0, cr, -sr], [0, sr, cr]])
         return Rz @ Ry @ Rx
 
-    def chain(self, align: bool = True) -> dict:
+    def chain(self, align: Optional[bool] = None) -> dict:
         """The arrays the C arm takes: the base pose folded into joint 0's frame, body frames turned so that every
         axis is +z when ``align`` (the fast form; the dynamics in joint coordinates are the same)."""
         from .urdf import align_z
@@ -146,7 +148,7 @@ class SerialArm(_Strict):
         com = np.array(self.com, dtype=float)
         I6 = np.array(self.inertia, dtype=float)
         I = np.array([[[a[0], a[1], a[2]], [a[1], a[3], a[4]], [a[2], a[4], a[5]]] for a in I6])
-        if align:
+        if self.align_axes if align is None else align:
             R0, p0, ax, com, I = align_z(R0, p0, ax, com, I)
         return dict(R0=R0.reshape(n, 9), p0=p0, axis=ax, mass=np.array(self.mass, dtype=float), com=com,
                     inertia=np.array([[M[0, 0], M[0, 1], M[0, 2], M[1, 1], M[1, 2], M[2, 2]] for M in I]),
