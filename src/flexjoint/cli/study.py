@@ -1,5 +1,6 @@
-"""``flexjoint study sensing --out DIR``: further studies (sensing: ideal vs realistic sensors,
-:func:`flexjoint.studies.sensing.sensing_study`)."""
+"""``flexjoint study sensing|arm --out DIR``: further studies (sensing: ideal vs realistic sensors,
+:func:`flexjoint.studies.sensing.sensing_study`; arm: joint-torque tracking on every joint of a serial robot,
+:func:`flexjoint.studies.arm.arm_study`)."""
 
 from __future__ import annotations
 
@@ -21,9 +22,31 @@ def add_arguments(p):
     s.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES, help="cases to run (default a b c)")
     s.add_argument("--seed", type=int, default=0, help="noise seed of the realistic sensors (default 0)")
     s.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    _add_arm(sub)
+
+
+def _add_arm(sub):
+    from ..config.robots import ROBOTS
+
+    a = sub.add_parser("arm", help="joint-torque tracking on every joint of a serial robot under gravity",
+                       description="joint-torque tracking on every joint of a preset robot (docs/serial.md)")
+    a.add_argument("--robot", default="panda", choices=sorted(ROBOTS), help="preset robot (default panda)")
+    a.add_argument("--out", required=True, help="output directory")
+    a.add_argument("--duration", type=float, default=0.3, help="simulated time per run [s] (default 0.3)")
+    a.add_argument("--sample-time", type=float, default=1e-6, help="controller sample time T_s [s] (default 1e-6)")
+    a.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
+    a.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
 
 
 def main(args) -> int:
+    if args.study == "arm":
+        from ..studies.arm import arm_study
+
+        out = arm_study(args.out, robot=args.robot, duration=args.duration, sample_time=args.sample_time,
+                        jobs=args.jobs, progress=not args.no_progress)
+        print(f"wrote {len(out['files'])} files to {args.out}" +
+              (f"; failed runs: {', '.join(out['failed'])}" if out["failed"] else ""), file=sys.stderr)
+        return 0 if not out["failed"] else 1
     if args.study == "sensing":
         out = sensing_study(args.out, duration=args.duration, jobs=args.jobs, stiffness=args.stiffness,
                             cases=args.cases, seed=args.seed, progress=not args.no_progress)
