@@ -66,6 +66,9 @@ typedef struct {
     double Io_[FJ_MAX_JOINTS][6]; /* rotational inertia about the body frame's origin (xx, xy, xz, yy, yz, zz) */
     int zaxis_[FJ_MAX_JOINTS];    /* axis[i] == (0, 0, 1) exactly: the rotation's fast form */
     int allz_;                    /* every axis is (0, 0, 1): the ABA's fast form */
+    int fastR_[FJ_MAX_JOINTS];    /* z axis and R0[i] a signed permutation (exactly): rotations by index shuffles */
+    int perm_[FJ_MAX_JOINTS][3];  /* R0[i][r][perm_[i][r]] = sg_[i][r] */
+    double sg_[FJ_MAX_JOINTS][3];
     /* every kind: link friction F_i = k_v,i q_dot_i + k_c,i tanh(q_dot_i / eps_c) */
     double k_v[FJ_MAX_JOINTS];    /* viscous link friction [N m s/rad] */
     double k_c[FJ_MAX_JOINTS];    /* Coulomb link friction [N m] */

@@ -322,21 +322,92 @@ static inline void rot_gen(const m3 *E, const double *X, double *out) {
         for (int k = 0; k < 3; ++k) out[3 * r + k] = e[r] * T[k] + e[3 + r] * T[3 + k] + e[6 + r] * T[6 + k];
 }
 
+/* The rotation E = Rz(q)^T R0^T of a z-axis joint. When R0 is a signed permutation (R0[r][perm[r]] = sg[r], exactly;
+ * URDF frames turned by multiples of 90 degrees), E and its transforms are a 2D rotation plus index shuffles:
+ *   E x = Rz^T (R0^T x),  E^T y = R0 (Rz y),  E^T X E = R0 (Rz X Rz^T) R0^T,  (R0 Y R0^T)[r][k] = sg_r sg_k Y[p_r][p_k]
+ * (derived by prepare(): perm_, sg_, fastR_); otherwise the full matrix. */
+typedef struct {
+    int fast;
+    double c, s;
+    const int *perm;
+    const double *sg;
+    m3 E;
+} jt;
+
+static inline void jt_init(const fj_arm *a, int i, double q, jt *t) {
+    t->fast = a->fastR_[i];
+    if (!t->fast) {
+        joint_E(a, i, q, &t->E);
+        return;
+    }
+    fj_sincos_rr(q, &t->s, &t->c);
+    t->perm = a->perm_[i];
+    t->sg = a->sg_[i];
+}
+
+static inline v3 jt_fwd(const jt *t, v3 x) {
+    if (!t->fast) return mv(&t->E, x);
+    const double xs[3] = {x.x, x.y, x.z};
+    double u[3];
+    for (int r = 0; r < 3; ++r) u[t->perm[r]] = t->sg[r] * xs[r];
+    return mk(t->c * u[0] + t->s * u[1], t->c * u[1] - t->s * u[0], u[2]);
+}
+
+static inline v3 jt_bwd(const jt *t, v3 y) {
+    if (!t->fast) return mtv(&t->E, y);
+    const double w[3] = {t->c * y.x - t->s * y.y, t->s * y.x + t->c * y.y, y.z};
+    return mk(t->sg[0] * w[t->perm[0]], t->sg[1] * w[t->perm[1]], t->sg[2] * w[t->perm[2]]);
+}
+
+/* E^T X E, X general 3x3 row-major */
+static inline void jt_rot_gen(const jt *t, const double *X, double *out) {
+    if (!t->fast) {
+        rot_gen(&t->E, X, out);
+        return;
+    }
+    const double c = t->c, s = t->s;
+    double M[9], Y[9];
+    for (int k = 0; k < 3; ++k) { /* Rz X: rows 0 and 1 mixed */
+        M[k] = c * X[k] - s * X[3 + k];
+        M[3 + k] = s * X[k] + c * X[3 + k];
+        M[6 + k] = X[6 + k];
+    }
+    for (int r = 0; r < 3; ++r) { /* (Rz X) Rz^T: columns 0 and 1 mixed */
+        Y[3 * r] = c * M[3 * r] - s * M[3 * r + 1];
+        Y[3 * r + 1] = s * M[3 * r] + c * M[3 * r + 1];
+        Y[3 * r + 2] = M[3 * r + 2];
+    }
+    for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k) out[3 * r + k] = t->sg[r] * t->sg[k] * Y[3 * t->perm[r] + t->perm[k]];
+}
+
+/* E^T S E, S symmetric (6 entries) */
+static inline void jt_rot_sym(const jt *t, const double *S, double *out) {
+    if (!t->fast) {
+        rot_sym(&t->E, S, out);
+        return;
+    }
+    const double X[9] = {S[0], S[1], S[2], S[1], S[3], S[4], S[2], S[4], S[5]};
+    double o[9];
+    jt_rot_gen(t, X, o);
+    out[0] = o[0], out[1] = o[1], out[2] = o[2], out[3] = o[4], out[4] = o[5], out[5] = o[8];
+}
+
 static void aba_z(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
                   double *qdd) {
     const int n = a->n;
-    m3 E[N];
+    jt E[N];
     artz IA[N];
     v3 pn[N], pf[N], cw[N], cv[N], Ut[N], Ub[N];
     double D[N], u[N];
     v3 w = mk(0, 0, 0), v = w;
     for (int i = 0; i < n; ++i) {
-        joint_E(a, i, q[i], &E[i]);
+        jt_init(a, i, q[i], &E[i]);
         const v3 p = ld(a->p0[i]);
         const double qdi = qd[i];
-        v3 wi = mv(&E[i], w);
+        v3 wi = jt_fwd(&E[i], w);
         wi.z += qdi;
-        const v3 vi = mv(&E[i], add(v, cross(w, p)));
+        const v3 vi = jt_fwd(&E[i], add(v, cross(w, p)));
         cw[i] = mk(qdi * wi.y, -qdi * wi.x, 0.0);
         cv[i] = mk(qdi * vi.y, -qdi * vi.x, 0.0);
         const v3 mc = ld(a->mc_[i]);
@@ -383,9 +454,9 @@ static void aba_z(const fj_arm *a, const double *q, const double *qd, const doub
                           pf[i].z + uD * ub.z + B[2] * cwx + B[5] * cwy + C[2] * cvx + C[4] * cvy);
         /* to the parent: rotate, then shift by p (as in aba()) */
         double Ar[6], Br[9], Cr[6];
-        rot_sym(&E[i], A, Ar);
-        rot_gen(&E[i], B, Br);
-        rot_sym(&E[i], C, Cr);
+        jt_rot_sym(&E[i], A, Ar);
+        jt_rot_gen(&E[i], B, Br);
+        jt_rot_sym(&E[i], C, Cr);
         const v3 p = ld(a->p0[i]);
         double Bp[9];
         for (int k = 0; k < 3; ++k) {
@@ -409,15 +480,15 @@ static void aba_z(const fj_arm *a, const double *q, const double *qd, const doub
                 P->C[SYM[r][k]] += Cr[SYM[r][k]];
             }
         for (int k = 0; k < 9; ++k) P->B[k] += Bp[k];
-        const v3 fp = mtv(&E[i], paf);
-        pn[i - 1] = add(pn[i - 1], add(mtv(&E[i], pan), cross(p, fp)));
+        const v3 fp = jt_bwd(&E[i], paf);
+        pn[i - 1] = add(pn[i - 1], add(jt_bwd(&E[i], pan), cross(p, fp)));
         pf[i - 1] = add(pf[i - 1], fp);
     }
     v3 al = mk(0, 0, 0), acc = scl(-1.0, ld(a->gravity));
     for (int i = 0; i < n; ++i) {
         const v3 p = ld(a->p0[i]);
-        const v3 aw = add(mv(&E[i], al), cw[i]);
-        const v3 av = add(mv(&E[i], add(acc, cross(al, p))), cv[i]);
+        const v3 aw = add(jt_fwd(&E[i], al), cw[i]);
+        const v3 av = add(jt_fwd(&E[i], add(acc, cross(al, p))), cv[i]);
         qdd[i] = (u[i] - dot(Ut[i], aw) - dot(Ub[i], av)) / D[i];
         al = aw;
         al.z += qdd[i];
@@ -517,6 +588,23 @@ static void prepare(fj_arm *a) {
         a->Io_[i][5] = I[5] + m * (cc - c[2] * c[2]);
         a->zaxis_[i] = a->axis[i][0] == 0.0 && a->axis[i][1] == 0.0 && a->axis[i][2] == 1.0;
         a->allz_ &= a->zaxis_[i];
+        /* R0 a signed permutation, exactly: one entry +-1 per row, the others 0 */
+        int fast = 1;
+        for (int r = 0; r < 3 && fast; ++r) {
+            int ones = 0;
+            for (int k = 0; k < 3; ++k) {
+                const double v = a->R0[i][3 * r + k];
+                if (v == 1.0 || v == -1.0) {
+                    ++ones;
+                    a->perm_[i][r] = k;
+                    a->sg_[i][r] = v;
+                } else if (v != 0.0) {
+                    fast = 0;
+                }
+            }
+            if (ones != 1) fast = 0;
+        }
+        a->fastR_[i] = fast && a->zaxis_[i];
     }
     a->ready = FJ_SERIAL_READY;
 }

@@ -135,7 +135,7 @@ class SerialArm(_Strict):
     def chain(self, align: Optional[bool] = None) -> dict:
         """The arrays the C arm takes: the base pose folded into joint 0's frame, body frames turned so that every
         axis is +z when ``align`` (the fast form; the dynamics in joint coordinates are the same)."""
-        from .urdf import align_z
+        from .urdf import align_z, snap_permutation
 
         n = self.n
         R0 = np.array(self.R0, dtype=float).reshape(n, 3, 3)
@@ -150,6 +150,7 @@ class SerialArm(_Strict):
         I = np.array([[[a[0], a[1], a[2]], [a[1], a[3], a[4]], [a[2], a[4], a[5]]] for a in I6])
         if self.align_axes if align is None else align:
             R0, p0, ax, com, I = align_z(R0, p0, ax, com, I)
+            R0 = np.array([snap_permutation(R) for R in R0])
         return dict(R0=R0.reshape(n, 9), p0=p0, axis=ax, mass=np.array(self.mass, dtype=float), com=com,
                     inertia=np.array([[M[0, 0], M[0, 1], M[0, 2], M[1, 1], M[1, 2], M[2, 2]] for M in I]),
                     gravity=np.array(self.gravity, dtype=float))

@@ -228,3 +228,18 @@ def align_z(R0: np.ndarray, p0: np.ndarray, axis: np.ndarray, com: np.ndarray, i
             R0[i + 1] = Ra.T @ R0[i + 1]
             p0[i + 1] = Ra.T @ p0[i + 1]
     return R0, p0, ax, com, inertia
+
+
+#: how close [-] a rotation's entries must be to 0 and +-1 to be taken for a signed permutation
+SNAP = 1e-14
+
+
+def snap_permutation(R: np.ndarray) -> np.ndarray:
+    """R itself, or the signed permutation matrix it equals to within :data:`SNAP` per entry (URDF frames turned by
+    multiples of 90 degrees carry cos(pi/2) = 6e-17 from the decimal angle): the C core then turns vectors and
+    inertias by index shuffles (docs/serial.md §3). Changes the model by at most 1e-14 per entry."""
+    P = np.round(R)
+    if np.all(np.isin(P, (-1.0, 0.0, 1.0))) and np.all(np.abs(P).sum(axis=0) == 1) and \
+            np.all(np.abs(P).sum(axis=1) == 1) and np.max(np.abs(R - P)) <= SNAP:
+        return P + 0.0  # no negative zeros
+    return R
