@@ -381,16 +381,26 @@ static inline void jt_rot_gen(const jt *t, const double *X, double *out) {
         for (int k = 0; k < 3; ++k) out[3 * r + k] = t->sg[r] * t->sg[k] * Y[3 * t->perm[r] + t->perm[k]];
 }
 
-/* E^T S E, S symmetric (6 entries) */
+/* E^T S E, S symmetric (6 entries): Rz S Rz^T in closed form, then the shuffle */
 static inline void jt_rot_sym(const jt *t, const double *S, double *out) {
     if (!t->fast) {
         rot_sym(&t->E, S, out);
         return;
     }
-    const double X[9] = {S[0], S[1], S[2], S[1], S[3], S[4], S[2], S[4], S[5]};
-    double o[9];
-    jt_rot_gen(t, X, o);
-    out[0] = o[0], out[1] = o[1], out[2] = o[2], out[3] = o[4], out[4] = o[5], out[5] = o[8];
+    const double c = t->c, s = t->s, cc = c * c, ss = s * s, cs = c * s;
+    const double xx = cc * S[0] - 2.0 * cs * S[1] + ss * S[3];
+    const double xy = cs * (S[0] - S[3]) + (cc - ss) * S[1];
+    const double yy = ss * S[0] + 2.0 * cs * S[1] + cc * S[3];
+    const double xz = c * S[2] - s * S[4], yz = s * S[2] + c * S[4];
+    const double Y[9] = {xx, xy, xz, xy, yy, yz, xz, yz, S[5]};
+    const int *p = t->perm;
+    const double *g = t->sg;
+    out[0] = Y[4 * p[0]];
+    out[1] = g[0] * g[1] * Y[3 * p[0] + p[1]];
+    out[2] = g[0] * g[2] * Y[3 * p[0] + p[2]];
+    out[3] = Y[4 * p[1]];
+    out[4] = g[1] * g[2] * Y[3 * p[1] + p[2]];
+    out[5] = Y[4 * p[2]];
 }
 
 static void aba_z(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
