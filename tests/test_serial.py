@@ -329,3 +329,12 @@ def test_per_joint_parameters_from_toml(tmp_path):
     assert (4 / 3) * j1.inverter.U0 * math.cos(math.pi / 6) == pytest.approx(1.2 * u)
     with pytest.raises(fj.ConfigError, match="no such movable joint"):
         presets.arm("panda", joints={"elbow": {"k": 1.0}})
+
+
+def test_sme_on_a_serial_arm_needs_its_nominal_model():
+    plant = presets.arm("ur5").model_dump()
+    sc = fj.Scenario.build(dict(name="s", plant=plant, controllers=[dict(type="sme")] * 6,
+                                references=[dict(type="step", amplitude=1.0)] * 6,
+                                settings=dict(duration=1e-4, sample_time=1e-5)))
+    with pytest.raises(fj.ConfigError, match=r"controllers\[0\] \(sme\).*give a_hat and b_hat"):
+        fj.simulate(sc)

@@ -36,6 +36,9 @@ def sme_params(c: SME, plant: Plant, j: int, k_t: Optional[float] = None) -> dic
     as the core derives it), a_hat and b_hat to the paper's nominal model (computed by the core)."""
     jp = plant.joints[j]
     a_hat, b_hat = c.a_hat, c.b_hat
+    if (a_hat is None or b_hat is None) and isinstance(plant.arm, SerialArm):
+        raise ConfigError(f"controllers[{j}] (sme): the paper's nominal model (a_hat, b_hat) exists for the planar "
+                          "arm only; give a_hat and b_hat explicitly for a serial arm")
     if a_hat is None or b_hat is None:
         pa, pb = ffi.new("double *"), ffi.new("double *")
         arm = plant.arm
