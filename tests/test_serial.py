@@ -170,7 +170,7 @@ MOVING7 = dict(q=[0.1, -0.5, 0.3, -2.0, 0.2, 1.5, -0.3], q_dot=[0.5, -0.4, 0.3, 
                theta_dot=[0.4, -0.3, 0.35, 0.5, -0.7, 1.1, -1.0], i_d=[1.0] * 7, i_q=[-2.0, 1.0, 0.5, -1, 2, -0.5, 1])
 
 
-def panda_scenario(joint=None, controllers=None, duration=1.0):
+def panda_scenario(joint=None, controllers=None, duration=1.0, sample_time=1e-5):
     plant = presets.arm("panda").model_dump()
     if joint:
         for j in plant["joints"]:
@@ -179,7 +179,7 @@ def panda_scenario(joint=None, controllers=None, duration=1.0):
     return fj.Scenario.build(dict(
         name="panda", plant=plant, controllers=controllers or [dict(type="open_dq")] * 7,
         references=[dict(type="step", amplitude=0.0)] * 7,
-        settings=dict(duration=duration, sample_time=1e-5, record_rate=1e3), initial=MOVING7))
+        settings=dict(duration=duration, sample_time=sample_time, record_rate=1e3), initial=MOVING7))
 
 
 def total(b, x):
@@ -204,8 +204,9 @@ def test_panda_lossless_energy_drift():
 
 
 def test_panda_energy_balance_with_losses_and_damping():
+    # T_s = 5 us: the balance closes to 1.7e-8 (RK4's truncation error: 5.7e-7 at 10 us, 32x more)
     sc = panda_scenario(joint=dict(d=2.0), controllers=[dict(type="open_dq", u_d=-0.5, u_q=2.0)] * 7,
-                        duration=0.2)
+                        duration=0.2, sample_time=5e-6)
     res = fj.simulate(sc)
     b = built(sc)
     E0 = total(b, final_state(b))
