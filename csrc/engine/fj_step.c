@@ -50,7 +50,7 @@ fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0
     for (int j = 0; j < n; ++j) fj_sensing_reset(&m->sensing[j], j, m->T_s, &d->sens[j]);
     for (int j = 0; j < n; ++j) {
         fjc_meas truth, meas;
-        fj_measure_ideal_impl(&m->plant, d->x, dx, j, &truth);
+        fj_measure_ideal_impl(&m->plant, d->x, dx, j, &truth, 1);
         fj_sense(&m->sensing[j], &m->plant, j, &d->sens[j], 0, d->x, &truth, &meas);
         const fj_drive_def *def = fj_drive_def_of(m->drive[j].kind);
         if (def->reset) def->reset(m, d, j, &meas);
@@ -63,12 +63,12 @@ fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0
 /* Steps 2-4 for joint j at t_k: measurement, drive, inverter, accumulators, record row (if rec_row). */
 static inline FJ_ALWAYS_INLINE void drive_joint(const fj_model *m, fj_data *d, const fj_drive_def *def, int j,
                                                 const double *dx, double t, const fjc_ref *ref, double *rec_row,
-                                                const int n) {
+                                                const int n, const int planar2) {
     const fj_joint *jp = &m->plant.joint[j];
     /* the true signals at t_k drive the plant's Park transform, the accumulators and the records; the drive
      * sees them through the sensing layer (identical under FJ_SENSE_IDEAL) */
     fjc_meas truth, meas;
-    fj_measure_ideal_impl(&m->plant, d->x, dx, j, &truth);
+    fj_measure_ideal_impl(&m->plant, d->x, dx, j, &truth, !planar2);
     sense(m, d, j, &truth, &meas);
     meas.ref = *ref;
     const int8_t s_prev0 = d->s[j][0], s_prev1 = d->s[j][1], s_prev2 = d->s[j][2];
@@ -190,7 +190,7 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
         double *rec_row = NULL;
         if (rec_phase == 0 && d->rec && d->rec_count < d->rec_capacity)
             rec_row = d->rec + d->rec_count * FJ_NREC * n;
-        for (int j = 0; j < n; ++j) drive_joint(m, d, def[j], j, k1, t, &ref[j], rec_row, n);
+        for (int j = 0; j < n; ++j) drive_joint(m, d, def[j], j, k1, t, &ref[j], rec_row, n, planar2);
         if (rec_row) d->rec_count++;
         if (++rec_phase == rec_every) rec_phase = 0;
         /* 5. complete k1, integrate over the sample with the voltages held */

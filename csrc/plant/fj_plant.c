@@ -82,7 +82,7 @@ int fj_avg_inverter(double theta_e, double U0, double *u_d, double *u_q) {
 }
 
 void fj_measure_ideal(const fj_plant *p, const double *x, const double *xdot, int j, fjc_meas *meas) {
-    fj_measure_ideal_impl(p, x, xdot, j, meas);
+    fj_measure_ideal_impl(p, x, xdot, j, meas, 1);
 }
 
 /* Test hook (not in the public headers; tests/test_golden.py declares it): the hot path's sin/cos (fj_sincos_rr)

@@ -163,13 +163,13 @@ static inline void fj_elec_impl(const fj_plant_consts *p, int n, const double *x
  * d (theta_dot - q_dot) to tau and d (theta_ddot - q_ddot) to tau_dot; its tau_ddot leaves out d times the jerk
  * difference, which the state does not give (docs/serial.md). */
 static inline void fj_measure_ideal_impl(const fj_plant *pl, const double *x, const double *xdot, int j,
-                                         fjc_meas *meas) {
+                                         fjc_meas *meas, const int may_damp) {
     const int n = pl->n;
     const fj_joint *jp = &pl->joint[j];
     meas->tau = jp->k * (x[2 * n + j] - x[j]);
     meas->tau_dot = jp->k * (x[3 * n + j] - x[n + j]);
     meas->tau_ddot = jp->k * (xdot[3 * n + j] - xdot[n + j]);
-    if (jp->d != 0.0) {
+    if (may_damp && jp->d != 0.0) { /* may_damp = 0: the caller knows every d is 0 (the planar fast path) */
         meas->tau += jp->d * (x[3 * n + j] - x[n + j]);
         meas->tau_dot += jp->d * (xdot[3 * n + j] - xdot[n + j]);
     }
