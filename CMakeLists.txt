@@ -44,7 +44,7 @@ target_include_directories(fj_ctrl_f32 PUBLIC csrc/ctrl)
 target_compile_definitions(fj_ctrl_f32 PUBLIC FJC_SINGLE_PRECISION)
 target_compile_options(fj_ctrl_f32 PRIVATE ${FJ_COPTS} ${FJ_F32_WARN})
 
-add_library(fj_dyn OBJECT csrc/dyn/fj_dyn.c csrc/dyn/fj_planar2.c)
+add_library(fj_dyn OBJECT csrc/dyn/fj_dyn.c csrc/dyn/fj_planar2.c csrc/dyn/fj_serial.c)
 target_include_directories(fj_dyn PUBLIC csrc/dyn)
 target_compile_options(fj_dyn PRIVATE ${FJ_COPTS})
 

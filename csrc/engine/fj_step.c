@@ -79,7 +79,7 @@ fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0
     for (int j = 0; j < n; ++j) fj_sensing_reset(&m->sensing[j], j, m->T_s, &d->sens[j]);
     for (int j = 0; j < n; ++j) {
         fjc_meas truth, meas;
-        fj_measure_ideal_impl(&m->plant, d->x, dx, j, &truth);
+        fj_measure_ideal_impl(&m->plant, d->x, dx, j, &truth, 1);
         fj_sense(&m->sensing[j], &m->plant, j, &d->sens[j], 0, d->x, &truth, &meas);
         const fj_drive_def *def = fj_drive_def_of(m->drive[j].kind);
         if (def->reset) def->reset(m, d, j, &meas);
@@ -232,12 +232,12 @@ static void pwm_sample(const fj_model *m, fj_data *d, int j, const fjc_meas *tru
 /* Steps 2-4 for joint j at t_k: measurement, drive, inverter, accumulators, record row (if rec_row). */
 static inline FJ_ALWAYS_INLINE void drive_joint(const fj_model *m, fj_data *d, const fj_drive_def *def, int j,
                                                 const double *dx, double t, const fjc_ref *ref, double *rec_row,
-                                                const int n, fj_fin *fin) {
+                                                const int n, const int planar2, fj_fin *fin) {
     const fj_joint *jp = &m->plant.joint[j];
     /* the true signals at t_k drive the plant's Park transform, the accumulators and the records; the drive
      * sees them through the sensing layer (identical under FJ_SENSE_IDEAL) */
     fjc_meas truth, meas;
-    fj_measure_ideal_impl(&m->plant, d->x, dx, j, &truth);
+    fj_measure_ideal_impl(&m->plant, d->x, dx, j, &truth, !planar2);
     sense(m, d, j, &truth, &meas);
     meas.ref = *ref;
     const int8_t s_prev0 = d->s[j][0], s_prev1 = d->s[j][1], s_prev2 = d->s[j][2];
@@ -337,7 +337,7 @@ static fj_status diverged_inputs(const fj_model *m, fj_data *d, const double *x,
     }
     for (int j = 0; j < n && src == FJ_FAIL_OUT; ++j) {
         fjc_meas truth, meas;
-        fj_measure_ideal_impl(&m->plant, x, dx, j, &truth);
+        fj_measure_ideal_impl(&m->plant, x, dx, j, &truth, 1);
         sense(m, d, j, &truth, &meas);
         const double v[8] = {meas.tau, meas.tau_dot, meas.tau_ddot, meas.i_d, meas.i_q, meas.theta_e, meas.cos_e,
                              meas.sin_e};
@@ -412,7 +412,7 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
         if (rec_phase == 0 && d->rec && d->rec_count < d->rec_capacity)
             rec_row = d->rec + d->rec_count * FJ_NREC * n;
         fj_fin fin = FJ_FIN_ZERO; /* 0 while the references, measurements, drive outputs are finite */
-        for (int j = 0; j < n; ++j) drive_joint(m, d, def[j], j, k1, t, &ref[j], rec_row, n, &fin);
+        for (int j = 0; j < n; ++j) drive_joint(m, d, def[j], j, k1, t, &ref[j], rec_row, n, planar2, &fin);
         if (rec_row) d->rec_count++;
         if (++rec_phase == rec_every) rec_phase = 0;
         /* 5'. PWM slots in the exact mode: the sample split at the switching instants */
@@ -539,15 +539,14 @@ fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
     if (m->magic != FJ_MAGIC || d->magic != FJ_MAGIC) return FJ_EINIT;
     if (n_samples < 0) return fj_err_set(&d->err, "n_samples", ">= 0", (double)n_samples);
     if (!model_sane(m, &d->err)) return FJ_EARG;
+    /* the planar fast path: the planar two-link arm with undamped joints, unless the n-joint path is asked for */
+    const int fast = m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO && !fj_plant_damped(&m->plant);
     int exact_pwm = 0;
     for (int j = 0; j < m->n; ++j)
         exact_pwm |= fj_drive_def_of(m->drive[j].kind)->output == FJ_OUT_DUTY &&
                      !((const fj_pwm *)&m->drive[j].p)->averaged;
-    if (exact_pwm) {
-        if (m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO) return run_pwm_planar2(m, d, n_samples);
-        return run_pwm_generic(m, d, n_samples);
-    }
-    if (m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO) return run_planar2(m, d, n_samples);
+    if (exact_pwm) return fast ? run_pwm_planar2(m, d, n_samples) : run_pwm_generic(m, d, n_samples);
+    if (fast) return run_planar2(m, d, n_samples);
     return run_generic(m, d, n_samples);
 }
 

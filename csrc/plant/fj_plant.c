@@ -10,7 +10,7 @@ static fj_status joint_range(fj_error *err, const char *name, int j, const char 
 }
 
 fj_status fj_plant_init(fj_plant *p, fj_error *err) {
-    const fj_status st = fj_arm_check(&p->arm, err);
+    const fj_status st = fj_arm_init(&p->arm, err);
     if (st != FJ_OK) return st;
     if (p->n != p->arm.n) return fj_err_set(err, "n (must equal arm.n)", NULL, p->n);
     static const char *const pos = "a finite number > 0", *const nonneg = "a finite number >= 0";
@@ -19,6 +19,7 @@ fj_status fj_plant_init(fj_plant *p, fj_error *err) {
     for (int i = 0; i < p->n; ++i) {
         const fj_joint *jp = &p->joint[i];
         POS_(k);
+        NONNEG_(d);
         POS_(J);
         POS_(gamma);
         NONNEG_(k_omega);
@@ -81,7 +82,7 @@ int fj_avg_inverter(double theta_e, double U0, double *u_d, double *u_q) {
 }
 
 void fj_measure_ideal(const fj_plant *p, const double *x, const double *xdot, int j, fjc_meas *meas) {
-    fj_measure_ideal_impl(p, x, xdot, j, meas);
+    fj_measure_ideal_impl(p, x, xdot, j, meas, 1);
 }
 
 /* Test hook (not in the public headers; tests/test_golden.py declares it): the hot path's sin/cos (fj_sincos_rr)

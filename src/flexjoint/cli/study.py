@@ -1,8 +1,9 @@
-"""``flexjoint study sensing|embedded|bandwidth|switching --out DIR``: further studies (sensing: ideal vs realistic
-sensors, :func:`flexjoint.studies.sensing.sensing_study`; embedded: double vs single-precision controllers,
-:func:`flexjoint.studies.embedded.embedded_study`; bandwidth: the torque bandwidth of every joint,
+"""``flexjoint study sensing|embedded|bandwidth|switching|arm --out DIR``: further studies (sensing: ideal vs
+realistic sensors, :func:`flexjoint.studies.sensing.sensing_study`; embedded: double vs single-precision
+controllers, :func:`flexjoint.studies.embedded.embedded_study`; bandwidth: the torque bandwidth of every joint,
 :func:`flexjoint.studies.bandwidth.bandwidth_study`; switching: the paper's controllers at realistic switching
-rates and the FOC baseline, :func:`flexjoint.studies.switching.switching_study`)."""
+rates and the FOC baseline, :func:`flexjoint.studies.switching.switching_study`; arm: joint-torque tracking on
+every joint of a serial robot, :func:`flexjoint.studies.arm.arm_study`)."""
 
 from __future__ import annotations
 
@@ -48,6 +49,7 @@ def add_arguments(p):
                    help="carrier frequencies of FOC [Hz] (default 1e4 2e4 4e4)")
     w.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     _add_bandwidth(sub)
+    _add_arm(sub)
 
 
 def _add_bandwidth(sub):
@@ -68,7 +70,28 @@ def _add_bandwidth(sub):
     b.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
 
 
+def _add_arm(sub):
+    from ..config.robots import ROBOTS
+
+    a = sub.add_parser("arm", help="joint-torque tracking on every joint of a serial robot under gravity",
+                       description="joint-torque tracking on every joint of a preset robot (docs/serial.md)")
+    a.add_argument("--robot", default="panda", choices=sorted(ROBOTS), help="preset robot (default panda)")
+    a.add_argument("--out", required=True, help="output directory")
+    a.add_argument("--duration", type=float, default=0.3, help="simulated time per run [s] (default 0.3)")
+    a.add_argument("--sample-time", type=float, default=1e-6, help="controller sample time T_s [s] (default 1e-6)")
+    a.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
+    a.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+
+
 def main(args) -> int:
+    if args.study == "arm":
+        from ..studies.arm import arm_study
+
+        out = arm_study(args.out, robot=args.robot, duration=args.duration, sample_time=args.sample_time,
+                        jobs=args.jobs, progress=not args.no_progress)
+        print(f"wrote {len(out['files'])} files to {args.out}" +
+              (f"; failed runs: {', '.join(out['failed'])}" if out["failed"] else ""), file=sys.stderr)
+        return 0 if not out["failed"] else 1
     if args.study == "embedded":
         from ..studies.embedded import embedded_study
 
