@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 OUT ?= results
 JOBS ?= 2
 
-.PHONY: run test install install-run bench ctest clean dev embedded embedded-deps
+.PHONY: run test install install-run bench ctest clean dev embedded embedded-deps bench-deps pin-bench
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -57,6 +57,36 @@ bench: install
 	build/bench/fj_bench
 	$(PY) bench/bench_engine.py
 	$(PY) bench/bench_serial.py
+	$(MAKE) -s pin-bench
+
+# Forward dynamics per call against Pinocchio's aba in C++ (bench/pin_aba.cpp, docs/serial.md §7): Pinocchio's and
+# Boost's headers from the pin wheel (cmeel.prefix in the venv's site-packages), Eigen's from Debian's libeigen3-dev
+# (installed where missing, with g++). The models come from bench/export_arm.py (the wheel has no urdfdom headers).
+BENCH_PKGS := g++ libeigen3-dev
+bench-deps:
+	@missing=""; for p in $(BENCH_PKGS); do dpkg -s $$p > /dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  sudo=""; [ "$$(id -u)" = 0 ] || sudo=sudo; \
+	  echo "installing$$missing"; \
+	  $$sudo apt-get update && DEBIAN_FRONTEND=noninteractive $$sudo apt-get install -y --no-install-recommends $$missing; \
+	fi
+
+# evaluated when a recipe runs (after install): the pin wheel's prefix
+CMEEL = $(shell $(PY) -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")/cmeel.prefix
+# every flag is explained in bench/pin_aba.cpp's header comment
+PIN_CXXFLAGS = -std=c++17 -O3 -fno-math-errno -DNDEBUG -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
+  -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12 -isystem $(CMEEL)/include \
+  -isystem /usr/include/eigen3 -Icsrc/dyn
+build/pinbench/pin_aba: bench/pin_aba.cpp csrc/dyn/fj_dyn.h
+	@mkdir -p build/pinbench
+	@echo "compiling bench/pin_aba.cpp (Pinocchio header-only, about 1.5 min)"
+	g++ $(PIN_CXXFLAGS) -Wall -Wextra $< -o $@ -Lbuild/bench -lflexjoint -Wl,-rpath,$(CURDIR)/build/bench
+
+pin-bench: install bench-deps
+	cmake -S . -B build/bench -DFJ_BUILD_BENCH=ON -DCMAKE_BUILD_TYPE=Release > /dev/null
+	cmake --build build/bench -j $(JOBS) > /dev/null
+	$(MAKE) -s build/pinbench/pin_aba
+	@for r in panda ur5; do $(PY) bench/export_arm.py $$r build/pinbench/$$r.txt && build/pinbench/pin_aba build/pinbench/$$r.txt || exit 1; done
 
 clean:
 	rm -rf build $(VENV) $(OUT)
