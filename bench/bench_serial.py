@@ -4,8 +4,8 @@
    (a C loop over 1000 random states, one call from Python for 200 000 evaluations, so the call overhead is
    amortised) against Pinocchio's ``aba`` through its Python binding, with the binding's call overhead measured
    and subtracted: the overhead is estimated by timing ``pin.difference(model, q, q)`` (numpy vectors in and out
-   through the same binding, almost no work). A C++ benchmark was not possible: the pin wheel ships neither the
-   urdfdom headers its C++ URDF parser needs nor the serialization headers to load a model saved from Python;
+   through the same binding, almost no work). This is the secondary comparison: the C++-to-C++ one is
+   bench/pin_aba.cpp (``make pin-bench``, run by ``make bench`` after this script);
 2. ns per closed-loop step (T_s = 1 us, RK4, DSMC on every joint, switched inverter) for 2 (the paper's arm: the
    planar2 fast path and the same arm as a serial URDF), 6 (UR5) and 7 (Panda) joints.
 
