@@ -227,6 +227,7 @@ int main(int argc, char **argv) {
                 "CRBA+Cholesky %.1f; Pinocchio aba LOCAL %.1f, WORLD %.1f; ratio ABA / Pinocchio %.2f\n",
                 m.robot.c_str(), n, n_states, passes, rounds, ns_aba, ns_crba, ns_local, ns_world,
                 ns_aba / std::min(ns_local, ns_world));
+    std::fflush(stdout);  // the results first, then the checksum that keeps the timed calls from being optimised away
     std::fprintf(stderr, "(checksum %.6e)\n", sink);
     return 0;
 }
