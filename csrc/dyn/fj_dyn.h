@@ -73,6 +73,10 @@ typedef struct {
     double k_v[FJ_MAX_JOINTS];    /* viscous link friction [N m s/rad] */
     double k_c[FJ_MAX_JOINTS];    /* Coulomb link friction [N m] */
     double eps_c;                 /* smoothing rate of tanh Coulomb friction [rad/s] */
+    /* FJ_ARM_SERIAL, derived by fj_arm_init, do not set: the signed permutation R0[i] of a fastR_ joint by name,
+     * for shuffles with the indices and signs known at compile time (0: other, 1: identity, 2: R0 = Rx(+90 deg),
+     * 3: R0 = Rx(-90 deg)) */
+    int rcode_[FJ_MAX_JOINTS];
 } fj_arm;
 
 /* Validates the arm's parameters for its kind (FJ_EKIND for an unknown kind, FJ_EARG with err naming the field). */

@@ -327,12 +327,18 @@ static inline void rot_gen(const m3 *E, const double *X, double *out) {
  *   E x = Rz^T (R0^T x),  E^T y = R0 (Rz y),  E^T X E = R0 (Rz X Rz^T) R0^T,  (R0 Y R0^T)[r][k] = sg_r sg_k Y[p_r][p_k]
  * (derived by prepare(): perm_, sg_, fastR_); otherwise the full matrix. */
 typedef struct {
-    int fast;
+    int fast, code;
     double c, s;
     const int *perm;
     const double *sg;
     m3 E;
 } jt;
+
+#if defined(__GNUC__)
+#define FJS_INLINE static inline __attribute__((always_inline))
+#else
+#define FJS_INLINE static inline
+#endif
 
 static inline void jt_init(const fj_arm *a, int i, double q, jt *t) {
     t->fast = a->fastR_[i];
@@ -341,31 +347,27 @@ static inline void jt_init(const fj_arm *a, int i, double q, jt *t) {
         return;
     }
     fj_sincos_rr(q, &t->s, &t->c);
+    t->code = a->rcode_[i];
     t->perm = a->perm_[i];
     t->sg = a->sg_[i];
 }
 
-static inline v3 jt_fwd(const jt *t, v3 x) {
-    if (!t->fast) return mv(&t->E, x);
-    const double xs[3] = {x.x, x.y, x.z};
+/* The shuffles for a permutation p and signs g. Called with literal p, g for the common R0 (rcode_: identity,
+ * Rx(+-90 deg), the Panda's), so the compiler resolves the indices and the factors +-1 (exact: the same results
+ * as with p, g read at run time), and with the arm's perm_, sg_ otherwise. */
+FJS_INLINE v3 fwd_pm(double c, double s, v3 x, int p0, int p1, int p2, double g0, double g1, double g2) {
     double u[3];
-    for (int r = 0; r < 3; ++r) u[t->perm[r]] = t->sg[r] * xs[r];
-    return mk(t->c * u[0] + t->s * u[1], t->c * u[1] - t->s * u[0], u[2]);
+    u[p0] = g0 * x.x, u[p1] = g1 * x.y, u[p2] = g2 * x.z;
+    return mk(c * u[0] + s * u[1], c * u[1] - s * u[0], u[2]);
 }
 
-static inline v3 jt_bwd(const jt *t, v3 y) {
-    if (!t->fast) return mtv(&t->E, y);
-    const double w[3] = {t->c * y.x - t->s * y.y, t->s * y.x + t->c * y.y, y.z};
-    return mk(t->sg[0] * w[t->perm[0]], t->sg[1] * w[t->perm[1]], t->sg[2] * w[t->perm[2]]);
+FJS_INLINE v3 bwd_pm(double c, double s, v3 y, int p0, int p1, int p2, double g0, double g1, double g2) {
+    const double w[3] = {c * y.x - s * y.y, s * y.x + c * y.y, y.z};
+    return mk(g0 * w[p0], g1 * w[p1], g2 * w[p2]);
 }
 
-/* E^T X E, X general 3x3 row-major */
-static inline void jt_rot_gen(const jt *t, const double *X, double *out) {
-    if (!t->fast) {
-        rot_gen(&t->E, X, out);
-        return;
-    }
-    const double c = t->c, s = t->s;
+FJS_INLINE void rot_gen_pm(double c, double s, const double *X, double *out, int p0, int p1, int p2, double g0,
+                           double g1, double g2) {
     double M[9], Y[9];
     for (int k = 0; k < 3; ++k) { /* Rz X: rows 0 and 1 mixed */
         M[k] = c * X[k] - s * X[3 + k];
@@ -377,8 +379,64 @@ static inline void jt_rot_gen(const jt *t, const double *X, double *out) {
         Y[3 * r + 1] = s * M[3 * r] + c * M[3 * r + 1];
         Y[3 * r + 2] = M[3 * r + 2];
     }
+    const int p[3] = {p0, p1, p2};
+    const double g[3] = {g0, g1, g2};
     for (int r = 0; r < 3; ++r)
-        for (int k = 0; k < 3; ++k) out[3 * r + k] = t->sg[r] * t->sg[k] * Y[3 * t->perm[r] + t->perm[k]];
+        for (int k = 0; k < 3; ++k) out[3 * r + k] = g[r] * g[k] * Y[3 * p[r] + p[k]];
+}
+
+FJS_INLINE void rot_sym_pm(double c, double s, const double *S, double *out, int p0, int p1, int p2, double g0,
+                           double g1, double g2) {
+    const double cc = c * c, ss = s * s, cs = c * s;
+    const double xx = cc * S[0] - 2.0 * cs * S[1] + ss * S[3];
+    const double xy = cs * (S[0] - S[3]) + (cc - ss) * S[1];
+    const double yy = ss * S[0] + 2.0 * cs * S[1] + cc * S[3];
+    const double xz = c * S[2] - s * S[4], yz = s * S[2] + c * S[4];
+    const double Y[9] = {xx, xy, xz, xy, yy, yz, xz, yz, S[5]};
+    out[0] = Y[4 * p0];
+    out[1] = g0 * g1 * Y[3 * p0 + p1];
+    out[2] = g0 * g2 * Y[3 * p0 + p2];
+    out[3] = Y[4 * p1];
+    out[4] = g1 * g2 * Y[3 * p1 + p2];
+    out[5] = Y[4 * p2];
+}
+
+/* dispatch on the joint's rcode_: OP(args..., p0, p1, p2, g0, g1, g2) */
+#define JT_DISPATCH(t, CALL)                                                                                       \
+    switch ((t)->code) {                                                                                           \
+    case 1: CALL(0, 1, 2, 1.0, 1.0, 1.0); break;                                                                   \
+    case 2: CALL(0, 2, 1, 1.0, -1.0, 1.0); break;                                                                  \
+    case 3: CALL(0, 2, 1, 1.0, 1.0, -1.0); break;                                                                  \
+    default: CALL((t)->perm[0], (t)->perm[1], (t)->perm[2], (t)->sg[0], (t)->sg[1], (t)->sg[2]); break;             \
+    }
+
+static inline v3 jt_fwd(const jt *t, v3 x) {
+    if (!t->fast) return mv(&t->E, x);
+    v3 r;
+#define CALL_(...) r = fwd_pm(t->c, t->s, x, __VA_ARGS__)
+    JT_DISPATCH(t, CALL_)
+#undef CALL_
+    return r;
+}
+
+static inline v3 jt_bwd(const jt *t, v3 y) {
+    if (!t->fast) return mtv(&t->E, y);
+    v3 r;
+#define CALL_(...) r = bwd_pm(t->c, t->s, y, __VA_ARGS__)
+    JT_DISPATCH(t, CALL_)
+#undef CALL_
+    return r;
+}
+
+/* E^T X E, X general 3x3 row-major */
+static inline void jt_rot_gen(const jt *t, const double *X, double *out) {
+    if (!t->fast) {
+        rot_gen(&t->E, X, out);
+        return;
+    }
+#define CALL_(...) rot_gen_pm(t->c, t->s, X, out, __VA_ARGS__)
+    JT_DISPATCH(t, CALL_)
+#undef CALL_
 }
 
 /* E^T S E, S symmetric (6 entries): Rz S Rz^T in closed form, then the shuffle */
@@ -387,20 +445,9 @@ static inline void jt_rot_sym(const jt *t, const double *S, double *out) {
         rot_sym(&t->E, S, out);
         return;
     }
-    const double c = t->c, s = t->s, cc = c * c, ss = s * s, cs = c * s;
-    const double xx = cc * S[0] - 2.0 * cs * S[1] + ss * S[3];
-    const double xy = cs * (S[0] - S[3]) + (cc - ss) * S[1];
-    const double yy = ss * S[0] + 2.0 * cs * S[1] + cc * S[3];
-    const double xz = c * S[2] - s * S[4], yz = s * S[2] + c * S[4];
-    const double Y[9] = {xx, xy, xz, xy, yy, yz, xz, yz, S[5]};
-    const int *p = t->perm;
-    const double *g = t->sg;
-    out[0] = Y[4 * p[0]];
-    out[1] = g[0] * g[1] * Y[3 * p[0] + p[1]];
-    out[2] = g[0] * g[2] * Y[3 * p[0] + p[2]];
-    out[3] = Y[4 * p[1]];
-    out[4] = g[1] * g[2] * Y[3 * p[1] + p[2]];
-    out[5] = Y[4 * p[2]];
+#define CALL_(...) rot_sym_pm(t->c, t->s, S, out, __VA_ARGS__)
+    JT_DISPATCH(t, CALL_)
+#undef CALL_
 }
 
 static void aba_z(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
@@ -615,6 +662,13 @@ static void prepare(fj_arm *a) {
             if (ones != 1) fast = 0;
         }
         a->fastR_[i] = fast && a->zaxis_[i];
+        const int *pm = a->perm_[i];
+        const double *sg = a->sg_[i];
+        const int p021 = a->fastR_[i] && pm[0] == 0 && pm[1] == 2 && pm[2] == 1 && sg[0] == 1.0;
+        a->rcode_[i] = !a->fastR_[i] ? 0
+                       : (pm[0] == 0 && pm[1] == 1 && pm[2] == 2 && sg[0] == 1.0 && sg[1] == 1.0 && sg[2] == 1.0) ? 1
+                       : (p021 && sg[1] == -1.0 && sg[2] == 1.0) ? 2
+                       : (p021 && sg[1] == 1.0 && sg[2] == -1.0) ? 3 : 0;
     }
     a->ready = FJ_SERIAL_READY;
 }
