@@ -26,6 +26,14 @@ const fj_arm_def *fj_arm_def_of(int kind);
 extern const fj_arm_def fj_arm_planar2;
 extern const fj_arm_def fj_arm_serial;
 
+/* FJ_ARM_SERIAL forward dynamics (the table's forward) with sin q_i, cos q_i given in sq, cq (the ABA's joint
+ * rotations; the engine derives them at its RK4 stages from those at the step's start, fj_sincos_near, instead of
+ * evaluating them again). CRBA ignores them. */
+void fj_serial_forward_cs(const fj_arm *a, const double *q, const double *sq, const double *cq, const double *qd,
+                          const double *tau, const double *F, double *qdd);
+/* the arm's forward dynamics take sin/cos of q through fj_serial_forward_cs */
+static inline int fj_arm_uses_cs(const fj_arm *a) { return a->kind == FJ_ARM_SERIAL && a->algo == FJ_SERIAL_ABA; }
+
 /* Link friction F_i = k_v q_dot + k_c tanh(q_dot / eps_c)   [assumption: smooth Coulomb], th = tanh(q_dot/eps_c). */
 static inline double fj_friction(const fj_arm *a, int i, double qd, double th) {
     return a->k_v[i] * qd + a->k_c[i] * th;

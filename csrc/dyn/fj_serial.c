@@ -49,10 +49,8 @@ static inline v3 sv(const double *S, v3 v) {
 }
 
 /* E_i: rotation from the parent's coordinates to body i's, E = (R0 Rot(a, q))^T. */
-static inline void joint_E(const fj_arm *a, int i, double q, m3 *E) {
+static inline void joint_E_cs(const fj_arm *a, int i, double s, double c, m3 *E) {
     const double *R = a->R0[i];
-    double s, c;
-    fj_sincos_rr(q, &s, &c);
     if (a->zaxis_[i]) {
         /* R0 Rz: columns c R0[:,0] + s R0[:,1], -s R0[:,0] + c R0[:,1], R0[:,2]; E's rows are those columns */
         for (int k = 0; k < 3; ++k) {
@@ -74,6 +72,18 @@ static inline void joint_E(const fj_arm *a, int i, double q, m3 *E) {
     for (int r = 0; r < 3; ++r)
         for (int k = 0; k < 3; ++k)
             E->m[3 * r + k] = R[3 * k] * Q[r] + R[3 * k + 1] * Q[3 + r] + R[3 * k + 2] * Q[6 + r];
+}
+
+static inline void joint_E(const fj_arm *a, int i, double q, m3 *E) {
+    double s, c;
+    fj_sincos_rr(q, &s, &c);
+    joint_E_cs(a, i, s, c, E);
+}
+
+/* sin and cos of q_i: given (sq, cq not NULL) or evaluated */
+static inline void sc_of(const double *q, const double *sq, const double *cq, int i, double *s, double *c) {
+    if (sq) *s = sq[i], *c = cq[i];
+    else fj_sincos_rr(q[i], s, c);
 }
 
 /* ------------------------------------------------------------------ RNEA: tau = M qdd + C qd + G (gravity if grav) */
@@ -182,7 +192,8 @@ typedef struct {
     double A[9], B[9], C[9];
 } art;
 
-static void aba(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F, double *qdd) {
+static void aba(const fj_arm *a, const double *q, const double *sq, const double *cq, const double *qd,
+                const double *tau, const double *F, double *qdd) {
     const int n = a->n;
     m3 E[N];
     art IA[N];
@@ -191,7 +202,9 @@ static void aba(const fj_arm *a, const double *q, const double *qd, const double
     /* pass 1: velocities, bias accelerations c = v x S qd, rigid inertias, bias forces v x* I v */
     v3 w = mk(0, 0, 0), v = w;
     for (int i = 0; i < n; ++i) {
-        joint_E(a, i, q[i], &E[i]);
+        double si, ci;
+        sc_of(q, sq, cq, i, &si, &ci);
+        joint_E_cs(a, i, si, ci, &E[i]);
         const v3 p = ld(a->p0[i]), ax = ld(a->axis[i]);
         const v3 sqd = scl(qd[i], ax);
         const v3 wi = add(mv(&E[i], w), sqd);
@@ -340,13 +353,13 @@ typedef struct {
 #define FJS_INLINE static inline
 #endif
 
-static inline void jt_init(const fj_arm *a, int i, double q, jt *t) {
+static inline void jt_init(const fj_arm *a, int i, double s, double c, jt *t) {
     t->fast = a->fastR_[i];
     if (!t->fast) {
-        joint_E(a, i, q, &t->E);
+        joint_E_cs(a, i, s, c, &t->E);
         return;
     }
-    fj_sincos_rr(q, &t->s, &t->c);
+    t->s = s, t->c = c;
     t->code = a->rcode_[i];
     t->perm = a->perm_[i];
     t->sg = a->sg_[i];
@@ -450,8 +463,8 @@ static inline void jt_rot_sym(const jt *t, const double *S, double *out) {
 #undef CALL_
 }
 
-static void aba_z(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
-                  double *qdd) {
+static void aba_z(const fj_arm *a, const double *q, const double *sq, const double *cq, const double *qd,
+                  const double *tau, const double *F, double *qdd) {
     const int n = a->n;
     jt E[N];
     artz IA[N];
@@ -459,7 +472,9 @@ static void aba_z(const fj_arm *a, const double *q, const double *qd, const doub
     double D[N], u[N];
     v3 w = mk(0, 0, 0), v = w;
     for (int i = 0; i < n; ++i) {
-        jt_init(a, i, q[i], &E[i]);
+        double si, ci;
+        sc_of(q, sq, cq, i, &si, &ci);
+        jt_init(a, i, si, ci, &E[i]);
         const v3 p = ld(a->p0[i]);
         const double qdi = qd[i];
         v3 wi = jt_fwd(&E[i], w);
@@ -684,8 +699,8 @@ static void terms(const fj_arm *a, const double *q, const double *qd, double *M,
 static void forward(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
                     double *qdd) {
     if (a->algo == FJ_SERIAL_CRBA) crba_forward(a, q, qd, tau, F, qdd);
-    else if (a->allz_) aba_z(a, q, qd, tau, F, qdd);
-    else aba(a, q, qd, tau, F, qdd);
+    else if (a->allz_) aba_z(a, q, NULL, NULL, qd, tau, F, qdd);
+    else aba(a, q, NULL, NULL, qd, tau, F, qdd);
 }
 
 /* V = -sum_i m_i g . (p_i + R_i c_i), the bodies' poses in the base frame by forward kinematics */
@@ -714,6 +729,13 @@ static double potential(const fj_arm *a, const double *q) {
 
 const fj_arm_def fj_arm_serial = {"serial", check, terms, forward, potential, prepare};
 
+void fj_serial_forward_cs(const fj_arm *a, const double *q, const double *sq, const double *cq, const double *qd,
+                          const double *tau, const double *F, double *qdd) {
+    if (a->algo == FJ_SERIAL_CRBA) crba_forward(a, q, qd, tau, F, qdd);
+    else if (a->allz_) aba_z(a, q, sq, cq, qd, tau, F, qdd);
+    else aba(a, q, sq, cq, qd, tau, F, qdd);
+}
+
 /* Test/bench hooks (declared in tests and the bench, not public): forward dynamics by a chosen algorithm, and the
  * RNEA with q_ddot. */
 void fj_serial_forward_algo(const fj_arm *a, int algo, const double *q, const double *qd, const double *tau,
@@ -722,8 +744,8 @@ void fj_serial_forward_algo(const fj_arm *a, int algo, const double *q, const do
                             double *qdd) {
     double F[N] = {0};
     if (algo == FJ_SERIAL_CRBA) crba_forward(a, q, qd, tau, F, qdd);
-    else if (a->allz_) aba_z(a, q, qd, tau, F, qdd);
-    else aba(a, q, qd, tau, F, qdd);
+    else if (a->allz_) aba_z(a, q, NULL, NULL, qd, tau, F, qdd);
+    else aba(a, q, NULL, NULL, qd, tau, F, qdd);
 }
 void fj_serial_rnea(const fj_arm *a, const double *q, const double *qd, const double *qdd, double *tau);
 void fj_serial_rnea(const fj_arm *a, const double *q, const double *qd, const double *qdd, double *tau) {
@@ -740,8 +762,8 @@ void fj_serial_bench(const fj_arm *a, int algo, const double *qs, int64_t n_stat
     for (int64_t c = 0; c < n_calls; ++c) {
         const double *r = qs + (c % n_states) * 3 * n;
         if (algo == FJ_SERIAL_CRBA) crba_forward(a, r, r + n, r + 2 * n, F, qdd);
-        else if (a->allz_ && algo != 2) aba_z(a, r, r + n, r + 2 * n, F, qdd);
-        else aba(a, r, r + n, r + 2 * n, F, qdd);
+        else if (a->allz_ && algo != 2) aba_z(a, r, NULL, NULL, r + n, r + 2 * n, F, qdd);
+        else aba(a, r, NULL, NULL, r + n, r + 2 * n, F, qdd);
         s += qdd[n - 1];
     }
     *sink = s;

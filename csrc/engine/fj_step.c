@@ -269,10 +269,11 @@ static inline FJ_ALWAYS_INLINE void drive_joint(const fj_model *m, fj_data *d, c
     fj_finite_terms(&meas, out, fin);
 }
 
-/* The derivative at an RK4 stage point xs of the step from x. planar2: sin/cos of q at xs by the angle addition
- * from those at x (fj_sincos_near), tanh likewise; otherwise the arm's table entry. */
-static inline FJ_ALWAYS_INLINE void stage_deriv(const fj_plant_consts *p, const double *x, const double sq[2],
-                                                const double cq[2], const double th[2], const double *xs,
+/* The derivative at an RK4 stage point xs of the step from x: sin/cos of q at xs by the angle addition from those at
+ * x (fj_sincos_near; the generic path only for an arm that takes them, p->cs), tanh(q_dot / eps_c) likewise
+ * (fj_tanh_near); planar2 through its own equations, otherwise the arm's table entry. */
+static inline FJ_ALWAYS_INLINE void stage_deriv(const fj_plant_consts *p, const double *x, const double *sq,
+                                                const double *cq, const double *th, const double *xs,
                                                 const fj_elec_in *u, double *dx, const int n, const int planar2) {
     if (planar2) {
         double s1, c1, s2, c2;
@@ -282,15 +283,20 @@ static inline FJ_ALWAYS_INLINE void stage_deriv(const fj_plant_consts *p, const 
                                fj_tanh_near(x[3] * p->inv_eps_c, th[1], xs[3] * p->inv_eps_c)};
         fj_mech_planar2(p, xs, s1, c1, s2, c2, ths, dx);
     } else {
-        fj_mech_generic(p, n, xs, dx);
+        double ss[FJ_MAX_JOINTS], cs[FJ_MAX_JOINTS], ths[FJ_MAX_JOINTS];
+        for (int i = 0; i < n; ++i)
+            ths[i] = fj_tanh_near(x[n + i] * p->inv_eps_c, th[i], xs[n + i] * p->inv_eps_c);
+        if (p->cs)
+            for (int i = 0; i < n; ++i) fj_sincos_near(x[i], sq[i], cq[i], xs[i], &ss[i], &cs[i]);
+        fj_mech_generic_cs(p, n, xs, ss, cs, ths, dx);
     }
     fj_elec_impl(p, n, xs, u, dx);
 }
 
-/* The mechanical derivative at the start of a step; planar2 keeps sin/cos of q and tanh(q_dot / eps_c) for the
- * stages. */
-static inline FJ_ALWAYS_INLINE void start_deriv(const fj_plant_consts *p, const double *x, double sq[2],
-                                                double cq[2], double th[2], double *dx, const int n,
+/* The mechanical derivative at the start of a step; keeps sin/cos of q (planar2, or an arm that takes them) and
+ * tanh(q_dot / eps_c) for the stages. */
+static inline FJ_ALWAYS_INLINE void start_deriv(const fj_plant_consts *p, const double *x, double *sq,
+                                                double *cq, double *th, double *dx, const int n,
                                                 const int planar2) {
     if (planar2) {
         fj_sincos_rr(x[0], &sq[0], &cq[0]);
@@ -299,7 +305,8 @@ static inline FJ_ALWAYS_INLINE void start_deriv(const fj_plant_consts *p, const 
         th[1] = fj_tanh_sat(x[3] * p->inv_eps_c);
         fj_mech_planar2(p, x, sq[0], cq[0], sq[1], cq[1], th, dx);
     } else {
-        fj_mech_generic(p, n, x, dx);
+        fj_mech_generic_pre(p, n, x, sq, cq, th);
+        fj_mech_generic_cs(p, n, x, sq, cq, th, dx);
     }
 }
 
@@ -400,7 +407,7 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
         const double t = (double)d->k * T_s;
         d->t = t;
         /* 1. mechanics at t_k (k1's mechanical part) */
-        double sq[2], cq[2], th[2];
+        double sq[FJ_MAX_JOINTS], cq[FJ_MAX_JOINTS], th[FJ_MAX_JOINTS];
         start_deriv(&p, x, sq, cq, th, k1, n, planar2);
         /* 2-4. references, drives, accumulators, record row */
         fjc_ref ref[FJ_MAX_JOINTS];
@@ -504,7 +511,7 @@ static fj_status pwm_hold(const fj_model *m, fj_data *d, const fj_plant_consts *
         fj_elec_in_set(p, n, u_d, u_q, &u);
         const double h = (b - a) / m->n_sub, h2 = 0.5 * h, h6 = h / 6.0;
         for (int sub = 0; sub < m->n_sub; ++sub) {
-            double sq[2], cq[2], th[2];
+            double sq[FJ_MAX_JOINTS], cq[FJ_MAX_JOINTS], th[FJ_MAX_JOINTS];
             start_deriv(p, x, sq, cq, th, k1, n, planar2);
             fj_elec_impl(p, n, x, &u, k1);
             fj_axpy_to(xs, x, h2, k1, n_phys);

@@ -20,6 +20,7 @@ typedef struct {
     double k[FJ_MAX_JOINTS];       /* stiffness [N m/rad] */
     double d[FJ_MAX_JOINTS];       /* joint damping [N m s/rad] */
     int damped;                    /* some d[i] != 0: the planar fast path (no damping term) does not apply */
+    int cs;                        /* the generic path passes sin/cos of q to the arm (fj_arm_uses_cs) */
     double inv_J[FJ_MAX_JOINTS];   /* 1/J [1/(kg m^2)] */
     double gkt[FJ_MAX_JOINTS];     /* gamma k_t [N m/A] (link side) */
     double k_om[FJ_MAX_JOINTS];    /* k_omega [N m s/rad] */
@@ -38,6 +39,7 @@ static inline void fj_plant_consts_init(const fj_plant *pl, fj_plant_consts *c) 
     else c->arm2 = (fj_planar2_consts){0.0, 0.0, 0.0, 0.0, 0.0};
     c->inv_eps_c = 1.0 / a->eps_c;
     c->damped = 0;
+    c->cs = fj_arm_uses_cs(a);
     for (int i = 0; i < pl->n && i < FJ_MAX_JOINTS; ++i) {
         const fj_joint *jp = &pl->joint[i];
         c->k_v[i] = a->k_v[i];
@@ -94,21 +96,38 @@ static inline void fj_mech_planar2(const fj_plant_consts *p, const double *x, do
     fj_motor_rows(p, n, x, tau, F, dx);
 }
 
-/* The same for any arm kind through its table entry (the generic path): trig and friction evaluated here, and the
- * joint damping of a spring-damper joint:
+/* The same for any arm kind through its table entry (the generic path), with th_i = tanh(q_dot_i / eps_c) and, if
+ * p->cs, sq_i = sin q_i, cq_i = cos q_i given (the engine derives them at the RK4 stages from those at the step's
+ * start), and the joint damping of a spring-damper joint:
  *   tau = k (theta - q) + d (theta_dot - q_dot),   dE_loss/dt += d (theta_dot - q_dot)^2
  * (with d = 0 the added terms are exact zeros: the same tau as the undamped joint, bit for bit). */
-static inline void fj_mech_generic(const fj_plant_consts *p, int n, const double *x, double *dx) {
-    const double *q = x, *qd = x + n, *th = x + 2 * n, *thd = x + 3 * n;
+static inline void fj_mech_generic_cs(const fj_plant_consts *p, int n, const double *x, const double *sq,
+                                      const double *cq, const double *th, double *dx) {
+    const double *q = x, *qd = x + n, *thp = x + 2 * n, *thd = x + 3 * n;
     double tau[FJ_MAX_JOINTS], F[FJ_MAX_JOINTS], dv[FJ_MAX_JOINTS];
     for (int i = 0; i < n; ++i) {
         dv[i] = thd[i] - qd[i];
-        tau[i] = p->k[i] * (th[i] - q[i]) + p->d[i] * dv[i];
-        F[i] = p->k_v[i] * qd[i] + p->k_c[i] * fj_tanh_sat(qd[i] * p->inv_eps_c);
+        tau[i] = p->k[i] * (thp[i] - q[i]) + p->d[i] * dv[i];
+        F[i] = p->k_v[i] * qd[i] + p->k_c[i] * th[i];
     }
-    p->arm_def->forward(p->arm, q, qd, tau, F, dx + n);
+    if (p->cs) fj_serial_forward_cs(p->arm, q, sq, cq, qd, tau, F, dx + n);
+    else p->arm_def->forward(p->arm, q, qd, tau, F, dx + n);
     fj_motor_rows(p, n, x, tau, F, dx);
     for (int i = 0; i < n; ++i) dx[7 * n + i] += p->d[i] * dv[i] * dv[i];
+}
+
+/* tanh(q_dot / eps_c) and (if p->cs) sin/cos of q at a state with nothing precomputed */
+static inline void fj_mech_generic_pre(const fj_plant_consts *p, int n, const double *x, double *sq, double *cq,
+                                       double *th) {
+    for (int i = 0; i < n; ++i) th[i] = fj_tanh_sat(x[n + i] * p->inv_eps_c);
+    if (p->cs)
+        for (int i = 0; i < n; ++i) fj_sincos_rr(x[i], &sq[i], &cq[i]);
+}
+
+static inline void fj_mech_generic(const fj_plant_consts *p, int n, const double *x, double *dx) {
+    double sq[FJ_MAX_JOINTS], cq[FJ_MAX_JOINTS], th[FJ_MAX_JOINTS];
+    fj_mech_generic_pre(p, n, x, sq, cq, th);
+    fj_mech_generic_cs(p, n, x, sq, cq, th, dx);
 }
 
 /* The mechanical part at a state with nothing precomputed (start of a step, reset, building blocks). */
