@@ -467,7 +467,6 @@ static void aba_z(const fj_arm *a, const double *q, const double *sq, const doub
                   const double *tau, const double *F, double *qdd) {
     const int n = a->n;
     jt E[N];
-    artz IA[N];
     v3 pn[N], pf[N], cw[N], cv[N], Ut[N], Ub[N];
     double D[N], u[N];
     v3 w = mk(0, 0, 0), v = w;
@@ -489,16 +488,22 @@ static void aba_z(const fj_arm *a, const double *q, const double *sq, const doub
         const v3 fL = sub(scl(m, vi), cross(mc, wi));
         pn[i] = add(cross(wi, nL), cross(vi, fL));
         pf[i] = cross(wi, fL);
-        artz *I = &IA[i];
-        for (int k = 0; k < 6; ++k) I->A[k] = Io[k];
-        I->B[0] = 0.0, I->B[1] = -mc.z, I->B[2] = mc.y;
-        I->B[3] = mc.z, I->B[4] = 0.0, I->B[5] = -mc.x;
-        I->B[6] = -mc.y, I->B[7] = mc.x, I->B[8] = 0.0;
-        I->C[0] = m, I->C[1] = 0.0, I->C[2] = 0.0, I->C[3] = m, I->C[4] = 0.0, I->C[5] = m;
         w = wi, v = vi;
     }
+    /* pass 2: body i's articulated inertia = its rigid one (A = Io, B = [mc]x, C = m 1) + the child's contribution
+     * ch (zero at the tip), formed here rather than stored in pass 1 and added to in memory (a chain: one child) */
+    artz ch = {{0.0}, {0.0}, {0.0}};
     for (int i = n - 1; i >= 0; --i) {
-        artz *I = &IA[i];
+        artz Iv;
+        {
+            const double *Io = a->Io_[i], *mc = a->mc_[i], m = a->mass[i];
+            for (int k = 0; k < 6; ++k) Iv.A[k] = Io[k] + ch.A[k];
+            const double Bi[9] = {0.0, -mc[2], mc[1], mc[2], 0.0, -mc[0], -mc[1], mc[0], 0.0};
+            for (int k = 0; k < 9; ++k) Iv.B[k] = Bi[k] + ch.B[k];
+            const double Ci[6] = {m, 0.0, 0.0, m, 0.0, m};
+            for (int k = 0; k < 6; ++k) Iv.C[k] = Ci[k] + ch.C[k];
+        }
+        const artz *I = &Iv;
         const v3 ut = mk(I->A[2], I->A[4], I->A[5]);
         const v3 ub = mk(I->B[6], I->B[7], I->B[8]);
         Ut[i] = ut, Ub[i] = ub;
@@ -541,17 +546,16 @@ static void aba_z(const fj_arm *a, const double *q, const double *sq, const doub
             pb[k] = cross(p, mk(Br[3 * k], Br[3 * k + 1], Br[3 * k + 2]));
             bp[k] = cross(mk(Bp[3 * k], Bp[3 * k + 1], Bp[3 * k + 2]), p);
         }
-        artz *P = &IA[i - 1];
         const double pbr[3][3] = {{pb[0].x, pb[1].x, pb[2].x}, {pb[0].y, pb[1].y, pb[2].y},
                                   {pb[0].z, pb[1].z, pb[2].z}};
         const double bpr[3][3] = {{bp[0].x, bp[0].y, bp[0].z}, {bp[1].x, bp[1].y, bp[1].z},
                                   {bp[2].x, bp[2].y, bp[2].z}};
         for (int r = 0; r < 3; ++r)
             for (int k = r; k < 3; ++k) {
-                P->A[SYM[r][k]] += Ar[SYM[r][k]] + pbr[r][k] - bpr[r][k];
-                P->C[SYM[r][k]] += Cr[SYM[r][k]];
+                ch.A[SYM[r][k]] = Ar[SYM[r][k]] + pbr[r][k] - bpr[r][k];
+                ch.C[SYM[r][k]] = Cr[SYM[r][k]];
             }
-        for (int k = 0; k < 9; ++k) P->B[k] += Bp[k];
+        for (int k = 0; k < 9; ++k) ch.B[k] = Bp[k];
         const v3 fp = jt_bwd(&E[i], paf);
         pn[i - 1] = add(pn[i - 1], add(jt_bwd(&E[i], pan), cross(p, fp)));
         pf[i - 1] = add(pf[i - 1], fp);
