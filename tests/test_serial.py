@@ -7,6 +7,7 @@
 3. The 7-joint Panda with drives: lossless energy drift <= 1e-6 over 1 s; with losses (joint damping included) the
    energy balance closes to 1e-6.
 4. Bad URDFs are refused with a message naming the element.
+5. Joint frames turned by multiples of 90 deg (the ABA's index shuffles, literal and run-time) against Pinocchio.
 """
 
 from __future__ import annotations
@@ -339,3 +340,34 @@ def test_sme_on_a_serial_arm_needs_its_nominal_model():
                                 settings=dict(duration=1e-4, sample_time=1e-5)))
     with pytest.raises(fj.ConfigError, match=r"controllers\[0\] \(sme\).*give a_hat and b_hat"):
         fj.simulate(sc)
+
+
+def test_signed_permutation_frames_of_every_kind_match_pinocchio(tmp_path):
+    """Joint frames turned by multiples of 90 deg: the rotations the ABA shuffles with literal indices (identity,
+    Rx(+-90 deg): rcode_ 1-3) and others it shuffles with the permutation read at run time (rcode_ 0 with fastR_),
+    against Pinocchio from the same URDF."""
+    h = 1.5707963267948966
+    rpys = ["0 0 0", f"{h} 0 0", f"{-h} 0 0", f"0 0 {h}", f"0 {h} 0", f"{h} 0 {h}"]
+    links, joints = '<link name="base"/>', ""
+    rng = np.random.default_rng(3)
+    for i, rpy in enumerate(rpys):
+        c = rng.uniform(-0.1, 0.1, 3)
+        links += (f'<link name="l{i}"><inertial><origin xyz="{c[0]} {c[1]} {c[2]}"/><mass value="{1.0 + i}"/>'
+                  f'<inertia ixx="{0.02 + 0.01 * i}" ixy="0.001" ixz="-0.002" iyy="0.03" iyz="0.0015" izz="0.025"/>'
+                  '</inertial></link>')
+        parent = "base" if i == 0 else f"l{i - 1}"
+        joints += (f'<joint name="j{i}" type="revolute"><parent link="{parent}"/><child link="l{i}"/>'
+                   f'<origin xyz="0.05 -0.02 0.2" rpy="{rpy}"/><axis xyz="0 0 1"/>'
+                   '<limit effort="10" velocity="1" lower="-4" upper="4"/></joint>')
+    path = tmp_path / "perm.urdf"
+    path.write_text(f'<robot name="perm">{links}{joints}</robot>')
+    c = dyn.prepared(fj.Arm.from_urdf(path))
+    codes = [(c.a.fastR_[i], c.a.rcode_[i]) for i in range(len(rpys))]
+    assert codes[:3] == [(1, 1), (1, 2), (1, 3)] and all(f == 1 and r == 0 for f, r in codes[3:]), codes
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    worst = 0.0
+    for _ in range(200):
+        q, v, tau = rng.uniform(-math.pi, math.pi, 6), rng.uniform(-3, 3, 6), rng.uniform(-5, 5, 6)
+        worst = max(worst, rel(dyn.forward(c, q, v, tau), pin.aba(model, data, q, v, tau)))
+    assert worst < TOL, worst
