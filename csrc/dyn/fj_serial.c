@@ -49,10 +49,8 @@ static inline v3 sv(const double *S, v3 v) {
 }
 
 /* E_i: rotation from the parent's coordinates to body i's, E = (R0 Rot(a, q))^T. */
-static inline void joint_E(const fj_arm *a, int i, double q, m3 *E) {
+static inline void joint_E_cs(const fj_arm *a, int i, double s, double c, m3 *E) {
     const double *R = a->R0[i];
-    double s, c;
-    fj_sincos_rr(q, &s, &c);
     if (a->zaxis_[i]) {
         /* R0 Rz: columns c R0[:,0] + s R0[:,1], -s R0[:,0] + c R0[:,1], R0[:,2]; E's rows are those columns */
         for (int k = 0; k < 3; ++k) {
@@ -74,6 +72,18 @@ static inline void joint_E(const fj_arm *a, int i, double q, m3 *E) {
     for (int r = 0; r < 3; ++r)
         for (int k = 0; k < 3; ++k)
             E->m[3 * r + k] = R[3 * k] * Q[r] + R[3 * k + 1] * Q[3 + r] + R[3 * k + 2] * Q[6 + r];
+}
+
+static inline void joint_E(const fj_arm *a, int i, double q, m3 *E) {
+    double s, c;
+    fj_sincos_rr(q, &s, &c);
+    joint_E_cs(a, i, s, c, E);
+}
+
+/* sin and cos of q_i: given (sq, cq not NULL) or evaluated */
+static inline void sc_of(const double *q, const double *sq, const double *cq, int i, double *s, double *c) {
+    if (sq) *s = sq[i], *c = cq[i];
+    else fj_sincos_rr(q[i], s, c);
 }
 
 /* ------------------------------------------------------------------ RNEA: tau = M qdd + C qd + G (gravity if grav) */
@@ -182,7 +192,8 @@ typedef struct {
     double A[9], B[9], C[9];
 } art;
 
-static void aba(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F, double *qdd) {
+static void aba(const fj_arm *a, const double *q, const double *sq, const double *cq, const double *qd,
+                const double *tau, const double *F, double *qdd) {
     const int n = a->n;
     m3 E[N];
     art IA[N];
@@ -191,7 +202,9 @@ static void aba(const fj_arm *a, const double *q, const double *qd, const double
     /* pass 1: velocities, bias accelerations c = v x S qd, rigid inertias, bias forces v x* I v */
     v3 w = mk(0, 0, 0), v = w;
     for (int i = 0; i < n; ++i) {
-        joint_E(a, i, q[i], &E[i]);
+        double si, ci;
+        sc_of(q, sq, cq, i, &si, &ci);
+        joint_E_cs(a, i, si, ci, &E[i]);
         const v3 p = ld(a->p0[i]), ax = ld(a->axis[i]);
         const v3 sqd = scl(qd[i], ax);
         const v3 wi = add(mv(&E[i], w), sqd);
@@ -327,45 +340,47 @@ static inline void rot_gen(const m3 *E, const double *X, double *out) {
  *   E x = Rz^T (R0^T x),  E^T y = R0 (Rz y),  E^T X E = R0 (Rz X Rz^T) R0^T,  (R0 Y R0^T)[r][k] = sg_r sg_k Y[p_r][p_k]
  * (derived by prepare(): perm_, sg_, fastR_); otherwise the full matrix. */
 typedef struct {
-    int fast;
+    int fast, code;
     double c, s;
     const int *perm;
     const double *sg;
     m3 E;
 } jt;
 
-static inline void jt_init(const fj_arm *a, int i, double q, jt *t) {
+#if defined(__GNUC__)
+#define FJS_INLINE static inline __attribute__((always_inline))
+#else
+#define FJS_INLINE static inline
+#endif
+
+static inline void jt_init(const fj_arm *a, int i, double s, double c, jt *t) {
     t->fast = a->fastR_[i];
     if (!t->fast) {
-        joint_E(a, i, q, &t->E);
+        joint_E_cs(a, i, s, c, &t->E);
         return;
     }
-    fj_sincos_rr(q, &t->s, &t->c);
+    t->s = s, t->c = c;
+    t->code = a->rcode_[i];
     t->perm = a->perm_[i];
     t->sg = a->sg_[i];
 }
 
-static inline v3 jt_fwd(const jt *t, v3 x) {
-    if (!t->fast) return mv(&t->E, x);
-    const double xs[3] = {x.x, x.y, x.z};
+/* The shuffles for a permutation p and signs g. Called with literal p, g for the common R0 (rcode_: identity,
+ * Rx(+-90 deg), the Panda's), so the compiler resolves the indices and the factors +-1 (exact: the same results
+ * as with p, g read at run time), and with the arm's perm_, sg_ otherwise. */
+FJS_INLINE v3 fwd_pm(double c, double s, v3 x, int p0, int p1, int p2, double g0, double g1, double g2) {
     double u[3];
-    for (int r = 0; r < 3; ++r) u[t->perm[r]] = t->sg[r] * xs[r];
-    return mk(t->c * u[0] + t->s * u[1], t->c * u[1] - t->s * u[0], u[2]);
+    u[p0] = g0 * x.x, u[p1] = g1 * x.y, u[p2] = g2 * x.z;
+    return mk(c * u[0] + s * u[1], c * u[1] - s * u[0], u[2]);
 }
 
-static inline v3 jt_bwd(const jt *t, v3 y) {
-    if (!t->fast) return mtv(&t->E, y);
-    const double w[3] = {t->c * y.x - t->s * y.y, t->s * y.x + t->c * y.y, y.z};
-    return mk(t->sg[0] * w[t->perm[0]], t->sg[1] * w[t->perm[1]], t->sg[2] * w[t->perm[2]]);
+FJS_INLINE v3 bwd_pm(double c, double s, v3 y, int p0, int p1, int p2, double g0, double g1, double g2) {
+    const double w[3] = {c * y.x - s * y.y, s * y.x + c * y.y, y.z};
+    return mk(g0 * w[p0], g1 * w[p1], g2 * w[p2]);
 }
 
-/* E^T X E, X general 3x3 row-major */
-static inline void jt_rot_gen(const jt *t, const double *X, double *out) {
-    if (!t->fast) {
-        rot_gen(&t->E, X, out);
-        return;
-    }
-    const double c = t->c, s = t->s;
+FJS_INLINE void rot_gen_pm(double c, double s, const double *X, double *out, int p0, int p1, int p2, double g0,
+                           double g1, double g2) {
     double M[9], Y[9];
     for (int k = 0; k < 3; ++k) { /* Rz X: rows 0 and 1 mixed */
         M[k] = c * X[k] - s * X[3 + k];
@@ -377,8 +392,64 @@ static inline void jt_rot_gen(const jt *t, const double *X, double *out) {
         Y[3 * r + 1] = s * M[3 * r] + c * M[3 * r + 1];
         Y[3 * r + 2] = M[3 * r + 2];
     }
+    const int p[3] = {p0, p1, p2};
+    const double g[3] = {g0, g1, g2};
     for (int r = 0; r < 3; ++r)
-        for (int k = 0; k < 3; ++k) out[3 * r + k] = t->sg[r] * t->sg[k] * Y[3 * t->perm[r] + t->perm[k]];
+        for (int k = 0; k < 3; ++k) out[3 * r + k] = g[r] * g[k] * Y[3 * p[r] + p[k]];
+}
+
+FJS_INLINE void rot_sym_pm(double c, double s, const double *S, double *out, int p0, int p1, int p2, double g0,
+                           double g1, double g2) {
+    const double cc = c * c, ss = s * s, cs = c * s;
+    const double xx = cc * S[0] - 2.0 * cs * S[1] + ss * S[3];
+    const double xy = cs * (S[0] - S[3]) + (cc - ss) * S[1];
+    const double yy = ss * S[0] + 2.0 * cs * S[1] + cc * S[3];
+    const double xz = c * S[2] - s * S[4], yz = s * S[2] + c * S[4];
+    const double Y[9] = {xx, xy, xz, xy, yy, yz, xz, yz, S[5]};
+    out[0] = Y[4 * p0];
+    out[1] = g0 * g1 * Y[3 * p0 + p1];
+    out[2] = g0 * g2 * Y[3 * p0 + p2];
+    out[3] = Y[4 * p1];
+    out[4] = g1 * g2 * Y[3 * p1 + p2];
+    out[5] = Y[4 * p2];
+}
+
+/* dispatch on the joint's rcode_: OP(args..., p0, p1, p2, g0, g1, g2) */
+#define JT_DISPATCH(t, CALL)                                                                                       \
+    switch ((t)->code) {                                                                                           \
+    case 1: CALL(0, 1, 2, 1.0, 1.0, 1.0); break;                                                                   \
+    case 2: CALL(0, 2, 1, 1.0, -1.0, 1.0); break;                                                                  \
+    case 3: CALL(0, 2, 1, 1.0, 1.0, -1.0); break;                                                                  \
+    default: CALL((t)->perm[0], (t)->perm[1], (t)->perm[2], (t)->sg[0], (t)->sg[1], (t)->sg[2]); break;             \
+    }
+
+static inline v3 jt_fwd(const jt *t, v3 x) {
+    if (!t->fast) return mv(&t->E, x);
+    v3 r;
+#define CALL_(...) r = fwd_pm(t->c, t->s, x, __VA_ARGS__)
+    JT_DISPATCH(t, CALL_)
+#undef CALL_
+    return r;
+}
+
+static inline v3 jt_bwd(const jt *t, v3 y) {
+    if (!t->fast) return mtv(&t->E, y);
+    v3 r;
+#define CALL_(...) r = bwd_pm(t->c, t->s, y, __VA_ARGS__)
+    JT_DISPATCH(t, CALL_)
+#undef CALL_
+    return r;
+}
+
+/* E^T X E, X general 3x3 row-major */
+static inline void jt_rot_gen(const jt *t, const double *X, double *out) {
+    if (!t->fast) {
+        rot_gen(&t->E, X, out);
+        return;
+    }
+#define CALL_(...) rot_gen_pm(t->c, t->s, X, out, __VA_ARGS__)
+    JT_DISPATCH(t, CALL_)
+#undef CALL_
 }
 
 /* E^T S E, S symmetric (6 entries): Rz S Rz^T in closed form, then the shuffle */
@@ -387,32 +458,22 @@ static inline void jt_rot_sym(const jt *t, const double *S, double *out) {
         rot_sym(&t->E, S, out);
         return;
     }
-    const double c = t->c, s = t->s, cc = c * c, ss = s * s, cs = c * s;
-    const double xx = cc * S[0] - 2.0 * cs * S[1] + ss * S[3];
-    const double xy = cs * (S[0] - S[3]) + (cc - ss) * S[1];
-    const double yy = ss * S[0] + 2.0 * cs * S[1] + cc * S[3];
-    const double xz = c * S[2] - s * S[4], yz = s * S[2] + c * S[4];
-    const double Y[9] = {xx, xy, xz, xy, yy, yz, xz, yz, S[5]};
-    const int *p = t->perm;
-    const double *g = t->sg;
-    out[0] = Y[4 * p[0]];
-    out[1] = g[0] * g[1] * Y[3 * p[0] + p[1]];
-    out[2] = g[0] * g[2] * Y[3 * p[0] + p[2]];
-    out[3] = Y[4 * p[1]];
-    out[4] = g[1] * g[2] * Y[3 * p[1] + p[2]];
-    out[5] = Y[4 * p[2]];
+#define CALL_(...) rot_sym_pm(t->c, t->s, S, out, __VA_ARGS__)
+    JT_DISPATCH(t, CALL_)
+#undef CALL_
 }
 
-static void aba_z(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
-                  double *qdd) {
+static void aba_z(const fj_arm *a, const double *q, const double *sq, const double *cq, const double *qd,
+                  const double *tau, const double *F, double *qdd) {
     const int n = a->n;
     jt E[N];
-    artz IA[N];
     v3 pn[N], pf[N], cw[N], cv[N], Ut[N], Ub[N];
     double D[N], u[N];
     v3 w = mk(0, 0, 0), v = w;
     for (int i = 0; i < n; ++i) {
-        jt_init(a, i, q[i], &E[i]);
+        double si, ci;
+        sc_of(q, sq, cq, i, &si, &ci);
+        jt_init(a, i, si, ci, &E[i]);
         const v3 p = ld(a->p0[i]);
         const double qdi = qd[i];
         v3 wi = jt_fwd(&E[i], w);
@@ -427,16 +488,22 @@ static void aba_z(const fj_arm *a, const double *q, const double *qd, const doub
         const v3 fL = sub(scl(m, vi), cross(mc, wi));
         pn[i] = add(cross(wi, nL), cross(vi, fL));
         pf[i] = cross(wi, fL);
-        artz *I = &IA[i];
-        for (int k = 0; k < 6; ++k) I->A[k] = Io[k];
-        I->B[0] = 0.0, I->B[1] = -mc.z, I->B[2] = mc.y;
-        I->B[3] = mc.z, I->B[4] = 0.0, I->B[5] = -mc.x;
-        I->B[6] = -mc.y, I->B[7] = mc.x, I->B[8] = 0.0;
-        I->C[0] = m, I->C[1] = 0.0, I->C[2] = 0.0, I->C[3] = m, I->C[4] = 0.0, I->C[5] = m;
         w = wi, v = vi;
     }
+    /* pass 2: body i's articulated inertia = its rigid one (A = Io, B = [mc]x, C = m 1) + the child's contribution
+     * ch (zero at the tip), formed here rather than stored in pass 1 and added to in memory (a chain: one child) */
+    artz ch = {{0.0}, {0.0}, {0.0}};
     for (int i = n - 1; i >= 0; --i) {
-        artz *I = &IA[i];
+        artz Iv;
+        {
+            const double *Io = a->Io_[i], *mc = a->mc_[i], m = a->mass[i];
+            for (int k = 0; k < 6; ++k) Iv.A[k] = Io[k] + ch.A[k];
+            const double Bi[9] = {0.0, -mc[2], mc[1], mc[2], 0.0, -mc[0], -mc[1], mc[0], 0.0};
+            for (int k = 0; k < 9; ++k) Iv.B[k] = Bi[k] + ch.B[k];
+            const double Ci[6] = {m, 0.0, 0.0, m, 0.0, m};
+            for (int k = 0; k < 6; ++k) Iv.C[k] = Ci[k] + ch.C[k];
+        }
+        const artz *I = &Iv;
         const v3 ut = mk(I->A[2], I->A[4], I->A[5]);
         const v3 ub = mk(I->B[6], I->B[7], I->B[8]);
         Ut[i] = ut, Ub[i] = ub;
@@ -479,17 +546,16 @@ static void aba_z(const fj_arm *a, const double *q, const double *qd, const doub
             pb[k] = cross(p, mk(Br[3 * k], Br[3 * k + 1], Br[3 * k + 2]));
             bp[k] = cross(mk(Bp[3 * k], Bp[3 * k + 1], Bp[3 * k + 2]), p);
         }
-        artz *P = &IA[i - 1];
         const double pbr[3][3] = {{pb[0].x, pb[1].x, pb[2].x}, {pb[0].y, pb[1].y, pb[2].y},
                                   {pb[0].z, pb[1].z, pb[2].z}};
         const double bpr[3][3] = {{bp[0].x, bp[0].y, bp[0].z}, {bp[1].x, bp[1].y, bp[1].z},
                                   {bp[2].x, bp[2].y, bp[2].z}};
         for (int r = 0; r < 3; ++r)
             for (int k = r; k < 3; ++k) {
-                P->A[SYM[r][k]] += Ar[SYM[r][k]] + pbr[r][k] - bpr[r][k];
-                P->C[SYM[r][k]] += Cr[SYM[r][k]];
+                ch.A[SYM[r][k]] = Ar[SYM[r][k]] + pbr[r][k] - bpr[r][k];
+                ch.C[SYM[r][k]] = Cr[SYM[r][k]];
             }
-        for (int k = 0; k < 9; ++k) P->B[k] += Bp[k];
+        for (int k = 0; k < 9; ++k) ch.B[k] = Bp[k];
         const v3 fp = jt_bwd(&E[i], paf);
         pn[i - 1] = add(pn[i - 1], add(jt_bwd(&E[i], pan), cross(p, fp)));
         pf[i - 1] = add(pf[i - 1], fp);
@@ -615,6 +681,13 @@ static void prepare(fj_arm *a) {
             if (ones != 1) fast = 0;
         }
         a->fastR_[i] = fast && a->zaxis_[i];
+        const int *pm = a->perm_[i];
+        const double *sg = a->sg_[i];
+        const int p021 = a->fastR_[i] && pm[0] == 0 && pm[1] == 2 && pm[2] == 1 && sg[0] == 1.0;
+        a->rcode_[i] = !a->fastR_[i] ? 0
+                       : (pm[0] == 0 && pm[1] == 1 && pm[2] == 2 && sg[0] == 1.0 && sg[1] == 1.0 && sg[2] == 1.0) ? 1
+                       : (p021 && sg[1] == -1.0 && sg[2] == 1.0) ? 2
+                       : (p021 && sg[1] == 1.0 && sg[2] == -1.0) ? 3 : 0;
     }
     a->ready = FJ_SERIAL_READY;
 }
@@ -630,8 +703,8 @@ static void terms(const fj_arm *a, const double *q, const double *qd, double *M,
 static void forward(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
                     double *qdd) {
     if (a->algo == FJ_SERIAL_CRBA) crba_forward(a, q, qd, tau, F, qdd);
-    else if (a->allz_) aba_z(a, q, qd, tau, F, qdd);
-    else aba(a, q, qd, tau, F, qdd);
+    else if (a->allz_) aba_z(a, q, NULL, NULL, qd, tau, F, qdd);
+    else aba(a, q, NULL, NULL, qd, tau, F, qdd);
 }
 
 /* V = -sum_i m_i g . (p_i + R_i c_i), the bodies' poses in the base frame by forward kinematics */
@@ -660,6 +733,13 @@ static double potential(const fj_arm *a, const double *q) {
 
 const fj_arm_def fj_arm_serial = {"serial", check, terms, forward, potential, prepare};
 
+void fj_serial_forward_cs(const fj_arm *a, const double *q, const double *sq, const double *cq, const double *qd,
+                          const double *tau, const double *F, double *qdd) {
+    if (a->algo == FJ_SERIAL_CRBA) crba_forward(a, q, qd, tau, F, qdd);
+    else if (a->allz_) aba_z(a, q, sq, cq, qd, tau, F, qdd);
+    else aba(a, q, sq, cq, qd, tau, F, qdd);
+}
+
 /* Test/bench hooks (declared in tests and the bench, not public): forward dynamics by a chosen algorithm, and the
  * RNEA with q_ddot. */
 void fj_serial_forward_algo(const fj_arm *a, int algo, const double *q, const double *qd, const double *tau,
@@ -668,8 +748,8 @@ void fj_serial_forward_algo(const fj_arm *a, int algo, const double *q, const do
                             double *qdd) {
     double F[N] = {0};
     if (algo == FJ_SERIAL_CRBA) crba_forward(a, q, qd, tau, F, qdd);
-    else if (a->allz_) aba_z(a, q, qd, tau, F, qdd);
-    else aba(a, q, qd, tau, F, qdd);
+    else if (a->allz_) aba_z(a, q, NULL, NULL, qd, tau, F, qdd);
+    else aba(a, q, NULL, NULL, qd, tau, F, qdd);
 }
 void fj_serial_rnea(const fj_arm *a, const double *q, const double *qd, const double *qdd, double *tau);
 void fj_serial_rnea(const fj_arm *a, const double *q, const double *qd, const double *qdd, double *tau) {
@@ -686,8 +766,8 @@ void fj_serial_bench(const fj_arm *a, int algo, const double *qs, int64_t n_stat
     for (int64_t c = 0; c < n_calls; ++c) {
         const double *r = qs + (c % n_states) * 3 * n;
         if (algo == FJ_SERIAL_CRBA) crba_forward(a, r, r + n, r + 2 * n, F, qdd);
-        else if (a->allz_ && algo != 2) aba_z(a, r, r + n, r + 2 * n, F, qdd);
-        else aba(a, r, r + n, r + 2 * n, F, qdd);
+        else if (a->allz_ && algo != 2) aba_z(a, r, NULL, NULL, r + n, r + 2 * n, F, qdd);
+        else aba(a, r, NULL, NULL, r + n, r + 2 * n, F, qdd);
         s += qdd[n - 1];
     }
     *sink = s;
