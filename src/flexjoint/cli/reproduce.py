@@ -5,14 +5,11 @@ from __future__ import annotations
 import sys
 
 from ..studies.study import reproduce
+from ._options import add_common
 
 
 def add_arguments(p) -> None:
-    p.add_argument("--out", required=True, help="output directory (created if missing)")
-    p.add_argument("--duration", type=float, default=0.5, help="simulated time of every run [s] (default 0.5)")
-    p.add_argument("--sample-time", type=float, default=1e-6, help="controller sample time T_s [s] (default 1e-6)")
-    p.add_argument("--jobs", type=int, default=None, help="parallel runs (default: the number of cores)")
-    p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    add_common(p, duration=0.5, sample_time=True, out_help="output directory (created if missing)")
 
 
 def main(args) -> int:

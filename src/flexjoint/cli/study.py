@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 
 from ..config.presets import PAPER_STIFFNESSES
+from ._options import add_common
 from ..studies import switching as _switching
 from ..studies.sensing import CASES, sensing_study
 
@@ -18,27 +19,19 @@ def add_arguments(p):
     sub = p.add_subparsers(dest="study", required=True)
     s = sub.add_parser("sensing", help="the paper's cases with ideal vs realistic sensing",
                        description="the paper's cases with ideal vs realistic sensing (docs/sensing.md)")
-    s.add_argument("--out", required=True, help="output directory")
-    s.add_argument("--duration", type=float, default=0.5, help="simulated time per run [s] (default 0.5)")
-    s.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
+    add_common(s, duration=0.5)
     s.add_argument("--stiffness", type=float, nargs="+", default=list(PAPER_STIFFNESSES[:1]),
                    help="joint stiffness values [N m/rad] (default 10000; the paper also uses 1000)")
     s.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES, help="cases to run (default a b c)")
     s.add_argument("--seed", type=int, default=0, help="noise seed of the realistic sensors (default 0)")
-    s.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     e = sub.add_parser("embedded", help="the paper's 18 runs with double vs single-precision controllers",
                        description="the paper's 18 runs with double vs single-precision (float build) controllers "
                                    "(docs/embedded.md)")
-    e.add_argument("--out", required=True, help="output directory")
-    e.add_argument("--duration", type=float, default=0.5, help="simulated time per run [s] (default 0.5)")
-    e.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
-    e.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
+    add_common(e, duration=0.5)
     w = sub.add_parser("switching", help="the paper's controllers at realistic switching rates, and FOC",
                        description="the paper's cases with the direct switching controllers sampled at 1 MHz, 100, "
                                    "50, 20 kHz and FOC at f_pwm = 10, 20, 40 kHz (docs/drives.md §6)")
-    w.add_argument("--out", required=True, help="output directory")
-    w.add_argument("--duration", type=float, default=0.3, help="simulated time per run [s] (default 0.3)")
-    w.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
+    add_common(w, duration=0.3)
     w.add_argument("--stiffness", type=float, default=PAPER_STIFFNESSES[0],
                    help="joint stiffness [N m/rad] (default 10000)")
     w.add_argument("--cases", nargs="+", default=list(_switching.CASES), choices=_switching.CASES,
@@ -47,7 +40,6 @@ def add_arguments(p):
                    help="sample rates of the paper's controllers [Hz] (default 1e6 1e5 5e4 2e4)")
     w.add_argument("--foc-rates", type=float, nargs="+", default=list(_switching.FOC_RATES),
                    help="carrier frequencies of FOC [Hz] (default 1e4 2e4 4e4)")
-    w.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     _add_bandwidth(sub)
     _add_arm(sub)
 
@@ -57,17 +49,15 @@ def _add_bandwidth(sub):
 
     b = sub.add_parser("bandwidth", help="torque bandwidth of each joint, every controller, both stiffnesses",
                        description="closed-loop frequency response tau/tau_d of the paper's robot (docs/bandwidth.md)")
-    b.add_argument("--out", required=True, help="output directory")
+    add_common(b, sample_time=True)
     b.add_argument("--stiffness", type=float, nargs="+", default=list(PAPER_STIFFNESSES),
                    help="joint stiffness values [N m/rad] (default 10000 1000)")
     b.add_argument("--amplitudes", type=float, nargs="+", default=list(bw.AMPLITUDES),
                    help="excitation amplitudes [N m] (default 1 10 50)")
     b.add_argument("--frequencies", type=float, nargs="+", default=None,
-                   help="frequencies [Hz] (default 13 points from 4 to 400 Hz)")
+                   help=f"frequencies [Hz] (default {len(bw.FREQUENCIES)} points from {bw.FREQUENCIES[0]:g} to "
+                        f"{bw.FREQUENCIES[-1]:g} Hz)")
     b.add_argument("--periods", type=int, default=bw.PERIODS, help=f"analysed periods (default {bw.PERIODS})")
-    b.add_argument("--sample-time", type=float, default=1e-6, help="controller sample time T_s [s] (default 1e-6)")
-    b.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
-    b.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
 
 
 def _add_arm(sub):
@@ -75,12 +65,8 @@ def _add_arm(sub):
 
     a = sub.add_parser("arm", help="joint-torque tracking on every joint of a serial robot under gravity",
                        description="joint-torque tracking on every joint of a preset robot (docs/serial.md)")
+    add_common(a, duration=0.3, sample_time=True)
     a.add_argument("--robot", default="panda", choices=sorted(ROBOTS), help="preset robot (default panda)")
-    a.add_argument("--out", required=True, help="output directory")
-    a.add_argument("--duration", type=float, default=0.3, help="simulated time per run [s] (default 0.3)")
-    a.add_argument("--sample-time", type=float, default=1e-6, help="controller sample time T_s [s] (default 1e-6)")
-    a.add_argument("--jobs", type=int, default=None, help="parallel runs (default: number of cores)")
-    a.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
 
 
 def main(args) -> int:

@@ -22,12 +22,12 @@ Per-joint parameters may be overridden from a TOML file (``[joints.<joint name>]
 from __future__ import annotations
 
 import math
-import tomllib
 from importlib import metadata
 from pathlib import Path
 from typing import Mapping, Optional, Sequence, Union
 
 from ..errors import ConfigError
+from ._toml import read_toml
 from .plant import Arm, Joint, Plant, SerialArm
 
 #: preset name -> (URDF path inside the example-robot-data package's data folder, joints to lock)
@@ -80,10 +80,7 @@ def _overrides(joints: Union[None, str, Path, Mapping]) -> dict:
     if joints is None:
         return {}
     if isinstance(joints, (str, Path)):
-        try:
-            data = tomllib.loads(Path(joints).read_text())
-        except (OSError, tomllib.TOMLDecodeError) as e:
-            raise ConfigError(f"joint parameters {str(joints)!r}: {e}") from e
+        data, _ = read_toml(joints, "joint parameter file")
         joints = data.get("joints", {})
     return dict(joints)
 

@@ -14,6 +14,7 @@ from typing import Any, List, Optional
 import tomli_w
 from pydantic import Field, ValidationError, model_validator
 
+from ._toml import read_toml
 from .controllers import Controller
 from .._atomic import atomic_write_text  # noqa: F401  (re-exported: used by sweep, studies)
 from ..errors import ConfigError
@@ -67,16 +68,7 @@ class Scenario(_Strict):
     def load(cls, path: str | os.PathLike) -> "Scenario":
         """Read a scenario from a TOML file."""
         p = Path(path)
-        try:
-            data = tomllib.loads(p.read_text())
-        except FileNotFoundError:
-            raise ConfigError(f"scenario file not found: {p}") from None
-        except UnicodeDecodeError as e:
-            raise ConfigError(f"{p}: not a UTF-8 text file ({e.reason} at byte {e.start}); a scenario is TOML text") from None
-        except OSError as e:
-            raise ConfigError(f"cannot read scenario file {p}: {e.strerror or e}") from None
-        except tomllib.TOMLDecodeError as e:
-            raise ConfigError(f"{p}: not valid TOML: {e}") from None
+        data, _ = read_toml(p, "scenario file")
         return validate(cls, data, source=str(p))
 
     @classmethod

@@ -7,13 +7,13 @@ import copy
 import hashlib
 import json
 import os
-import tomllib
 from pathlib import Path
 from collections.abc import Sequence
 from typing import Any, Dict, Iterator, List, Optional
 
 import numpy as np
 
+from ..config._toml import read_toml
 from ..config.presets import apply_case, match_case
 from ..config.scenario import Scenario
 from ..errors import ConfigError
@@ -38,20 +38,7 @@ def parse_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepS
 def load_spec(path: str | os.PathLike) -> SweepSpec:
     """Read and validate a sweep spec TOML file (a relative base file is resolved against the spec's folder)."""
     p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise ConfigError(f"sweep spec not found: {p}") from None
-    except IsADirectoryError:
-        raise ConfigError(f"sweep spec {p}: is a folder; give the spec's TOML file") from None
-    except UnicodeDecodeError as e:
-        raise ConfigError(f"sweep spec {p}: not a UTF-8 text file ({e.reason} at byte {e.start})") from None
-    except OSError as e:
-        raise ConfigError(f"cannot read sweep spec {p}: {e.strerror or e}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{p}: not valid TOML: {e}") from None
+    data, text = read_toml(p, "sweep spec")
     return parse_spec(data, p.resolve().parent, text)
 
 
