@@ -22,20 +22,28 @@ set(FJ_COPTS -O3 -fno-math-errno -Wall -Wextra)
 
 # The layers, lowest first, one target per folder. A target sees only the include directories of the targets it
 # links, so a layer that includes a header of a layer above it (or of one it may not use) does not compile.
+#   base/   status codes, the error report, math helpers    may use: libc, <math.h>
 #   ctrl/   controller library (freestanding)           may use: nothing
-#   dyn/    rigid-body dynamics                          may use: nothing (ctrl/ types only, none needed yet)
-#   plant/  elastic joints, PMSM, inverters              may use: dyn, ctrl
-#   sense/  sensor models                                may use: plant, ctrl
-#   engine/ validation, references, drives, records, integrator, stepping, ABI; include/ its public header
+#   dyn/    rigid-body dynamics                          may use: base
+#   plant/  elastic joints, PMSM, inverters              may use: base, dyn, ctrl
+#   sense/  sensor models                                may use: base, plant, ctrl
+#   engine/ validation, references, drives (engine/drives/: one adapter file per kind), records, integrator,
+#           stepping, ABI; include/ its public header
+file(GLOB FJ_BASE_SOURCES CONFIGURE_DEPENDS csrc/base/*.c)
+add_library(fj_base OBJECT ${FJ_BASE_SOURCES})
+target_include_directories(fj_base PUBLIC csrc/base)
+target_compile_options(fj_base PRIVATE ${FJ_COPTS})
+
 file(GLOB FJ_CTRL_SOURCES CONFIGURE_DEPENDS csrc/ctrl/*.c)
 add_library(fj_ctrl OBJECT ${FJ_CTRL_SOURCES})
 target_include_directories(fj_ctrl PUBLIC csrc/ctrl)
 target_compile_options(fj_ctrl PRIVATE ${FJ_COPTS})
 
 # The single-precision build of the same controller sources (-DFJC_SINGLE_PRECISION, link names fjcf_*, see
-# csrc/ctrl/fjc_f32_names.h): the code an MCU with a single-precision FPU runs, linked into the simulator as the
-# drive kinds pd_f32, dsmc_f32, sme_f32 (docs/embedded.md). Listed, not globbed: a source joins once it is
-# float-clean and renamed. Built with the warnings that catch implicit double arithmetic, as errors.
+# csrc/ctrl/fjc_f32_names_impl.h): the code an MCU with a single-precision FPU runs, linked into the simulator as the
+# drive kinds pd_f32, dsmc_f32, sme_f32 (docs/embedded.md). Listed, not globbed: a source joins once its functions
+# have float link names in fjc_f32_names_impl.h. Built with the warnings that catch implicit double arithmetic, as
+# errors.
 set(FJ_CTRL_F32_SOURCES csrc/ctrl/fjc_switching.c csrc/ctrl/fjc_pd.c csrc/ctrl/fjc_dsmc.c csrc/ctrl/fjc_sme.c
   csrc/ctrl/fjc_diff.c)
 set(FJ_F32_WARN -Wdouble-promotion -Wfloat-conversion -Werror)
@@ -44,35 +52,70 @@ target_include_directories(fj_ctrl_f32 PUBLIC csrc/ctrl)
 target_compile_definitions(fj_ctrl_f32 PUBLIC FJC_SINGLE_PRECISION)
 target_compile_options(fj_ctrl_f32 PRIVATE ${FJ_COPTS} ${FJ_F32_WARN})
 
-add_library(fj_dyn OBJECT csrc/dyn/fj_dyn.c csrc/dyn/fj_planar2.c csrc/dyn/fj_serial.c)
+file(GLOB FJ_DYN_SOURCES CONFIGURE_DEPENDS csrc/dyn/*.c)
+add_library(fj_dyn OBJECT ${FJ_DYN_SOURCES})
 target_include_directories(fj_dyn PUBLIC csrc/dyn)
+target_link_libraries(fj_dyn PUBLIC fj_base)
 target_compile_options(fj_dyn PRIVATE ${FJ_COPTS})
 
-add_library(fj_plant OBJECT csrc/plant/fj_plant.c)
+file(GLOB FJ_PLANT_SOURCES CONFIGURE_DEPENDS csrc/plant/*.c)
+add_library(fj_plant OBJECT ${FJ_PLANT_SOURCES})
 target_include_directories(fj_plant PUBLIC csrc/plant)
-target_link_libraries(fj_plant PUBLIC fj_dyn fj_ctrl)
+target_link_libraries(fj_plant PUBLIC fj_base fj_dyn fj_ctrl)
 target_compile_options(fj_plant PRIVATE ${FJ_COPTS})
 
-add_library(fj_sense OBJECT csrc/sense/fj_sensor.c)
+file(GLOB FJ_SENSE_SOURCES CONFIGURE_DEPENDS csrc/sense/*.c)
+add_library(fj_sense OBJECT ${FJ_SENSE_SOURCES})
 target_include_directories(fj_sense PUBLIC csrc/sense)
-target_link_libraries(fj_sense PUBLIC fj_plant fj_ctrl)
+target_link_libraries(fj_sense PUBLIC fj_base fj_plant fj_ctrl)
 target_compile_options(fj_sense PRIVATE ${FJ_COPTS})
 
-add_library(fj_engine OBJECT csrc/engine/fj_validate.c csrc/engine/fj_ref.c csrc/engine/fj_drives.c
-  csrc/engine/fj_step.c csrc/engine/fj_abi.c)
-target_include_directories(fj_engine PUBLIC csrc/include PRIVATE csrc/engine)
-target_link_libraries(fj_engine PUBLIC fj_sense fj_plant fj_dyn fj_ctrl)
+# The drive table: every `FJ_DRIVE(name)` and `FJ_DRIVE_F32(name, ...)` line of csrc/engine/drives/*.c is a kind
+# (docs/developing.md, "Adding a drive"), collected here into a generated fj_drive_table.c, in file-name order. A
+# change of any adapter re-runs this step.
+file(GLOB FJ_DRIVE_SOURCES CONFIGURE_DEPENDS csrc/engine/drives/*.c)
+list(SORT FJ_DRIVE_SOURCES)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${FJ_DRIVE_SOURCES})
+set(FJ_DRIVE_KINDS "")
+foreach(src ${FJ_DRIVE_SOURCES})
+  file(STRINGS ${src} lines REGEX "^FJ_DRIVE(_F32)?\\(")
+  foreach(line ${lines})
+    if(line MATCHES "^FJ_DRIVE\\(([A-Za-z0-9_]+)\\)")
+      list(APPEND FJ_DRIVE_KINDS ${CMAKE_MATCH_1})
+    elseif(line MATCHES "^FJ_DRIVE_F32\\(([A-Za-z0-9_]+),")
+      list(APPEND FJ_DRIVE_KINDS ${CMAKE_MATCH_1}_f32)
+    endif()
+  endforeach()
+endforeach()
+set(FJ_DRIVE_TABLE_C "/* Generated by CMake from the FJ_DRIVE lines of csrc/engine/drives/: do not edit. */\n")
+string(APPEND FJ_DRIVE_TABLE_C "#include \"fj_engine_impl.h\"\n")
+set(FJ_DRIVE_TABLE_ENTRIES "")
+foreach(k ${FJ_DRIVE_KINDS})
+  string(APPEND FJ_DRIVE_TABLE_C "extern const fj_drive_def fj_drive_${k};\n")
+  string(APPEND FJ_DRIVE_TABLE_ENTRIES "    &fj_drive_${k},\n")
+endforeach()
+string(APPEND FJ_DRIVE_TABLE_C "const fj_drive_def *const fj_drive_table[] = {\n${FJ_DRIVE_TABLE_ENTRIES}};\n")
+string(APPEND FJ_DRIVE_TABLE_C "const int fj_drive_table_size = (int)(sizeof fj_drive_table / sizeof fj_drive_table[0]);\n")
+set(FJ_GENERATED ${CMAKE_CURRENT_BINARY_DIR}/generated)
+file(WRITE ${FJ_GENERATED}/fj_drive_table.c.new "${FJ_DRIVE_TABLE_C}")
+configure_file(${FJ_GENERATED}/fj_drive_table.c.new ${FJ_GENERATED}/fj_drive_table.c COPYONLY)
+
+file(GLOB FJ_ENGINE_SOURCES CONFIGURE_DEPENDS csrc/engine/*.c)
+add_library(fj_engine OBJECT ${FJ_ENGINE_SOURCES} ${FJ_DRIVE_SOURCES} ${FJ_GENERATED}/fj_drive_table.c)
+target_include_directories(fj_engine PUBLIC csrc/include csrc/engine/drives PRIVATE csrc/engine)
+target_link_libraries(fj_engine PUBLIC fj_base fj_sense fj_plant fj_dyn fj_ctrl)
 target_compile_options(fj_engine PRIVATE ${FJ_COPTS})
 target_compile_definitions(fj_engine PRIVATE FJ_VERSION_STRING="${FJ_VERSION}")
 
-# the engine's single-precision bridge (csrc/engine/fj_drives_f32.c): sees only the float controller headers
-add_library(fj_engine_f32 OBJECT csrc/engine/fj_drives_f32.c)
-target_include_directories(fj_engine_f32 PRIVATE csrc/engine)
+# The float pass of the same adapters (their FJ_DRIVE_F32_BRIDGE parts): sees the float controller headers and the
+# base layer's constants only, never fj.h.
+add_library(fj_engine_f32 OBJECT ${FJ_DRIVE_SOURCES})
+target_include_directories(fj_engine_f32 PRIVATE csrc/engine csrc/engine/drives csrc/base)
 target_link_libraries(fj_engine_f32 PUBLIC fj_ctrl_f32)
 target_compile_options(fj_engine_f32 PRIVATE ${FJ_COPTS} ${FJ_F32_WARN})
 
-add_library(flexjoint SHARED $<TARGET_OBJECTS:fj_ctrl> $<TARGET_OBJECTS:fj_dyn> $<TARGET_OBJECTS:fj_plant>
-  $<TARGET_OBJECTS:fj_sense> $<TARGET_OBJECTS:fj_engine> $<TARGET_OBJECTS:fj_ctrl_f32>
+add_library(flexjoint SHARED $<TARGET_OBJECTS:fj_base> $<TARGET_OBJECTS:fj_ctrl> $<TARGET_OBJECTS:fj_dyn>
+  $<TARGET_OBJECTS:fj_plant> $<TARGET_OBJECTS:fj_sense> $<TARGET_OBJECTS:fj_engine> $<TARGET_OBJECTS:fj_ctrl_f32>
   $<TARGET_OBJECTS:fj_engine_f32>)
 target_link_libraries(flexjoint PUBLIC fj_engine)
 # calls between the library's own functions bind inside it (no PLT indirection for the drive table's calls into
@@ -82,11 +125,11 @@ if(MATH_LIBRARY)
   target_link_libraries(flexjoint PRIVATE ${MATH_LIBRARY})
 endif()
 
-# The public headers, in the order the Python loader reads them (fj.h includes the others).
-set(FJ_PUBLIC_HEADERS csrc/ctrl/fjc.h csrc/ctrl/fjc_switching.h csrc/ctrl/fjc_pd.h csrc/ctrl/fjc_dsmc.h
-  csrc/ctrl/fjc_sme.h csrc/ctrl/fjc_diff.h csrc/ctrl/fjc_pwm.h csrc/ctrl/fjc_foc.h csrc/dyn/fj_dyn.h csrc/plant/fj_plant.h
-  csrc/sense/fj_sense.h csrc/plant/fj_inverter.h
-  csrc/include/fj.h)
+# The public headers: every header of the layers but the internal ones (named *_impl.h), installed next to the
+# library; the Python loader reads them all, fj.h first (docs/developing.md).
+file(GLOB FJ_PUBLIC_HEADERS CONFIGURE_DEPENDS csrc/base/*.h csrc/ctrl/*.h csrc/dyn/*.h csrc/plant/*.h
+  csrc/sense/*.h csrc/engine/drives/*.h csrc/include/*.h)
+list(FILTER FJ_PUBLIC_HEADERS EXCLUDE REGEX "_impl\\.h$")
 
 option(FJ_BUILD_TESTS "Build the standalone C tests" OFF)
 option(FJ_BUILD_BENCH "Build the C benchmark" OFF)

@@ -17,12 +17,14 @@
  *
  *   foc_avg: 412.0 ns/step, 2.43e6 steps/s, 16.5 ns per simulated us
  *
- * (n_steps is then the number of samples at T_s = 1 us; foc_avg runs n_steps / 25 samples of 25 us). Time is wall time (CLOCK_MONOTONIC) around fj_run only, model building excluded;
+ * (n_steps is then the number of samples at T_s = 1 us; foc_avg runs n_steps / 25 samples of 25 us). Time is wall time (CLOCK_MONOTONIC) around fj_step only, model building excluded;
  * the best thread CPU time (CLOCK_THREAD_CPUTIME_ID, insensitive to other load on a shared machine) goes to stderr
  * with a checksum of the final state. */
 #define _POSIX_C_SOURCE 199309L
 #include "fj.h"
 #include "fj_paper_model.h"
+#include "fj_drive_foc.h"
+#include "fjc_pwm.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -49,14 +51,16 @@ static void paper_model(fj_model *m, const char *ctrl) {
         const int avg = strcmp(ctrl, "foc_avg") == 0;
         if (avg) m->T_s = 25e-6;
         for (int j = 0; j < 2; ++j) {
-            const fjc_pd_params pd = m->drive[j].p.pd;
-            fj_foc_drive_params *f = &m->drive[j].p.foc;
+            fjc_pd_params pd;
+            memcpy(&pd, &m->drive[j].p, sizeof pd);
+            fj_foc_drive_params *f = (fj_foc_drive_params *)&m->drive[j].p;
             memset(f, 0, sizeof *f);
             m->drive[j].kind = fj_drive_find("foc");
-            f->pwm.f_pwm = 20000.0;
-            f->pwm.modulation = FJC_MOD_SVPWM;
-            f->pwm.updates = 2;
-            f->pwm.averaged = avg;
+            fj_inverter *inv = &m->plant.inverter[j];
+            inv->kind = avg ? FJ_INV_PWM_AVERAGED : FJ_INV_PWM;
+            inv->f_pwm = 20000.0;
+            inv->updates = 2;
+            f->modulation = FJC_MOD_SVPWM;
             f->outer = FJ_FOC_OUTER_PD;
             f->pd = pd;
             f->foc.R = m->plant.joint[j].R;

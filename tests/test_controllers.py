@@ -16,7 +16,7 @@ import pytest
 
 import flexjoint as fj
 from flexjoint.core._core import DEFINES, ffi, lib
-from flexjoint.core.build import _Built
+from flexjoint.core.build import _Built, drive_params
 
 FJ_OK, FJ_EARG = 0, 1
 
@@ -69,7 +69,7 @@ class _PDHarness:
                     meas.tau, meas.tau_dot = -meas.tau, -meas.tau_dot
                     meas.ref.tau_d, meas.ref.tau_d_dot = -meas.ref.tau_d, -meas.ref.tau_d_dot
                 lib.fjc_pd_step(self.p, self.c, self.st[j], meas, out)
-                tab = m.drive[j].p.open.table
+                tab = drive_params(m.drive[j], "open_switch").table
                 tab[1], tab[2], tab[3] = out.s[0], out.s[1], out.s[2]
             assert lib.fj_step(m, d, 1) == FJ_OK
         return tau
@@ -184,7 +184,7 @@ def test_init_rejects_bad_values(kind, field, bad):
 def test_engine_names_the_rejected_controller():
     """Through the engine, a bad controller parameter is reported with the controller's field name."""
     b = _Built(fj.paper_scenario("a", "dsmc", duration=1e-5), record=False)
-    b.m.drive[1].p.dsmc.c1 = -1.0
+    drive_params(b.m.drive[1], "dsmc").c1 = -1.0
     d = ffi.new("fj_data *")
     assert lib.fj_model_init(b.m, d) == FJ_EARG
     assert "dsmc" in ffi.string(d.err.field).decode()

@@ -49,7 +49,7 @@ def test_float_build_is_free_of_double_promotion_and_the_check_has_teeth(tmp_pat
     for s in F32_SOURCES:
         subprocess.run([CC, *F32_FLAGS, "-c", str(CTRL / f"{s}.c"), "-o", str(tmp_path / f"{s}.o")], check=True)
     bad = tmp_path / "bad.c"
-    bad.write_text('#include "fjc_math.h"\nfjc_real half(fjc_real x) { return x * 0.5; }\n')
+    bad.write_text('#include "fjc_math_impl.h"\nfjc_real half(fjc_real x) { return x * 0.5; }\n')
     r = subprocess.run([CC, *F32_FLAGS, "-c", str(bad), "-o", str(tmp_path / "bad.o")], capture_output=True, text=True)
     assert r.returncode != 0 and "double" in r.stderr
 
@@ -57,7 +57,7 @@ def test_float_build_is_free_of_double_promotion_and_the_check_has_teeth(tmp_pat
 @needs_cc
 @pytest.mark.skipif(shutil.which("nm") is None, reason="no nm")
 def test_float_objects_link_as_fjcf_only(tmp_path):
-    """Every external function of the float build is renamed (fjc_f32_names.h): no fjc_* symbol is defined, so it
+    """Every external function of the float build is renamed (fjc_f32_names_impl.h): no fjc_* symbol is defined, so it
     links beside the double build; the simulator's library holds both."""
     objs = []
     for s in F32_SOURCES:
@@ -81,7 +81,7 @@ def test_own_tanhf_within_2_ulp_of_libm(tmp_path):
 #include <stdio.h>
 #include <stdint.h>
 #include <string.h>
-#include "fjc_tanhf.h"
+#include "fjc_tanhf_impl.h"
 static int64_t ord(float f) { int32_t i; memcpy(&i, &f, 4); return i < 0 ? -(int64_t)(i & 0x7fffffff) : i; }
 int main(void) {
     int64_t worst = 0; double worst_true = 0;

@@ -10,9 +10,10 @@ import typing
 import pytest
 
 from flexjoint.config import references, sensing
-from flexjoint.config.plant import Arm, SerialArm
+from flexjoint.config import controllers
+from flexjoint.config.plant import Arm, Inverter, SerialArm
 from flexjoint.core._core import ffi, lib
-from flexjoint.core.enums import ALIASES, ENUMS, STATUS, code, constants
+from flexjoint.core.enums import ALIASES, DRIVE_KINDS, ENUMS, STATUS, code, constants
 from flexjoint.errors import FlexjointError
 
 
@@ -32,6 +33,7 @@ CONFIG_NAMES = {
     "reference": tuple(_literal(m, "type")[0] for m in typing.get_args(typing.get_args(references.Reference)[0])),
     "arm": (Arm().kind,) + _literal(SerialArm, "kind"),  # Arm.kind: a validated str, 'planar2' only
     "sensing": ("ideal", "model"),  # chosen by Sensing.is_ideal, not a config field
+    "inverter": _literal(Inverter, "kind"),
 }
 #: constants no config field selects: the reference value set between steps by flexjoint.Simulator
 NOT_FROM_CONFIG = {"FJ_REF_EXTERNAL"}
@@ -69,3 +71,15 @@ def test_an_unknown_name_fails_loudly():
 def test_status_names_are_the_header_constants():
     assert STATUS[lib.FJ_OK] == "FJ_OK" and STATUS[lib.FJ_ENONFINITE] == "FJ_ENONFINITE"
     assert STATUS == dict(ffi.typeof("fj_status").elements)
+
+
+def test_the_drive_table_and_the_drive_classes_name_the_same_kinds():
+    """Every kind of the C drive table has one config class and every config class a kind; their single-precision
+    twins agree; a kind with parameters names a params struct cffi knows."""
+    classes = {c.model_fields["type"].default: c for c in controllers.DRIVES}
+    assert set(classes) == set(DRIVE_KINDS), set(classes) ^ set(DRIVE_KINDS)
+    for name, kind in DRIVE_KINDS.items():
+        assert classes[name].float_twin == kind.twin, name
+        if kind.params_type is not None:
+            assert ffi.sizeof(kind.params_type) > 0
+    assert controllers.F32_OF == {k: v.twin for k, v in DRIVE_KINDS.items() if v.twin}

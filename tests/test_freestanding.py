@@ -34,12 +34,15 @@ STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 
 #: each layer's folder and the folders its sources may include (the CMake targets enforce the same)
 LAYERS = {
+    "base": ["base"],
     "ctrl": ["ctrl"],
-    "dyn": ["dyn"],
-    "plant": ["plant", "dyn", "ctrl"],
-    "sense": ["sense", "plant", "dyn", "ctrl"],
-    "engine": ["engine", "include", "sense", "plant", "dyn", "ctrl"],
+    "dyn": ["dyn", "base"],
+    "plant": ["plant", "dyn", "base", "ctrl"],
+    "sense": ["sense", "plant", "dyn", "base", "ctrl"],
+    "engine": ["engine", "engine/drives", "include", "sense", "plant", "dyn", "base", "ctrl"],
 }
+#: the folders of a layer's sources (the engine's drive adapters are its sub-folder)
+SOURCES = {"engine": ["engine", "engine/drives"]}
 
 CC = os.environ.get("CC", "cc")
 pytestmark = pytest.mark.skipif(shutil.which(CC) is None or shutil.which("nm") is None,
@@ -104,7 +107,7 @@ def test_controllers_are_defined(objects):
     """The object really contains the controllers (so an empty object cannot pass the checks above)."""
     _, combined, prec = objects
     defined = _defined(combined)
-    # the float build links as fjcf_* (csrc/ctrl/fjc_f32_names.h), so that both builds fit in one library
+    # the float build links as fjcf_* (csrc/ctrl/fjc_f32_names_impl.h), so that both builds fit in one library
     pre = "fjcf_" if prec else "fjc_"
     for name in ["fjc_switching_law", "fjc_pd_init", "fjc_pd_reset", "fjc_pd_step", "fjc_dsmc_init",
                  "fjc_dsmc_reset", "fjc_dsmc_step", "fjc_sme_init", "fjc_sme_reset", "fjc_sme_step",
@@ -116,20 +119,22 @@ def test_controllers_are_defined(objects):
 def test_each_layer_builds_with_only_its_allowed_includes(layer, tmp_path):
     """A layer's sources compile with the include paths of the layers below it that it may use, and no others."""
     incs = [f"-I{CSRC / d}" for d in LAYERS[layer]]
-    srcs = sorted((CSRC / layer).glob("*.c"))
+    srcs = sorted(p for d in SOURCES.get(layer, [layer]) for p in (CSRC / d).glob("*.c"))
     assert srcs, f"csrc/{layer} has no sources"
     for src in srcs:
-        # the engine's single-precision bridge (fj_drives_f32.c) is compiled in float by design
-        prec = ["-DFJC_SINGLE_PRECISION"] if src.stem.endswith("_f32") else []
-        _cc(*STRICT, "-DFJ_VERSION_STRING=\"0\"", *prec, *incs, "-c", str(src),
-            "-o", str(tmp_path / (src.stem + ".o")), cwd=tmp_path)
+        # the drive adapters are also compiled in float (their single-precision twins' float side)
+        precs = [[], ["-DFJC_SINGLE_PRECISION"]] if src.parent.name == "drives" else [[]]
+        for prec in precs:
+            _cc(*STRICT, "-DFJ_VERSION_STRING=\"0\"", *prec, *incs, "-c", str(src),
+                "-o", str(tmp_path / (src.stem + ".o")), cwd=tmp_path)
 
 
 def test_a_wrong_include_is_caught(tmp_path):
     """The check above can fail: a dyn/ source that includes a plant header does not compile with dyn's paths."""
     bad = tmp_path / "bad.c"
     bad.write_text('#include "fj_dyn.h"\n#include "fj_plant.h"\nint fj_bad(void) { return FJ_NX_PER_JOINT; }\n')
-    p = _cc(*STRICT, f"-I{CSRC / 'dyn'}", "-c", str(bad), "-o", str(tmp_path / "bad.o"), cwd=tmp_path, ok=False)
+    p = _cc(*STRICT, f"-I{CSRC / 'dyn'}", f"-I{CSRC / 'base'}", "-c", str(bad), "-o", str(tmp_path / "bad.o"),
+            cwd=tmp_path, ok=False)
     assert p.returncode != 0 and "fj_plant.h" in p.stderr
 
 

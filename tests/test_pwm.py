@@ -28,7 +28,13 @@ def locked(controller: dict, duration: float, L: float = 1e-3, R: float = 0.68, 
 
 
 def open_pwm(**kw):
-    return dict(dict(type="open_pwm", u_d=0.0, u_q=10.0, f_pwm=F_PWM, dead_time=0.0, modulation="svpwm"), **kw)
+    return dict(dict(type="open_pwm", u_d=0.0, u_q=10.0, modulation="svpwm"), **kw)
+
+
+def with_inverter(sc, **fields):
+    """The scenario with these fields set on every joint's inverter (the carrier is the inverter's)."""
+    joints = [dict(jp.model_dump(), inverter=dict(jp.inverter.model_dump(), **fields)) for jp in sc.plant.joints]
+    return sc.with_updates(plant=dict(joints=joints))
 
 
 def period_means(v: np.ndarray, n_c: int = N_C) -> np.ndarray:
@@ -41,7 +47,7 @@ def period_means(v: np.ndarray, n_c: int = N_C) -> np.ndarray:
 def test_open_pwm_locked_rotor_volt_seconds_and_steady_current(modulation, updates):
     """u_d = 0, u_q = 10 V: the voltage over every carrier period equals the command to 1e-9 relative, the mean
     current in the steady state is u_q / R to 1e-4 (L = 1 mH: tau = L/R = 1.5 ms, 20 ms = 13 tau)."""
-    sc = locked(open_pwm(modulation=modulation, updates=updates), 0.02)
+    sc = locked(open_pwm(modulation=modulation), 0.02, updates=updates)
     ds = fj.simulate(sc).dataset
     ud, uq = period_means(ds.u_d.values), period_means(ds.u_q.values)
     assert np.max(np.abs(uq - 10.0)) <= 1e-9 * 10.0, np.max(np.abs(uq - 10.0))
@@ -111,15 +117,17 @@ def test_dead_time_mean_voltage_error_and_its_compensation(averaged):
     """Mean leg voltage error -sign(i_k) t_d f_pwm U_dc (U_dc = 2 U0), seen by the machine as its dq part: within
     1 % without compensation and 0.1 % of that error with compensation on."""
     t_d = 1e-6
-    base = dict(type="open_pwm", f_pwm=F_PWM, duty=DUTY, averaged=averaged)
+    base = dict(type="open_pwm", duty=DUTY)
+    kind = "pwm_averaged" if averaged else "pwm"
     ip = _phase_currents(I_D0, I_Q0, THETA0)
     assert np.all(np.abs(ip) > 1.0)
     e_leg = -np.sign(ip) * t_d * F_PWM * 2 * 120.0
     e_dq = np.array(_park(e_leg, THETA0))
 
-    def means(**kw):
+    def means(dead_time, **kw):
         """(mean dq voltage, mean terminal voltage of each leg) over the run (whole carrier periods)"""
-        ds = fj.simulate(locked(dict(base, **kw), 0.002, L=1e4, i_d=I_D0, i_q=I_Q0, theta_e0=THETA0)).dataset
+        ds = fj.simulate(locked(dict(base, **kw), 0.002, L=1e4, i_d=I_D0, i_q=I_Q0, theta_e0=THETA0,
+                                dead_time=dead_time, kind=kind)).dataset
         dq = np.array([ds.u_d.values[:, 0].mean(), ds.u_q.values[:, 0].mean()])
         return dq, ds.v_phase.values[:, 0, :].mean(axis=0)
 
@@ -140,8 +148,8 @@ def test_dead_time_mean_voltage_error_and_its_compensation(averaged):
 
 def test_dead_time_compensation_needs_currents_in_the_open_loop_drive_with_voltages():
     """dt_comp also works with a voltage command (the duties then come from the modulator)."""
-    c = open_pwm(u_d=5.0, u_q=20.0, dead_time=1e-6, dt_comp=True)
-    ds = fj.simulate(locked(c, 0.002, L=1e4, i_d=I_D0, i_q=I_Q0, theta_e0=THETA0)).dataset
+    c = open_pwm(u_d=5.0, u_q=20.0, dt_comp=True)
+    ds = fj.simulate(locked(c, 0.002, L=1e4, i_d=I_D0, i_q=I_Q0, theta_e0=THETA0, dead_time=1e-6)).dataset
     assert abs(ds.u_d.values[:, 0].mean() - 5.0) < 1e-3 * 5.0
     assert abs(ds.u_q.values[:, 0].mean() - 20.0) < 1e-3 * 20.0
 
@@ -150,7 +158,7 @@ def test_losses_match_a_hand_calculation():
     """Constant phase currents, constant duties: conduction sum_k (V0 + r |i_k|) |i_k|, switching 2 f_pwm events per
     leg per second of E_sw (U_dc/U_ref)(|i_k|/I_ref); inverter_loss equals their sum to 1e-6."""
     inv = dict(V0=1.2, r_on=0.015, E_sw=2e-3, U_ref=300.0, I_ref=50.0)
-    sc = locked(dict(type="open_pwm", f_pwm=F_PWM, duty=DUTY), 0.002, L=1e4, i_d=I_D0, i_q=I_Q0,
+    sc = locked(dict(type="open_pwm", duty=DUTY), 0.002, L=1e4, i_d=I_D0, i_q=I_Q0,
                 theta_e0=THETA0, **inv)
     ds = fj.simulate(sc).dataset
     a = np.abs(_phase_currents(I_D0, I_Q0, THETA0))
@@ -173,7 +181,7 @@ def test_losses_of_a_paper_controller_count_its_transitions():
 
 # ---------------------------------------------------------------------------------------------- FOC current loop
 def _foc(bandwidth: float, **kw):
-    return dict(dict(type="foc", outer="ff", f_pwm=F_PWM, bandwidth=bandwidth), **kw)
+    return dict(dict(type="foc", outer="ff", bandwidth=bandwidth), **kw)
 
 
 def _design(R, L, T, w_c):
@@ -244,15 +252,19 @@ def test_foc_measured_bandwidth_is_the_designed_one():
 
 
 # ---------------------------------------------------------------------------------------------- bad input
-@pytest.mark.parametrize("controller, field, allowed", [
-    (open_pwm(f_pwm=30000.0), "f_pwm", "1/(2 k T_s)"),
-    (open_pwm(f_pwm=20000.0, dead_time=25e-6), "dead_time", "1/(2 f_pwm)"),
-    (_foc(20000.0), "bandwidth", "0.4591/T_u"),
-    (dict(type="open_pwm", duty=[0.2, 1.2, 0.5]), "duty[1] = 1.2", "0 <= duty <= 1"),
+@pytest.mark.parametrize("controller, inverter, field, allowed", [
+    (open_pwm(), dict(f_pwm=30000.0), "f_pwm", "1/(2 k T_s)"),
+    (open_pwm(), dict(f_pwm=20000.0, dead_time=25e-6), "dead_time", "1/(2 f_pwm)"),
+    (dict(type="dsmc"), dict(kind="pwm"), "inverter[0].kind", "the drive sets switch states"),
+    (open_pwm(), dict(kind="switched"), "inverter[0].kind", "the drive sets leg duties"),
+    (dict(type="dsmc"), dict(dead_time=1e-6), "inverter[0].dead_time", "no dead time"),
+    (_foc(20000.0), {}, "bandwidth", "0.4591/T_u"),
+    (dict(type="open_pwm", duty=[0.2, 1.2, 0.5]), {}, "duty[1] = 1.2", "0 <= duty <= 1"),
+    (open_pwm(f_pwm=20000.0), {}, "f_pwm = 20000.0", "plant.joints[j].inverter"),
 ])
-def test_bad_pwm_input_is_refused_with_field_and_range(controller, field, allowed):
+def test_bad_pwm_input_is_refused_with_field_and_range(controller, inverter, field, allowed):
     with pytest.raises(fj.ConfigError) as ei:
-        fj.simulate(locked(controller, 0.001))
+        fj.simulate(locked(controller, 0.001, **inverter))
     msg = str(ei.value)
     assert field in msg and allowed in msg, msg
 
@@ -265,8 +277,7 @@ def test_averaged_foc_agrees_with_exact_switching_instants():
 
     def run(averaged, ts):
         sc = presets.paper_scenario("b", "foc", duration=0.2, sample_time=ts)
-        c = dict(sc.controllers[0].model_dump(), averaged=averaged)
-        return fj.simulate(sc.with_updates(controllers=[c, c])).dataset
+        return fj.simulate(with_inverter(sc, kind="pwm_averaged" if averaged else "pwm")).dataset
 
     exact = run(False, 1e-6)
     for ds in (run(True, 1e-6), run(True, 25e-6)):
@@ -283,8 +294,8 @@ def test_foc_outer_loops_track_the_small_sine(outer):
     from flexjoint.config import presets
 
     sc = presets.paper_scenario("b", "foc", duration=0.2, sample_time=25e-6)
-    c = dict(sc.controllers[0].model_dump(), averaged=True, outer=outer)
-    ds = fj.simulate(sc.with_updates(controllers=[c, c])).dataset
+    c = dict(sc.controllers[0].model_dump(), outer=outer)
+    ds = fj.simulate(with_inverter(sc.with_updates(controllers=[c, c]), kind="pwm_averaged")).dataset
     assert np.all(ds.rms_error_steady_full.values < 1.0), ds.rms_error_steady_full.values
     assert np.max(np.abs(ds.i_d.values)) < 0.1 * np.max(np.abs(ds.i_q.values))
     assert np.isnan(ds.sliding_lost_fraction.values).all()  # no sliding surfaces
@@ -320,8 +331,10 @@ def test_the_core_itself_refuses_bad_duties(field, value, expect):
     from flexjoint.core._core import ffi, lib
     from flexjoint.core.build import _Built
 
+    from flexjoint.core.build import drive_params
+
     b = _Built(locked(dict(type="open_pwm", duty=[0.2, 0.5, 0.7]), 1e-4))
-    setattr(b.m.drive[0].p.open_pwm, field, value)
+    setattr(drive_params(b.m.drive[0], "open_pwm"), field, value)
     assert lib.fj_model_init(b.m, b.d) == lib.FJ_EARG
     assert ffi.string(b.d.err.field).decode() == expect and b.d.err.value == value
 
@@ -331,17 +344,17 @@ def test_the_core_itself_refuses_dead_time_and_updates():
     from flexjoint.core.build import _Built
 
     b = _Built(locked(open_pwm(), 1e-4))
-    b.m.drive[0].p.open_pwm.pwm.dead_time = 25e-6
+    b.m.plant.inverter[0].dead_time = 25e-6
     assert lib.fj_model_init(b.m, b.d) == lib.FJ_EARG
-    assert ffi.string(b.d.err.field).decode() == "ctrl[0].open_pwm.dead_time (must be 0 <= t_d < T_c/2 = 2.5e-05 s)"
-    b.m.drive[0].p.open_pwm.pwm.dead_time = 0.0
-    b.m.drive[0].p.open_pwm.pwm.updates = 3
+    assert ffi.string(b.d.err.field).decode() == "inverter[0].dead_time (must be 0 <= t_d < T_c/2 = 2.5e-05 s)"
+    b.m.plant.inverter[0].dead_time = 0.0
+    b.m.plant.inverter[0].updates = 3
     assert lib.fj_model_init(b.m, b.d) == lib.FJ_EARG
-    assert ffi.string(b.d.err.field).decode() == "ctrl[0].open_pwm.updates (must be 1 or 2)"
+    assert ffi.string(b.d.err.field).decode() == "inverter[0].updates (must be 1 or 2)"
 
 
 @pytest.mark.parametrize("controller", [dict(type="dsmc"), dict(type="open_dq", u_d=5.0, u_q=50.0),
-                                        dict(type="foc", f_pwm=20000.0)])
+                                        dict(type="foc")])
 def test_recorded_terminal_voltages_park_to_the_recorded_dq_voltages(controller):
     """v_phase (switched: s_k U0; averaged inverter: its command; PWM: the sample means) gives the recorded u_d, u_q
     through the Park transform at the recorded rotor angle."""
@@ -379,8 +392,7 @@ def test_pwm_chunked_stepping_and_the_n_joint_path_are_bit_identical(dead_time):
     from flexjoint.config import presets
 
     sc = presets.paper_scenario("b", "foc", duration=0.002)
-    c = dict(sc.controllers[0].model_dump(), dead_time=dead_time)
-    sc = sc.with_updates(controllers=[c, c])
+    sc = with_inverter(sc, dead_time=dead_time)
     n = sc.settings.n_samples
     one = _run_raw(sc, [n])
     chunked = _run_raw(sc, [1, 7, 25, n - 33])
@@ -397,10 +409,12 @@ def test_the_configuration_example_of_docs_drives_md_is_valid():
     from flexjoint.config import presets
 
     text = (Path(__file__).resolve().parents[1] / "docs" / "drives.md").read_text()
-    block = re.findall(r"```toml\n(.*?)```", text, flags=re.S)[0]
-    ctrl = tomllib.loads(block)["controllers"][0]
+    block = tomllib.loads(re.findall(r"```toml\n(.*?)```", text, flags=re.S)[0])
+    ctrl, inv = block["controllers"][0], block["plant"]["joints"][0]["inverter"]
     sc = presets.paper_scenario("b", "pd", duration=0.001).with_updates(controllers=[ctrl, ctrl])
+    sc = with_inverter(sc, **inv)
     assert sc.controllers[0].type == "foc" and sc.controllers[0].pd.k_p == 1.0
+    assert sc.plant.joints[1].inverter.kind == "pwm" and sc.plant.joints[1].inverter.f_pwm == 20000.0
     fj.simulate(sc)
 
 

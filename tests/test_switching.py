@@ -94,7 +94,8 @@ class _Plant:
         self.n = self.m.n
         self.nx = self.m.nx
         jp = self.m.plant.joint[0]
-        self.k, self.J, self.gamma, self.L, self.U0 = jp.k, jp.J, jp.gamma, jp.L, jp.U0
+        self.k, self.J, self.gamma, self.L = jp.k, jp.J, jp.gamma, jp.L
+        self.U0 = self.m.plant.inverter[0].U0
         self.P, self.lambda0, self.theta_e0 = jp.P, jp.lambda0, jp.theta_e0
         self.k_t = 1.5 * jp.P * jp.lambda0  # oracle: k_t = (3/2) P lambda0
         self._x = np.zeros(self.nx)

@@ -4,18 +4,18 @@
  * no clock, and compiles for a bare-metal MCU. fjc_real is double by default and float when compiled with
  * -DFJC_SINGLE_PRECISION; literals are written FJC_R(1.5) and math functions FJC_SIN(x), ... so that the float
  * build computes in float throughout (no implicit promotion to double). The float build's functions link as fjcf_*
- * (fjc_f32_names.h), so both builds can live in one program.
+ * (fjc_f32_names_impl.h), so both builds can live in one program.
  *
  * cffi rules (the Python front reads this header): plain C99 declarations; preprocessor lines limited to the
  * include guard, #include, integer #defines and the FJC_SINGLE_PRECISION conditional, which the loader evaluates
- * with FJC_SINGLE_PRECISION undefined. Function-like macros live in fjc_math.h, which the loader does not read. */
+ * with FJC_SINGLE_PRECISION undefined. Function-like macros live in fjc_math_impl.h, which the loader does not read. */
 #ifndef FJC_H
 #define FJC_H
 
 #include <stdint.h>
 
 #ifdef FJC_SINGLE_PRECISION
-#include "fjc_f32_names.h"
+#include "fjc_f32_names_impl.h"
 typedef float fjc_real;
 #else
 typedef double fjc_real;

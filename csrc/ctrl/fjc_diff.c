@@ -41,7 +41,7 @@
  *     g_i <- g_i + a (nabla g_{i-1} / tau - g_i),   a = tau / (T_f + tau)
  * (a backward difference followed by a first-order low-pass T_f g' = u - g, backward Euler). */
 #include "fjc_diff.h"
-#include "fjc_math.h"
+#include "fjc_math_impl.h"
 
 /* Newton stops when a step changes w by less than this, relatively (about 2 ulp) */
 #ifdef FJC_SINGLE_PRECISION

@@ -4,7 +4,7 @@
  * [erratum E5, docs/errata.md: the paper's eq. 15 and 30 are inconsistent with its eq. 16-19; this s_tau is the
  * consistent one.] */
 #include "fjc_dsmc.h"
-#include "fjc_math.h"
+#include "fjc_math_impl.h"
 #include "fjc_switching.h"
 
 fjc_status fjc_dsmc_init(const fjc_dsmc_params *p, fjc_dsmc_coeffs *c) {

@@ -1,8 +1,8 @@
 /* docs/drives.md §4: discrete-time PI current control with decoupling, back-EMF feed-forward and anti-windup
  * (conditional integration). */
 #include "fjc_foc.h"
-#include "fjc_math.h"
-#include "fjc_transform.h"
+#include "fjc_math_impl.h"
+#include "fjc_transform_impl.h"
 
 /* The critically damped limit g = 1/4 has |T(e^{j theta})| = 1/sqrt2 at cos theta = 5/4 - sqrt(2)/4, theta = 0.45911. */
 fjc_real fjc_foc_max_bandwidth(fjc_real T_s) { return FJC_R(0.45911145999924186) / T_s; }

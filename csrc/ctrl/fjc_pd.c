@@ -1,6 +1,6 @@
 /* docs/controllers.md §2: PD torque controller with the §1 sliding-mode current loop (paper eq. 8, Fig. A1). */
 #include "fjc_pd.h"
-#include "fjc_math.h"
+#include "fjc_math_impl.h"
 #include "fjc_switching.h"
 
 fjc_status fjc_pd_init(const fjc_pd_params *p, fjc_pd_coeffs *c) {

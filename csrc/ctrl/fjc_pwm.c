@@ -1,6 +1,6 @@
 /* docs/drives.md §1: sine-triangle and SVPWM (min-max injection) duties, over-modulation, dead-time compensation. */
 #include "fjc_pwm.h"
-#include "fjc_transform.h"
+#include "fjc_transform_impl.h"
 
 static fjc_real clip01(fjc_real x) { return x < FJC_R(0.0) ? FJC_R(0.0) : (x > FJC_R(1.0) ? FJC_R(1.0) : x); }
 

@@ -1,7 +1,7 @@
 /* docs/controllers.md §4: sliding-mode estimator (paper eq. 33-34, 39-41, appendix 1A-1M, Fig. A3) with the
  * §1 sliding-mode current loop. Design model: tau_ddot + a tau + d = b tau_m. */
 #include "fjc_sme.h"
-#include "fjc_math.h"
+#include "fjc_math_impl.h"
 #include "fjc_switching.h"
 
 fjc_status fjc_sme_init(const fjc_sme_params *p, fjc_sme_coeffs *c) {

@@ -4,7 +4,7 @@
  * Omega_k is the phase-k component of the vector (sigma_d, -sigma_q) rotated by theta_e: inverse Park, then
  * inverse Clarke. */
 #include "fjc_switching.h"
-#include "fjc_transform.h"
+#include "fjc_transform_impl.h"
 
 void fjc_switching_law(fjc_real sigma_d, fjc_real sigma_q, fjc_real cos_e, fjc_real sin_e, int8_t s[3]) {
     fjc_real a, b, om[3];

@@ -2,10 +2,8 @@
 #include "fj_dyn_impl.h"
 
 /* one entry per fj_arm_kind, in enum order */
-static const fj_arm_def *const fj_arms[] = {&fj_arm_planar2, &fj_arm_serial};
-enum { FJ_N_ARMS = (int)(sizeof fj_arms / sizeof fj_arms[0]) };
-
-const fj_arm_def *fj_arm_def_of(int kind) { return (kind >= 0 && kind < FJ_N_ARMS) ? fj_arms[kind] : NULL; }
+const fj_arm_def *const fj_arm_table[] = {&fj_arm_planar2, &fj_arm_serial};
+const int fj_arm_table_size = (int)(sizeof fj_arm_table / sizeof fj_arm_table[0]);
 
 fj_status fj_arm_check(const fj_arm *a, fj_error *err) {
     const fj_arm_def *def = fj_arm_def_of(a->kind);

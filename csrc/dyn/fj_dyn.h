@@ -3,31 +3,13 @@
  *   M(q) q_ddot + C(q, q_dot) q_dot + G(q) + F(q_dot) = tau        (docs/model.md §2)
  *
  * An arm is a kind plus its parameters; each kind is one source file in dyn/ and one entry of the arm table
- * (fj_dyn.c). This header is also the base of the simulator's other layers: it defines the status codes and the
- * error report every layer fills. cffi rules as in fj.h. */
+ * (fj_dyn.c). The status codes and the error report are the base layer's (fj_base.h). cffi rules as in fj.h. */
 #ifndef FJ_DYN_H
 #define FJ_DYN_H
 
-#include <stdint.h>
+#include "fj_base.h"
 
-#define FJ_MAX_JOINTS 12
 #define FJ_SERIAL_READY 1936028268
-
-/* ------------------------------------------------------------------ status codes and error report */
-typedef enum {
-    FJ_OK = 0,
-    FJ_EARG = 1,        /* invalid argument / parameter (see fj_error) */
-    FJ_ENONFINITE = 2,  /* state became NaN or Inf: fj_data.fail_t / fail_x hold where */
-    FJ_ESIZE = 3,       /* buffer too small or size mismatch */
-    FJ_EKIND = 4,       /* unknown kind (drive, arm, reference, sensing) */
-    FJ_EINIT = 5        /* the model was not initialised by a successful fj_model_init */
-} fj_status;
-
-/* The offending field after FJ_EARG / FJ_EKIND: "<field> (must be <range>)" and the value given. */
-typedef struct {
-    char field[96];
-    double value;
-} fj_error;
 
 /* ------------------------------------------------------------------ arms */
 typedef enum {
@@ -78,6 +60,12 @@ typedef struct {
      * 3: R0 = Rx(-90 deg)) */
     int rcode_[FJ_MAX_JOINTS];
 } fj_arm;
+
+/* FJ_ARM_PLANAR2, derived once per model (fj_planar2_impl.h): h = L1 L2 M2, m22 = L2^2 M2,
+ * m11_0 = L1^2 (M1 + M2) + m22, g1 = L1 (M1 + M2) g, g2 = L2 M2 g */
+typedef struct {
+    double h, m22, m11_0, g1, g2;
+} fj_planar2_consts;
 
 /* Validates the arm's parameters for its kind (FJ_EKIND for an unknown kind, FJ_EARG with err naming the field). */
 fj_status fj_arm_check(const fj_arm *a, fj_error *err);

@@ -3,7 +3,8 @@
 #ifndef FJ_DYN_IMPL_H
 #define FJ_DYN_IMPL_H
 #include "fj_dyn.h"
-#include "fj_math.h"
+#include "fj_base_impl.h"
+#include "fj_math_impl.h"
 #include <stdio.h>
 
 typedef struct {
@@ -20,17 +21,33 @@ typedef struct {
     void (*prepare)(fj_arm *a);
 } fj_arm_def;
 
-/* the entry of a kind, NULL if unknown */
-const fj_arm_def *fj_arm_def_of(int kind);
+/* the arm table (fj_dyn.c), in fj_arm_kind order, and the entry of a kind (NULL if unknown) */
+extern const fj_arm_def *const fj_arm_table[];
+extern const int fj_arm_table_size;
+static inline const fj_arm_def *fj_arm_def_of(int kind) {
+    return (kind >= 0 && kind < fj_arm_table_size) ? fj_arm_table[kind] : 0;
+}
 
 extern const fj_arm_def fj_arm_planar2;
 extern const fj_arm_def fj_arm_serial;
 
-/* FJ_ARM_SERIAL forward dynamics (the table's forward) with sin q_i, cos q_i given in sq, cq (the ABA's joint
- * rotations; the engine derives them at its RK4 stages from those at the step's start, fj_sincos_near, instead of
- * evaluating them again). CRBA ignores them. */
-void fj_serial_forward_cs(const fj_arm *a, const double *q, const double *sq, const double *cq, const double *qd,
-                          const double *tau, const double *F, double *qdd);
+/* FJ_ARM_SERIAL forward dynamics q_ddot = M^-1 (tau - C q_dot - G - F) by each algorithm (one file each): the ABA
+ * for any axes and for every axis +z (fj_serial_aba.c), CRBA + RNEA + Cholesky (fj_serial_rnea.c). sq, cq: sin q_i,
+ * cos q_i given (the engine derives them at its RK4 stages from those at the step's start, fj_sincos_near), or NULL
+ * to evaluate them; the CRBA ignores them. */
+void fj_serial_aba(const fj_arm *a, const double *q, const double *sq, const double *cq, const double *qd,
+                   const double *tau, const double *F, double *qdd);
+void fj_serial_aba_z(const fj_arm *a, const double *q, const double *sq, const double *cq, const double *qd,
+                     const double *tau, const double *F, double *qdd);
+void fj_serial_crba_forward(const fj_arm *a, const double *q, const double *qd, const double *tau, const double *F,
+                            double *qdd);
+/* The one dispatch of the serial arm's forward dynamics (the table's forward and the engine's n-joint path). */
+static inline void fj_serial_forward_cs(const fj_arm *a, const double *q, const double *sq, const double *cq,
+                                        const double *qd, const double *tau, const double *F, double *qdd) {
+    if (a->algo == FJ_SERIAL_CRBA) fj_serial_crba_forward(a, q, qd, tau, F, qdd);
+    else if (a->allz_) fj_serial_aba_z(a, q, sq, cq, qd, tau, F, qdd);
+    else fj_serial_aba(a, q, sq, cq, qd, tau, F, qdd);
+}
 /* the arm's forward dynamics take sin/cos of q through fj_serial_forward_cs */
 static inline int fj_arm_uses_cs(const fj_arm *a) { return a->kind == FJ_ARM_SERIAL && a->algo == FJ_SERIAL_ABA; }
 
@@ -39,11 +56,4 @@ static inline double fj_friction(const fj_arm *a, int i, double qd, double th) {
     return a->k_v[i] * qd + a->k_c[i] * th;
 }
 
-/* Error report helper: "<field> (must be <range>)" with the value; returns FJ_EARG. */
-static inline fj_status fj_err_set(fj_error *err, const char *field, const char *range, double value) {
-    if (range) snprintf(err->field, sizeof err->field, "%s (must be %s)", field, range);
-    else snprintf(err->field, sizeof err->field, "%s", field);
-    err->value = value;
-    return FJ_EARG;
-}
 #endif

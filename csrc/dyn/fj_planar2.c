@@ -1,7 +1,7 @@
 /* Arm kind FJ_ARM_PLANAR2: planar two-link arm, point masses at the distal link ends, angles from the horizontal
- * (paper eq. 36). The equations are in fj_planar2.h, shared with the engine's fast path. */
+ * (paper eq. 36). The equations are in fj_planar2_impl.h, shared with the engine's fast path. */
 #include "fj_dyn_impl.h"
-#include "fj_planar2.h"
+#include "fj_planar2_impl.h"
 
 static fj_status check(const fj_arm *a, fj_error *err) {
     if (a->n != 2) return fj_err_set(err, "arm.n", "2: the planar two-link arm", a->n);

@@ -1,8 +1,9 @@
 /* flexjoint simulator: the engine's public API (csrc/engine/), on top of the layer headers it includes.
  *
- * The Python front (cffi, ABI mode) reads this header and the ones it includes, in include order, so: plain C99
- * declarations only; preprocessor lines limited to include guards, #include, integer #defines and the
- * FJC_SINGLE_PRECISION conditional of fjc.h (the loader evaluates those).
+ * The Python front (cffi, ABI mode) reads every installed header (this one first), following the include lines, so
+ * the public headers hold plain C99 declarations only; preprocessor lines limited to include guards, #include,
+ * integer #defines and the FJC_SINGLE_PRECISION conditional of fjc.h (the loader evaluates those). Headers named
+ * *_impl.h are internal: not installed, never read by the loader.
  *
  * Symbols follow docs/model.md and docs/controllers.md (tau, tau_d, theta_e, i_q, k_t, ...). SI units.
  * Model/data split (MuJoCo style): fj_model is built once and is const during a run; fj_data holds state, inputs,
@@ -11,18 +12,12 @@
 #define FJ_H
 
 #include <stdint.h>
+#include "fj_base.h"
 #include "fjc.h"
-#include "fjc_switching.h"
-#include "fjc_pd.h"
-#include "fjc_dsmc.h"
-#include "fjc_sme.h"
-#include "fjc_diff.h"
-#include "fjc_pwm.h"
-#include "fjc_foc.h"
 #include "fj_dyn.h"
 #include "fj_plant.h"
-#include "fj_sense.h"
 #include "fj_inverter.h"
+#include "fj_sense.h"
 
 #define FJ_NREC 36
 #define FJ_MAGIC 1718249524
@@ -46,124 +41,31 @@ typedef struct {
     double t0, dt;         /* FJ_REF_TABLE: time of row 0 [s], row spacing [s] */
 } fj_ref;
 
-/* ------------------------------------------------------------------ drives (the drive table, fj_drives.c)
- * Each joint has one drive slot. A drive kind is one entry of the table: its name (the scenario's controller type),
- * its output kind, init (validates the slot's parameters, derives coefficients and the diagnostics bands), reset
- * and step. The kind of a slot is its table index: fj_drive_find("dsmc"). */
-typedef enum {
-    FJ_OUT_SWITCH = 0,  /* phase switch states s_k in {-1, +1}, held over the sample (switched inverter) */
-    FJ_OUT_DQ = 1,      /* dq voltages, held over the sample, through the averaged inverter (hexagon clip) */
-    FJ_OUT_DUTY = 2     /* leg duty cycles on a PWM carrier: switching instants inside the sample (docs/drives.md) */
-} fj_drive_output;
-
-/* open-loop tables, rows i = (t_i, v0, v1, v2), times ascending:
- * open_switch: v = s1 s2 s3 held from t_i; open_dq: v0 = u_d, v1 = u_q linearly interpolated (v2 unused) */
+/* ------------------------------------------------------------------ drives (the drive table, engine/drives/)
+ * Each joint has one drive slot: a kind (its index in the drive table, fj_drive_find("dsmc")) and its parameters,
+ * stored opaquely: the struct of that kind (C type fj_drive_params_type(kind), e.g. fjc_pd_params) at the start of
+ * p. A drive commands its joint's inverter (fj_plant.inverter[j]) with what fj_drive_output_of(kind) says. */
 typedef struct {
-    const double *table;  /* n_table x 4 values, owned by the caller */
-    int64_t n_table;
-} fj_open_params;
-
-/* The PWM carrier of an FJ_OUT_DUTY drive (docs/drives.md §1-2): the first member of its params struct. */
-typedef struct {
-    double f_pwm;       /* carrier frequency [Hz]; T_c = 1/f_pwm a whole (even, unless averaged) number of samples */
-    double dead_time;   /* dead time t_d per leg [s], 0 <= t_d < T_c/2 */
-    int modulation;     /* fjc_modulation */
-    int updates;        /* duty updates per carrier period: 1 (at its start) or 2 (start and middle) */
-    int averaged;       /* 0: exact switching instants; 1: the mean leg voltages held over each sample */
-    int dt_comp;        /* 1: dead-time compensation of the duties (fjc_deadtime_comp) */
-} fj_pwm;
-
-/* open_pwm: a constant dq voltage command (modulated at the rotor angle of each update), or constant duties
- * (modulation FJC_MOD_DUTY) */
-typedef struct {
-    fj_pwm pwm;
-    double u_d, u_q;                  /* [V] */
-    double duty_a, duty_b, duty_c;    /* FJC_MOD_DUTY: leg duties in [0, 1] */
-} fj_open_pwm_params;
-
-/* foc: the outer loop choosing i_q* (i_d* = 0) */
-typedef enum {
-    FJ_FOC_OUTER_PD = 0,   /* the PD torque law of the pd drive (its i_q*) */
-    FJ_FOC_OUTER_SME = 1,  /* the SME torque law of the sme drive (its i_q*) */
-    FJ_FOC_OUTER_FF = 2    /* i_q* = tau_d / (gamma k_t): the inner loop alone, for tests */
-} fj_foc_outer;
-
-typedef struct {
-    fj_pwm pwm;
-    int outer;               /* fj_foc_outer */
-    fjc_pd_params pd;        /* outer = PD (T_s set to the update period) */
-    fjc_sme_params sme;      /* outer = SME (T_s set to the update period) */
-    fjc_foc_params foc;      /* the current loop (T_s set to the update period; u_lim <= 0: the linear range) */
-} fj_foc_drive_params;
-
-typedef union {
-    fjc_pd_params pd;
-    fjc_dsmc_params dsmc;
-    fjc_sme_params sme;
-    fj_open_params open;
-    fj_open_pwm_params open_pwm;
-    fj_foc_drive_params foc;
+    double w[FJ_DRIVE_PARAMS_WORDS];
 } fj_drive_params;
-
-/* storage of the single-precision drive kinds (pd_f32, dsmc_f32, sme_f32: the float build of the same controller
- * sources, fj_drives_f32.c): their float params + coeffs, and their float state */
-#define FJ_F32_COEFFS 16
-#define FJ_F32_STATE 4
 typedef struct {
-    fjc_pd_coeffs pd;
-    fjc_sme_coeffs sme;
-    fjc_foc_coeffs foc;
-} fj_foc_drive_coeffs;
-
-typedef union {
-    fjc_pd_coeffs pd;
-    fjc_dsmc_coeffs dsmc;
-    fjc_sme_coeffs sme;
-    float f32[FJ_F32_COEFFS];  /* pd_f32, dsmc_f32, sme_f32: float params and coeffs */
-    fj_foc_drive_coeffs foc;
+    double w[FJ_DRIVE_COEFFS_WORDS];
 } fj_drive_coeffs;
-
 typedef struct {
-    fjc_pd_state pd;
-    fjc_sme_state sme;
-    fjc_foc_state foc;
-} fj_foc_drive_state;
-
-typedef union {
-    fjc_pd_state pd;
-    fjc_dsmc_state dsmc;
-    fjc_sme_state sme;
-    int64_t cursor;       /* open-loop tables: the row holding now */
-    float f32[FJ_F32_STATE];  /* pd_f32, dsmc_f32, sme_f32: float state */
-    fj_foc_drive_state foc;
+    double w[FJ_DRIVE_STATE_WORDS];
 } fj_drive_state;
-
-/* Derived carrier timing of an FJ_OUT_DUTY slot (fj_model_init). */
-typedef struct {
-    int64_t n_c;          /* samples per carrier period */
-    int64_t n_u;          /* samples per update period (n_c / updates) */
-    double T_c;           /* carrier period [s] */
-    double T_u;           /* update period [s] */
-} fj_pwm_coeffs;
-
-/* PWM state of an FJ_OUT_DUTY slot (fj_data). */
-typedef struct {
-    double duty_next[3];  /* computed at the last update instant, applied from the next one (computational delay) */
-    double duty[3];       /* applied in the half carrier period in progress */
-    double duty_prev[3];  /* applied in the previous half period (the dead time looks back t_d) */
-    int8_t leg[3];        /* leg states (+1 / -1) at the end of the last sample */
-    int8_t sign_i[3];     /* phase current signs at the start of this sample */
-    int leg_valid;        /* leg[] holds a state (0 before the first sample) */
-    double cos_e, sin_e;  /* the true angle at the start of this sample (the Park transform of the pieces) */
-    int64_t n_clipped;    /* updates where the modulator or the voltage limit clipped the command */
-    int n_bp;             /* exact mode: this sample's breakpoints (switching instants) after t_k [s] */
-    double bp[16];
-} fj_pwm_data;
 
 typedef struct {
     int kind;             /* index in the drive table */
-    fj_drive_params p;    /* the parameters of that kind (their T_s is set from the model's) */
+    fj_drive_params p;    /* the parameters of that kind (their T_s is set from the model's at init) */
 } fj_drive;
+
+/* What a drive commands its inverter with, besides the switch states of an FJ_OUT_SWITCH drive (fjc_out.s). */
+typedef struct {
+    double u_d, u_q;      /* FJ_OUT_DQ: dq voltages [V] */
+    double duty[3];       /* FJ_OUT_DUTY: leg duties in [0, 1], taken at the carrier's update instants */
+    int clipped;          /* FJ_OUT_DUTY: the modulator or the voltage limit clipped this update's command */
+} fj_cmd;
 
 /* ------------------------------------------------------------------ model */
 typedef enum {
@@ -171,13 +73,22 @@ typedef enum {
     FJ_PATH_GENERIC = 1   /* always the n-joint path (for tests of it) */
 } fj_path;
 
+/* What fj_model_init saw of the kinds and tables that size and index the run, kept so that every entry point can
+ * refuse a model changed after it (a changed field of this list needs fj_model_init again). */
+typedef struct {
+    int n;
+    int arm_kind, drive_kind[FJ_MAX_JOINTS], inverter_kind[FJ_MAX_JOINTS], ref_kind[FJ_MAX_JOINTS];
+    const double *ref_table[FJ_MAX_JOINTS];
+    int64_t ref_n_table[FJ_MAX_JOINTS];
+} fj_model_seen;
+
 typedef struct {
     fj_plant plant;                       /* arm, joints, motors, inverters */
     fj_drive drive[FJ_MAX_JOINTS];        /* one drive slot per joint */
     fj_ref ref[FJ_MAX_JOINTS];            /* one torque reference per joint */
     fj_sensing sensing[FJ_MAX_JOINTS];    /* per-joint sensing layer (fj_sense.h); FJ_SENSE_IDEAL when zeroed */
-    double T_s;                           /* controller sample time [s] */
-    int n_sub;                            /* RK4 substeps per sample, 1 .. 1000 */
+    double T_s;                           /* sample period of the engine and the drives [s] */
+    int n_sub;                            /* RK4 substeps per sample (per piece of a split sample), 1 .. 1000 */
     int64_t record_every;                 /* record one sample in this many (>= 1) */
     double t_steady;                      /* start of the "steady" window of the online error accumulators [s] */
     int path;                             /* fj_path */
@@ -185,12 +96,12 @@ typedef struct {
     int n;                                /* joints (plant.n) */
     int nx;                               /* 6 n physical states + 2 n energy accumulators */
     int magic;                            /* FJ_MAGIC after a successful fj_model_init */
+    int split;                            /* some inverter switches inside the sample (FJ_INV_PWM): pieces */
     double band_d[FJ_MAX_JOINTS];         /* quasi-sliding band of sigma_d (docs/metrics.md); INFINITY: none */
     double band_q[FJ_MAX_JOINTS];         /* quasi-sliding band of sigma_q */
-    fj_drive_coeffs drive_c[FJ_MAX_JOINTS]; /* derived coefficients of each slot's drive */
-    fj_pwm_coeffs pwm_c[FJ_MAX_JOINTS];   /* FJ_OUT_DUTY slots: carrier timing */
-    /* set by the caller (after the derived block, to keep the layout of the fields above) */
-    fj_inverter_loss inverter[FJ_MAX_JOINTS]; /* inverter loss model per joint (fj_inverter.h); zero: no losses */
+    fj_drive_coeffs drive_c[FJ_MAX_JOINTS]; /* each slot's drive coefficients */
+    fj_inverter_coeffs inv_c[FJ_MAX_JOINTS]; /* each joint's inverter: resolved kind, carrier timing */
+    fj_model_seen seen;
 } fj_model;
 
 /* Recorded variables, per record row and joint: rec[(row * FJ_NREC + var) * n + joint]. The names (lower case,
@@ -219,7 +130,8 @@ typedef struct {
     int64_t n_emf_over;          /* samples with |lambda0 omega_e| > (4/3) U0 */
     int64_t n_transitions;       /* total phase switch transitions (sum over 3 phases) */
     int64_t n_out_band;          /* samples with |sigma_d| > band_d or |sigma_q| > band_q */
-    int64_t n_dq_clipped;        /* FJ_OUT_DQ drives: samples where the averaged inverter clipped the command */
+    int64_t n_updates;           /* drive updates (every sample; a PWM drive's at the carrier's update instants) */
+    int64_t n_dq_clipped;        /* updates whose command the averaged inverter or a PWM drive's modulator clipped */
     double sum_e2;               /* sum over samples of (tau_d - tau)^2 */
     double sum_e2_steady;        /* same, t >= t_steady */
     double max_abs_e_steady;     /* max |tau_d - tau| for t >= t_steady */
@@ -238,20 +150,27 @@ typedef enum {
     FJ_FAIL_OUT = 3
 } fj_fail_src;
 
+/* The run's data, grouped by the stage of fj_step that writes it (sense -> drive -> inverter -> account ->
+ * integrate). */
 typedef struct {
+    /* integrate */
     double x[FJ_MAX_STATE];            /* state, layout in fj_plant.h (8 n entries) */
     int64_t k;                         /* samples done; t = k T_s */
     double t;                          /* time [s] */
-    int8_t s[FJ_MAX_JOINTS][3];        /* switch states held now */
-    double u_d[FJ_MAX_JOINTS];         /* dq voltages held now [V] */
-    double u_q[FJ_MAX_JOINTS];
-    fjc_out out[FJ_MAX_JOINTS];        /* each drive's last output (switch states, surfaces, i_q*, aux) */
-    fj_drive_state drive[FJ_MAX_JOINTS]; /* each drive's state */
-    fj_accum acc[FJ_MAX_JOINTS];       /* full-rate accumulators */
+    /* sense */
     fj_sensor_state sens[FJ_MAX_JOINTS]; /* sensing state */
     fjc_ref ref_ext[FJ_MAX_JOINTS];    /* FJ_REF_EXTERNAL references: set between fj_step calls */
-    /* recording buffer (owned by the caller) */
-    double *rec;                       /* rec_capacity x FJ_NREC x n values */
+    /* drive */
+    fjc_out out[FJ_MAX_JOINTS];        /* each drive's last output (switch states, surfaces, i_q*, aux) */
+    fj_cmd cmd[FJ_MAX_JOINTS];         /* each drive's last command (dq voltages, duties) */
+    fj_drive_state drive[FJ_MAX_JOINTS]; /* each drive's state */
+    /* inverter */
+    fj_inverter_state inv[FJ_MAX_JOINTS]; /* each joint's inverter: switch/leg states, duty registers, losses */
+    double u_d[FJ_MAX_JOINTS];         /* dq voltages applied over the last sample [V] (PWM: its mean) */
+    double u_q[FJ_MAX_JOINTS];
+    /* account */
+    fj_accum acc[FJ_MAX_JOINTS];       /* full-rate accumulators */
+    double *rec;                       /* recording buffer (owned by the caller): rec_capacity x FJ_NREC x n values */
     int64_t rec_capacity;              /* rows */
     int64_t rec_count;                 /* rows written */
     /* failure report */
@@ -259,33 +178,33 @@ typedef struct {
     int64_t fail_k;
     double fail_x[FJ_MAX_STATE];       /* the first non-finite state, at fail_t */
     double fail_x_prev[FJ_MAX_STATE];  /* the last finite state, at fail_t - T_s */
+    int fail_src;                      /* fj_fail_src after FJ_ENONFINITE: what was not finite */
     fj_error err;                      /* the offending field after FJ_EARG / FJ_EKIND */
     int magic;                         /* FJ_MAGIC after a successful fj_data_reset */
-    fj_pwm_data pwm[FJ_MAX_JOINTS];    /* FJ_OUT_DUTY slots: duties and leg states */
-    double p_inv[FJ_MAX_JOINTS];       /* inverter loss power of the last sample [W] */
-    double v_leg[FJ_MAX_JOINTS][3];    /* FJ_OUT_DUTY slots: mean terminal voltages over the last sample [V] */
-    int fail_src;                      /* fj_fail_src after FJ_ENONFINITE: what was not finite */
 } fj_data;
 
 /* ------------------------------------------------------------------ engine */
-/* Validates the model and derives its coefficients (plant, drives, sensing, references).
+/* Validates the model and derives its coefficients (plant, inverters, drives, sensing, references).
  * @pre m and d non-NULL. On FJ_EARG / FJ_EKIND, d->err names the field, its value and the allowed range. */
 fj_status fj_model_init(fj_model *m, fj_data *d);
-/* Zero the data (keeping its record buffer), set the initial state x0 (6 n entries), reset drives, sensing and
- * accumulators. @pre fj_model_init(m) succeeded (else FJ_EINIT). */
+/* Zero the data (keeping its record buffer), set the initial state x0 (6 n entries), reset inverters, drives,
+ * sensing and accumulators. @pre fj_model_init(m) succeeded (else FJ_EINIT). */
 fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0);
-/* Advance n_samples samples (sample -> compute -> hold, RK4); callable repeatedly, with d->ref_ext (and the record
- * buffer) changed between calls. Stops early with FJ_ENONFINITE (d->fail_*). @pre fj_data_reset(m, d) succeeded. */
+/* Advance n_samples samples (sense -> drive -> inverter -> account -> integrate, RK4); callable repeatedly, with
+ * d->ref_ext (and the record buffer) changed between calls. Stops early with FJ_ENONFINITE (d->fail_*).
+ * @pre fj_data_reset(m, d) succeeded. */
 fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples);
-/* The same as fj_step (the name of earlier versions). */
-fj_status fj_run(const fj_model *m, fj_data *d, int64_t n_samples);
 
-/* The drive table: number of kinds, name of kind i (NULL if out of range), its fj_drive_output, whether it is a
- * closed-loop torque controller (the sliding-band metrics apply), and the kind of a name (-1 if unknown). */
+/* The drive table: number of kinds; of kind i: its name (NULL if out of range), its fj_drive_output, whether it
+ * tracks tau_d, whether it has sliding surfaces, the C type of its params (NULL: none), its single-precision twin
+ * (NULL: none); the kind of a name (-1 if unknown). */
 int fj_drive_count(void);
 const char *fj_drive_name(int kind);
 int fj_drive_output_of(int kind);
-int fj_drive_closed_loop(int kind);
+int fj_drive_tracks_tau(int kind);
+int fj_drive_sliding(int kind);
+const char *fj_drive_params_type(int kind);
+const char *fj_drive_twin(int kind);
 int fj_drive_find(const char *name);
 
 /* ------------------------------------------------------------------ building blocks (for tests and users) */
@@ -293,9 +212,9 @@ int fj_drive_find(const char *name);
 void fj_ref_eval(const fj_ref *r, double t, fjc_ref *out);
 
 /* ABI check for the Python loader: sizeof of the public structs (0 fj_model, 1 fj_data, 2 fjc_meas, 3 fjc_out,
- * 4 fj_drive, 5 fj_ref, 6 fj_plant, 7 fj_sensing); -1 otherwise. */
+ * 4 fj_drive, 5 fj_ref, 6 fj_plant, 7 fj_sensing, 8 fj_inverter, 9 fj_cmd); -1 otherwise. */
 int64_t fj_sizeof(int which);
-/* The library's version, the same string as the Python package's. */
+/* The library's version, the same string as the Python package's __version__ (the loader checks they agree). */
 const char *fj_version(void);
 
 #endif

@@ -1,11 +1,13 @@
-/* The PWM inverter leg model and the loss model, inline for the engine's sample loop (docs/drives.md §1-3).
+/* One joint's inverter over one sample, inline for the engine's hot path (docs/model.md §5, docs/drives.md §1-3).
+ * Every function takes the inverter's own params, coeffs and state: the plant never sees the engine's model.
  *
- * Carrier: centre-aligned (triangular) of period T_c, in each half period a V-shaped ramp: leg k is high (+U0) in the
- * first half from (T_c/2)(1 - d_a) to its end and in the second half from its start to (T_c/2) d_b, so its pulse of
- * width (T_c/2)(d_a + d_b) is centred on the middle of the period (d_a = d_b = d_k with one update per period).
+ * Switched: u_k = s_k U0 held over [t_k, t_k + T_s), Park-transformed with the true angle of t_k.
+ * Averaged: the dq command held, clipped radially onto the hexagon of the six active vectors.
+ * PWM carrier: centre-aligned (triangular) of period T_c, in each half period a V-shaped ramp: leg k is high (+U0) in
+ * the first half from (T_c/2)(1 - d_a) to its end and in the second half from its start to (T_c/2) d_b, so its pulse
+ * of width (T_c/2)(d_a + d_b) is centred on the middle of the period (d_a = d_b = d_k with one update per period).
  * The gate g(t) of each half thus has one edge: rising at e = (T_c/2)(1 - d) in the first half, falling at
  * e = (T_c/2) d in the second.
- *
  * Dead time t_d: both devices of the leg are off for t_d after each gate edge, and the phase current i_k flows
  * through a diode: to the -U0 rail if i_k > 0, to +U0 if i_k < 0. So the leg output is g(t) AND g(t - t_d) for
  * i_k > 0 (the rising edge delayed), g(t) OR g(t - t_d) for i_k < 0 (the falling edge delayed), g(t) for i_k = 0
@@ -13,8 +15,11 @@
 #ifndef FJ_INVERTER_IMPL_H
 #define FJ_INVERTER_IMPL_H
 #include "fj_inverter.h"
+#include "fj_base_impl.h"
+#include "fjc_transform_impl.h"
 #include <math.h>
 
+/* ------------------------------------------------------------------ leg model of the PWM carrier */
 /* the gate of a half period of parity h (0 first, 1 second) with duty d at half-local time tau in [0, T_c/2) */
 static inline int fj_pwm_gate(int h, double d, double half, double tau) {
     return h == 0 ? tau >= half * (1.0 - d) : tau < half * d;
@@ -32,6 +37,18 @@ static inline int fj_pwm_leg(int h, double d, double d_prev, double half, double
     return sg > 0 ? (g & gd) : (g | gd);
 }
 
+/* The leg states at time tau after t_k = k T_s (inside the sample). */
+static inline void fj_pwm_legs_at(const fj_inverter *p, const fj_inverter_coeffs *c, const fj_inverter_state *s,
+                                  int64_t k, double T_s, double tau, int8_t legs[3]) {
+    const int64_t n_h = c->n_c / 2, kc = k % c->n_c;
+    const int h = kc >= n_h;
+    const double half = (double)n_h * T_s;
+    const double t_loc = (double)(kc - h * n_h) * T_s + tau;
+    for (int i = 0; i < 3; ++i)
+        legs[i] = fj_pwm_leg(h, s->duty[i], s->duty_prev[i], half, p->dead_time, s->sign_i[i], t_loc) ? 1 : -1;
+}
+
+/* ------------------------------------------------------------------ losses */
 /* conduction power of a leg carrying i [W] */
 static inline double fj_inv_cond(const fj_inverter_loss *l, double i) {
     const double a = fabs(i);
@@ -40,5 +57,211 @@ static inline double fj_inv_cond(const fj_inverter_loss *l, double i) {
 /* energy of one transition of a leg carrying i at DC-link voltage U_dc [J] */
 static inline double fj_inv_sw(const fj_inverter_loss *l, double U_dc, double i) {
     return l->E_sw > 0.0 ? l->E_sw * (U_dc / l->U_ref) * (fabs(i) / l->I_ref) : 0.0;
+}
+
+/* phase currents i_k = i_d cos theta_k - i_q sin theta_k at the true angle (c, s = cos, sin theta_e) */
+static inline void fj_phase_currents(double c, double s, double i_d, double i_q, double ip[3]) {
+    double ia, ib;
+    fjc_inv_park(c, s, i_d, i_q, &ia, &ib);
+    fjc_inv_clarke(ia, ib, ip);
+}
+
+/* Loss energy of one sample: conduction at the currents of t_k held over T_s, plus E_sw per leg transition
+ * (n_tr[k] of them, at the current of t_k). Sets s->p_loss and o->e_loss, o->e_sw. */
+static inline void fj_inverter_losses(const fj_inverter *p, const fj_inverter_coeffs *c, fj_inverter_state *s,
+                                      const double ip[3], const double n_tr[3], double T_s, fj_inverter_out *o) {
+    const fj_inverter_loss *l = &p->loss;
+    double pc = 0.0, esw = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        pc += fj_inv_cond(l, ip[k]);
+        esw += n_tr[k] * fj_inv_sw(l, c->U_dc, ip[k]);
+    }
+    const double e = pc * T_s + esw;
+    s->p_loss = e / T_s;
+    o->e_loss = e;
+    o->e_sw = esw;
+}
+
+/* ------------------------------------------------------------------ the kinds, one sample each
+ * Each takes the drive's command of t_k, the true angle (c_e, s_e) and dq currents of t_k, and sets the dq
+ * voltages held over the sample (*u_d, *u_q: the mean over the sample for the PWM kinds) and o. */
+
+/* Switched: u_k = s_k U0 (cmd = the switch states), transitions counted from the second sample on. */
+static inline FJ_ALWAYS_INLINE void fj_inverter_switched(const fj_inverter *p, const fj_inverter_coeffs *c,
+                                                         fj_inverter_state *s, int64_t k, const int8_t cmd[3],
+                                                         double c_e, double s_e, double i_d, double i_q, double T_s,
+                                                         double *u_d, double *u_q, fj_inverter_out *o) {
+    const int8_t p0 = s->s[0], p1 = s->s[1], p2 = s->s[2];
+    s->s[0] = cmd[0];
+    s->s[1] = cmd[1];
+    s->s[2] = cmd[2];
+    fjc_park(c_e, s_e, p->U0 * cmd[0], p->U0 * cmd[1], p->U0 * cmd[2], u_d, u_q);
+    o->n_tr = k > 0 ? (p0 != cmd[0]) + (p1 != cmd[1]) + (p2 != cmd[2]) : 0;
+    if (c->loss_on) {
+        double ip[3];
+        fj_phase_currents(c_e, s_e, i_d, i_q, ip);
+        const double n_tr[3] = {k > 0 && p0 != cmd[0], k > 0 && p1 != cmd[1], k > 0 && p2 != cmd[2]};
+        fj_inverter_losses(p, c, s, ip, n_tr, T_s, o);
+    }
+}
+
+/* Averaged inverter (docs/model.md §5): the switched inverter's six active vectors span a hexagon in the
+ * alpha-beta plane with vertices of radius (4/3) U0 at angles j pi/3 (phase 1 along alpha). A commanded (u_d, u_q)
+ * outside it is scaled radially onto its boundary. Hexagon: |u . n_j| <= (4/3) U0 cos(pi/6) for the edge normals
+ * n_j at pi/6 + j pi/3. c, s: cos/sin of theta_e. Returns 1 if clipped. */
+static inline int fj_avg_inverter_cs(double c, double s, double U0, double *u_d, double *u_q) {
+    double ua, ub;
+    fjc_inv_park(c, s, *u_d, *u_q, &ua, &ub);
+    const double lim = (4.0 / 3.0) * U0 * FJC_SQRT3_2;
+    /* edge normals at 30, 90, 150 degrees (the other three are their negatives) */
+    const double p1 = fabs(FJC_SQRT3_2 * ua + 0.5 * ub);
+    const double p2 = fabs(ub);
+    const double p3 = fabs(-FJC_SQRT3_2 * ua + 0.5 * ub);
+    double pmax = p1 > p2 ? p1 : p2;
+    pmax = pmax > p3 ? pmax : p3;
+    if (pmax <= lim) return 0;
+    const double scale = lim / pmax;
+    *u_d *= scale;
+    *u_q *= scale;
+    return 1;
+}
+
+/* Averaged: the dq command (u_d_cmd, u_q_cmd) clipped to the hexagon, conduction losses only (no switching
+ * instants). */
+static inline FJ_ALWAYS_INLINE void fj_inverter_averaged(const fj_inverter *p, const fj_inverter_coeffs *c,
+                                                         fj_inverter_state *s, double u_d_cmd, double u_q_cmd,
+                                                         double c_e, double s_e, double i_d, double i_q, double T_s,
+                                                         double *u_d, double *u_q, fj_inverter_out *o) {
+    *u_d = u_d_cmd;
+    *u_q = u_q_cmd;
+    o->n_tr = 0;
+    o->clipped = fj_avg_inverter_cs(c_e, s_e, p->U0, u_d, u_q);
+    if (c->loss_on) {
+        double ip[3];
+        const double none[3] = {0.0, 0.0, 0.0};
+        fj_phase_currents(c_e, s_e, i_d, i_q, ip);
+        fj_inverter_losses(p, c, s, ip, none, T_s, o);
+    }
+}
+
+/* PWM kinds, before the drive at t_k: at the start of each half period the previous half's duties are kept for the
+ * dead-time look-back, and the duties taken at the last update instant are loaded (at every half with two updates,
+ * at the period's start with one). Returns 1 at an update instant: the drive computes, and its duties are taken. */
+static inline int fj_inverter_begin(const fj_inverter_coeffs *c, fj_inverter_state *s, int64_t k) {
+    const int64_t kc = k % c->n_c;
+    const int64_t n_h = c->n_c / 2;
+    const int half_start = c->n_c == 1 ? 1 : (kc % n_h == 0);
+    if (half_start) {
+        const int take = c->updates == 2 || kc == 0;
+        for (int i = 0; i < 3; ++i) {
+            s->duty_prev[i] = s->duty[i];
+            if (take) s->duty[i] = s->duty_next[i];
+        }
+    }
+    return kc % c->n_u == 0;
+}
+
+static inline void fj_sort_small(double *a, int n) {
+    for (int i = 1; i < n; ++i) {
+        const double v = a[i];
+        int k = i - 1;
+        while (k >= 0 && a[k] > v) a[k + 1] = a[k], --k;
+        a[k + 1] = v;
+    }
+}
+
+/* PWM kinds at t_k, after the drive (duty: its duties if update, taken for the next update period): current signs,
+ * the switching instants inside the sample (exact) or the mean leg voltages (averaged), the sample's mean dq
+ * voltages (held in the averaged mode, recorded in both), the leg states at t_k (s->s), transitions and losses. */
+static inline void fj_inverter_pwm(const fj_inverter *p, const fj_inverter_coeffs *c, fj_inverter_state *s,
+                                   int64_t k, int update, const double duty_cmd[3], double c_e, double s_e,
+                                   double i_d, double i_q, double T_s, double *u_d, double *u_q, fj_inverter_out *o) {
+    const double U0 = p->U0;
+    if (update)
+        for (int i = 0; i < 3; ++i) s->duty_next[i] = duty_cmd[i];
+    double ip[3];
+    fj_phase_currents(c_e, s_e, i_d, i_q, ip);
+    for (int i = 0; i < 3; ++i) s->sign_i[i] = (int8_t)((ip[i] > 0.0) - (ip[i] < 0.0));
+    s->cos_e = c_e;
+    s->sin_e = s_e;
+    double v[3], n_tr[3] = {0.0, 0.0, 0.0};
+    if (c->kind == FJ_INV_PWM_AVERAGED) {
+        /* mean leg voltage (2 d - 1) U0 less the dead-time error sign(i) 2 U0 t_d f_pwm of a leg that switches
+         * (0 < d < 1: a leg held on one rail has no edge, so no dead time); 2 transitions per carrier period of such
+         * a leg, counted at its start */
+        const int start = k % c->n_c == 0;
+        for (int i = 0; i < 3; ++i) {
+            const double dk = s->duty[i];
+            const int sw = dk > 0.0 && dk < 1.0;
+            v[i] = (2.0 * dk - 1.0) * U0 - (sw ? s->sign_i[i] * 2.0 * U0 * c->dt_fpwm : 0.0);
+            if (start && sw) n_tr[i] = 2.0;
+            s->s[i] = (int8_t)(dk >= 0.5 ? 1 : -1);
+        }
+        s->n_bp = 0;
+    } else {
+        /* breakpoints: the edge of the gate g in this half and, with dead time, those of g(t - t_d) */
+        const int64_t n_h = c->n_c / 2, kc = k % c->n_c;
+        const int h = kc >= n_h;
+        const double half = (double)n_h * T_s;
+        const double t0 = (double)(kc - h * n_h) * T_s;
+        const double td = p->dead_time;
+        int nb = 0;
+        for (int i = 0; i < 3; ++i) {
+            double e[4];
+            int ne = 0;
+            e[ne++] = fj_pwm_edge(h, s->duty[i], half);
+            if (td > 0.0 && s->sign_i[i] != 0) {
+                e[ne++] = fj_pwm_edge(h, s->duty[i], half) + td;
+                e[ne++] = fj_pwm_edge(1 - h, s->duty_prev[i], half) - half + td;
+                e[ne++] = td;
+            }
+            for (int q = 0; q < ne; ++q) {
+                const double b = e[q] - t0;
+                if (b > 0.0 && b < T_s) s->bp[nb++] = b;
+            }
+        }
+        fj_sort_small(s->bp, nb);
+        s->n_bp = nb;
+        /* walk the pieces: leg states at their midpoints, transitions, mean voltages */
+        double a = 0.0;
+        int8_t prev[3];
+        for (int i = 0; i < 3; ++i) v[i] = 0.0;
+        for (int q = 0; q <= nb; ++q) {
+            const double b = q < nb ? s->bp[q] : T_s;
+            if (b <= a) continue;
+            int8_t legs[3];
+            fj_pwm_legs_at(p, c, s, k, T_s, 0.5 * (a + b), legs);
+            for (int i = 0; i < 3; ++i) {
+                if (q == 0 || a == 0.0) {
+                    if (s->leg_valid && legs[i] != s->leg[i]) n_tr[i] += 1.0;
+                    s->s[i] = legs[i];
+                } else if (legs[i] != prev[i]) {
+                    n_tr[i] += 1.0;
+                }
+                prev[i] = legs[i];
+                v[i] += (b - a) * U0 * legs[i];
+            }
+            a = b;
+        }
+        for (int i = 0; i < 3; ++i) {
+            v[i] /= T_s;
+            s->leg[i] = prev[i];
+        }
+        s->leg_valid = 1;
+    }
+    o->n_tr = (int)(n_tr[0] + n_tr[1] + n_tr[2]);
+    for (int i = 0; i < 3; ++i) s->v[i] = v[i];
+    fjc_park(c_e, s_e, v[0], v[1], v[2], u_d, u_q);
+    fj_inverter_losses(p, c, s, ip, n_tr, T_s, o);
+}
+
+/* PWM exact: the dq voltage of the piece of the sample that contains tau (the leg states there, Park-transformed at
+ * the angle of t_k like the switched inverter's). */
+static inline void fj_inverter_voltage_at(const fj_inverter *p, const fj_inverter_coeffs *c,
+                                          const fj_inverter_state *s, int64_t k, double T_s, double tau,
+                                          double *u_d, double *u_q) {
+    int8_t legs[3];
+    fj_pwm_legs_at(p, c, s, k, T_s, tau, legs);
+    fjc_park(s->cos_e, s->sin_e, p->U0 * legs[0], p->U0 * legs[1], p->U0 * legs[2], u_d, u_q);
 }
 #endif

@@ -2,11 +2,37 @@
  * The equations are in fj_plant_impl.h, shared with the engine's hot path. */
 #include "fj_plant_impl.h"
 #include <stdio.h>
+#include <string.h>
 
 static fj_status joint_range(fj_error *err, const char *name, int j, const char *range, double v) {
     char f[48];
     snprintf(f, sizeof f, "joint[%d].%s", j, name);
     return fj_err_set(err, f, range, v);
+}
+
+/* the constants of the derivative (fj_plant_coeffs), derived once per model */
+static void coeffs_init(const fj_plant *pl, fj_plant_coeffs *c) {
+    const fj_arm *a = &pl->arm;
+    memset(c, 0, sizeof *c);
+    if (a->kind == FJ_ARM_PLANAR2) fj_planar2_consts_init(a, &c->arm2);
+    c->inv_eps_c = 1.0 / a->eps_c;
+    c->cs = fj_arm_uses_cs(a);
+    for (int i = 0; i < pl->n; ++i) {
+        const fj_joint *jp = &pl->joint[i];
+        c->k_v[i] = a->k_v[i];
+        c->k_c[i] = a->k_c[i];
+        c->k[i] = jp->k;
+        c->d[i] = jp->d;
+        c->damped |= jp->d != 0.0;
+        c->inv_J[i] = 1.0 / jp->J;
+        c->gkt[i] = jp->gamma * pl->k_t[i];
+        c->k_om[i] = jp->k_omega;
+        c->R15[i] = 1.5 * jp->R;
+        c->inv_L[i] = 1.0 / jp->L;
+        c->Pg[i] = jp->P * jp->gamma;
+        c->RL[i] = jp->R / jp->L;
+        c->lamL[i] = jp->lambda0 / jp->L;
+    }
 }
 
 fj_status fj_plant_init(fj_plant *p, fj_error *err) {
@@ -28,22 +54,26 @@ fj_status fj_plant_init(fj_plant *p, fj_error *err) {
         NONNEG_(lambda0);
         POS_(P);
         if (!isfinite(jp->theta_e0)) return joint_range(err, "theta_e0", i, "a finite number", jp->theta_e0);
-        POS_(U0);
+        const double U0 = p->inverter[i].U0;
+        if (!(U0 > 0.0 && isfinite(U0))) {
+            char f[32];
+            snprintf(f, sizeof f, "inverter[%d].U0", i);
+            return fj_err_set(err, f, pos, U0);
+        }
         p->k_t[i] = 1.5 * jp->P * jp->lambda0; /* k_t = (3/2) P lambda0 */
-        p->u_max[i] = (4.0 / 3.0) * jp->U0;    /* |u_dq| of an active switching vector */
+        p->u_max[i] = (4.0 / 3.0) * U0;        /* |u_dq| of an active switching vector */
     }
 #undef POS_
 #undef NONNEG_
+    coeffs_init(p, &p->c);
     return FJ_OK;
 }
 
 void fj_deriv(const fj_plant *pl, const double *x, const double *u_d, const double *u_q, double *dx) {
-    fj_plant_consts p;
-    fj_plant_consts_init(pl, &p);
-    fj_mech_at(&p, pl->n, x, dx);
+    fj_mech_at(pl, x, dx);
     fj_elec_in u;
-    fj_elec_in_set(&p, pl->n, u_d, u_q, &u);
-    fj_elec_impl(&p, pl->n, x, &u, dx);
+    fj_elec_in_set(&pl->c, pl->n, u_d, u_q, &u);
+    fj_elec_impl(&pl->c, pl->n, x, &u, dx);
 }
 
 void fj_energy(const fj_plant *pl, const double *x, double *kinetic, double *spring, double *gravity,

@@ -1,20 +1,23 @@
-/* flexjoint plant (csrc/plant/): elastic joints with motor-side mechanics, PMSM dq electrics and the inverter
- * models, on top of an arm of csrc/dyn/ (docs/model.md §2-5). cffi rules as in fj.h.
+/* flexjoint plant (csrc/plant/): elastic joints with motor-side mechanics, PMSM dq electrics and the inverters, on
+ * top of an arm of csrc/dyn/ (docs/model.md §2-5). cffi rules as in fj.h.
  *
  * State layout of an n-joint plant, x[]:  x[i] = q_i, x[n+i] = q_dot_i, x[2n+i] = theta_i, x[3n+i] = theta_dot_i,
  * x[4n+i] = i_d,i, x[5n+i] = i_q,i  (the 6 n physical states), then x[6n+i] = E_in,i (electrical energy delivered,
- * (3/2)(u_d i_d + u_q i_q)) and x[7n+i] = E_loss,i (energy dissipated: copper, motor-side viscous, link friction). */
+ * (3/2)(u_d i_d + u_q i_q)) and x[7n+i] = E_loss,i (energy dissipated: copper, motor-side viscous, link friction,
+ * joint damping). */
 #ifndef FJ_PLANT_H
 #define FJ_PLANT_H
 
+#include "fj_base.h"
 #include "fj_dyn.h"
+#include "fj_inverter.h"
 #include "fjc.h"
 
 #define FJ_NX_PER_JOINT 6
 #define FJ_NE_PER_JOINT 2
 #define FJ_MAX_STATE 96
 
-/* One elastic joint with its motor and inverter (docs/model.md §3-5). */
+/* One elastic joint with its motor (docs/model.md §3-4); its inverter is fj_plant.inverter[j]. */
 typedef struct {
     double k;        /* joint stiffness [N m/rad] */
     double d;        /* joint damping [N m s/rad]: tau = k (theta - q) + d (theta_dot - q_dot); 0 = the paper's joint */
@@ -26,24 +29,47 @@ typedef struct {
     double lambda0;  /* permanent-magnet flux linkage [Wb] */
     double P;        /* pole pairs [-] */
     double theta_e0; /* electrical angle offset [rad] */
-    double U0;       /* inverter phase voltage: u_k in {-U0, +U0} [V] */
 } fj_joint;
+
+/* The plant's constants in the form the derivative uses them, derived once by fj_plant_init (docs/model.md §2-4):
+ * no divisions by constant parameters on the hot path. */
+typedef struct {
+    fj_planar2_consts arm2;        /* FJ_ARM_PLANAR2 only */
+    double k_v[FJ_MAX_JOINTS];     /* viscous link friction [N m s/rad] */
+    double k_c[FJ_MAX_JOINTS];     /* Coulomb link friction [N m] */
+    double inv_eps_c;              /* 1 / eps_c [s/rad] */
+    double k[FJ_MAX_JOINTS];       /* stiffness [N m/rad] */
+    double d[FJ_MAX_JOINTS];       /* joint damping [N m s/rad] */
+    int damped;                    /* some d[i] != 0: the planar fast path (no damping term) does not apply */
+    int cs;                        /* the n-joint path passes sin/cos of q to the arm (the serial ABA) */
+    double inv_J[FJ_MAX_JOINTS];   /* 1/J [1/(kg m^2)] */
+    double gkt[FJ_MAX_JOINTS];     /* gamma k_t [N m/A] (link side) */
+    double k_om[FJ_MAX_JOINTS];    /* k_omega [N m s/rad] */
+    double R15[FJ_MAX_JOINTS];     /* (3/2) R [ohm] */
+    double inv_L[FJ_MAX_JOINTS];   /* 1/L [1/H] */
+    double Pg[FJ_MAX_JOINTS];      /* P gamma: omega_e = P gamma theta_dot [-] */
+    double RL[FJ_MAX_JOINTS];      /* R / L [1/s] */
+    double lamL[FJ_MAX_JOINTS];    /* lambda0 / L [Wb/H = A] */
+} fj_plant_coeffs;
 
 /* The robot: an arm and one joint + motor + inverter per link. */
 typedef struct {
-    int n;                         /* joints (= arm.n) */
+    int n;                             /* joints (= arm.n) */
     fj_arm arm;
     fj_joint joint[FJ_MAX_JOINTS];
+    fj_inverter inverter[FJ_MAX_JOINTS];
     /* derived by fj_plant_init, do not set */
-    double k_t[FJ_MAX_JOINTS];     /* torque constant (3/2) P lambda0 [N m/A] */
-    double u_max[FJ_MAX_JOINTS];   /* largest dq voltage an active switching vector gives, (4/3) U0 [V] */
+    double k_t[FJ_MAX_JOINTS];         /* torque constant (3/2) P lambda0 [N m/A] */
+    double u_max[FJ_MAX_JOINTS];       /* largest dq voltage an active switching vector gives, (4/3) U0 [V] */
+    fj_plant_coeffs c;                 /* the derivative's constants */
 } fj_plant;
 
-/* Validates the arm and the joints (FJ_EARG / FJ_EKIND with err naming the field) and derives k_t, u_max. */
+/* Validates the arm, the joints and each inverter's U0 (FJ_EARG / FJ_EKIND with err naming the field) and derives
+ * k_t, u_max and the coefficients c. The inverters' other fields are checked against their drives by the engine. */
 fj_status fj_plant_init(fj_plant *p, fj_error *err);
-/* Full derivative dx = f(x, u_dq) of the 8 n states, with dq voltages held. */
+/* Full derivative dx = f(x, u_dq) of the 8 n states, with dq voltages held. @pre fj_plant_init(p). */
 void fj_deriv(const fj_plant *p, const double *x, const double *u_d, const double *u_q, double *dx);
-/* Energies of the conservative part: kinetic (links + motors), spring, gravity, magnetic [J]. */
+/* Energies of the conservative part: kinetic (links + motors), spring, gravity, magnetic [J]. @pre fj_plant_init. */
 void fj_energy(const fj_plant *p, const double *x, double *kinetic, double *spring, double *gravity,
                double *magnetic);
 /* Park transform of phase voltages (docs/model.md §5) at electrical angle theta_e. */

@@ -4,6 +4,9 @@
 #ifndef FJ_PAPER_MODEL_H
 #define FJ_PAPER_MODEL_H
 #include "fj.h"
+#include "fjc_pd.h"
+#include "fjc_dsmc.h"
+#include "fjc_sme.h"
 #include <string.h>
 
 static void fj_paper_model(fj_model *m, const char *ctrl) {
@@ -35,19 +38,22 @@ static void fj_paper_model(fj_model *m, const char *ctrl) {
         jp->lambda0 = 0.24;
         jp->P = 4.0;
         jp->theta_e0 = 0.0;
-        jp->U0 = 120.0;
+        m->plant.inverter[j].U0 = 120.0;
         fj_drive *c = &m->drive[j];
         c->kind = fj_drive_find(ctrl);
+        /* the slot's parameters are the struct of its kind (fj_drive_params_type) */
         if (strcmp(ctrl, "pd") == 0) {
-            c->p.pd.k_p = 4.0;
-            c->p.pd.k_d = 0.05;
-            c->p.pd.i_max = 60.0;
+            fjc_pd_params *q = (fjc_pd_params *)&c->p;
+            q->k_p = 4.0;
+            q->k_d = 0.05;
+            q->i_max = 60.0;
         } else if (strcmp(ctrl, "dsmc") == 0) {
-            c->p.dsmc.c0 = 20000.0;
-            c->p.dsmc.c1 = 200.0;
-            c->p.dsmc.kappa = 3.84e5;
+            fjc_dsmc_params *q = (fjc_dsmc_params *)&c->p;
+            q->c0 = 20000.0;
+            q->c1 = 200.0;
+            q->kappa = 3.84e5;
         } else if (strcmp(ctrl, "sme") == 0) {
-            fjc_sme_params *q = &c->p.sme;
+            fjc_sme_params *q = (fjc_sme_params *)&c->p;
             q->c0 = 20000.0;
             q->c1 = 200.0;
             q->M_s = 2e6;

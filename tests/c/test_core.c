@@ -1,6 +1,7 @@
 /* Standalone C tests of the core (run by ctest from `make test`): no Python involved. */
 #include "fj.h"
 #include "fj_paper_model.h"
+#include "fj_drive_open.h"
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -116,7 +117,7 @@ static void test_protection(const double *x0) {
     memset(&m, 0, sizeof m);
     memset(&d, 0, sizeof d);
     CHECK(fj_data_reset(&m, &d, x0, 12) == FJ_EINIT, "reset of a never initialised model accepted");
-    CHECK(fj_step(&m, &d, 1) == FJ_EINIT && fj_run(&m, &d, 1) == FJ_EINIT, "step of an uninitialised model");
+    CHECK(fj_step(&m, &d, 1) == FJ_EINIT, "step of an uninitialised model");
     /* n changed after init: fj_data_reset would write 6 n = 66 states into x[64] */
     static double big[66];
     paper_model(&m, "dsmc");
@@ -252,7 +253,7 @@ int main(void) {
     CHECK(d.err.value == -5.0, "err_value = %g", d.err.value);
     /* a bad controller parameter is named with its joint, controller and allowed range */
     paper_model(&m, "dsmc");
-    m.drive[1].p.dsmc.c1 = -2.0;
+    ((fjc_dsmc_params *)&m.drive[1].p)->c1 = -2.0;
     CHECK(fj_model_init(&m, &d) == FJ_EARG, "negative c1 accepted");
     CHECK(strcmp(d.err.field, "ctrl[1].dsmc.c1 (must be a finite number > 0)") == 0, "err_field = %s", d.err.field);
     CHECK(d.err.value == -2.0, "err_value = %g", d.err.value);
@@ -276,8 +277,9 @@ int main(void) {
             paper_model(mm, "dsmc");
             for (int j = 0; j < 2; ++j) {
                 mm->drive[j].kind = fj_drive_find("open_dq");
-                mm->drive[j].p.open.table = tab;
-                mm->drive[j].p.open.n_table = 1;
+                fj_open_params *op = (fj_open_params *)&mm->drive[j].p;
+                op->table = tab;
+                op->n_table = 1;
             }
             mm->path = path ? FJ_PATH_GENERIC : FJ_PATH_AUTO;
             CHECK(fj_model_init(mm, dd) == FJ_OK, "init open_dq: %s", dd->err.field);
@@ -292,9 +294,9 @@ int main(void) {
     paper_model(&m, "dsmc");
     fj_model_init(&m, &d);
     fj_data_reset(&m, &d, x0, 12);
-    fj_run(&m, &d, 10);
+    fj_step(&m, &d, 10);
     d.x[5] = NAN;
-    CHECK(fj_run(&m, &d, 10) == FJ_ENONFINITE, "NaN not detected");
+    CHECK(fj_step(&m, &d, 10) == FJ_ENONFINITE, "NaN not detected");
     CHECK(fabs(d.fail_t - 10e-6) < 1e-12, "fail_t = %g", d.fail_t);
     test_arm();
     test_park();

@@ -1,26 +1,49 @@
-"""Per-joint drive configurations: the three joint-torque controllers of the seed paper and two open-loop drives.
+"""Per-joint drive configurations: the three joint-torque controllers of the seed paper, the PWM drives and the
+open-loop drives.
 
-The control laws themselves live in the C core (``csrc/ctrl/fjc_pd.c``, ``fjc_dsmc.c``, ``fjc_sme.c``,
-``fjc_switching.c``); these models only carry and validate their parameters. Defaults are the paper's gains
-(``docs/controllers.md``). The sample time is not a controller field: every controller runs at the
-scenario's ``settings.sample_time``.
-
-A controller is chosen by its ``type`` tag: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``, ``short``, the
-PWM drives ``open_pwm`` and ``foc`` (carrier, dead time, field-oriented control: docs/drives.md); ``pd_f32``,
-``dsmc_f32``, ``sme_f32`` are the single-precision builds of the first three (docs/embedded.md).
+The control laws themselves live in the C core (``csrc/ctrl/``, behind one adapter file per kind in
+``csrc/engine/drives/``); these models only carry and validate their parameters. Every class here is a
+:class:`Drive` whose ``type`` tag names its C drive kind; the TOML union :data:`Controller` is built from them, and a
+class with ``float_twin`` gets its single-precision twin class (``pd`` -> ``pd_f32``, docs/embedded.md) generated.
+The sample time is not a controller field: every drive runs at the scenario's ``settings.sample_time`` (a PWM drive
+at its inverter's update period). Defaults are the seed paper's gains (docs/controllers.md).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Annotated, ClassVar, List, Literal, Optional, Union
+from typing import Annotated, ClassVar, Dict, List, Literal, Optional, Union
 
-from pydantic import Field, model_validator
+from pydantic import Field, create_model, model_validator
 
 from ._base import _Strict
 
 
-class PD(_Strict):
+#: every drive configuration class, in definition order (the members of the Controller union)
+DRIVES: List[type] = []
+
+
+class Drive(_Strict):
+    """The base of every drive configuration. A subclass with a ``type: Literal["<kind>"]`` field is a drive kind
+    (registered in :data:`DRIVES`); ``c_params()`` gives the values of its C params struct (the struct the C drive
+    table names for the kind, filled by ``flexjoint.core``); ``float_twin`` names its single-precision twin kind."""
+
+    #: the name of the single-precision twin kind (a class is generated for it), or None
+    float_twin: ClassVar[Optional[str]] = None
+
+    @classmethod
+    def __pydantic_init_subclass__(cls, **kwargs):
+        super().__pydantic_init_subclass__(**kwargs)
+        f = cls.model_fields.get("type")
+        if f is not None and isinstance(f.default, str):
+            DRIVES[:] = [d for d in DRIVES if d.model_fields["type"].default != f.default] + [cls]
+
+    def c_params(self) -> dict:
+        """The values of the C params struct (nested dicts for nested structs; lists of rows for tables)."""
+        return {}
+
+
+class PD(Drive):
     """PD torque controller with the sliding-mode current loop (docs/controllers.md §1-2, paper eq. 8).
 
     v = k_p e + k_d e_dot,  i_q* = i_max tanh(v / i_max),  then the SM current loop on (i_d - 0, i_q - i_q*).
@@ -35,8 +58,7 @@ class PD(_Strict):
     """
 
     type: Literal["pd"] = "pd"
-    #: the member of the C union fj_drive_params this drive fills (see c_params)
-    c_union: ClassVar[str] = "pd"
+    float_twin: ClassVar[Optional[str]] = "pd_f32"
     k_p: float = Field(4.0, ge=0, description="proportional gain [A/(N m)]")
     k_d: float = Field(0.05, ge=0, description="derivative gain [A s/(N m)]")
     i_max: float = Field(60.0, gt=0, description="current limit [A]")
@@ -46,7 +68,7 @@ class PD(_Strict):
         return dict(k_p=self.k_p, k_d=self.k_d, i_max=self.i_max)
 
 
-class DSMC(_Strict):
+class DSMC(Drive):
     """Direct sliding-mode control of the inverter switches (docs/controllers.md §3, paper eq. 15, 30-32).
 
     s_tau = (tau_ddot - tau_d_ddot) + c1 (tau_dot - tau_d_dot) + c0 (tau - tau_d),  s_d = kappa i_d.
@@ -62,7 +84,7 @@ class DSMC(_Strict):
     """
 
     type: Literal["dsmc"] = "dsmc"
-    c_union: ClassVar[str] = "dsmc"
+    float_twin: ClassVar[Optional[str]] = "dsmc_f32"
     c0: float = Field(20000.0, gt=0, description="error stiffness [1/s^2]")
     c1: float = Field(200.0, gt=0, description="error damping [1/s]")
     kappa: float = Field(3.84e5, gt=0, description="d-axis surface scale")
@@ -72,7 +94,7 @@ class DSMC(_Strict):
         return dict(c0=self.c0, c1=self.c1, kappa=self.kappa)
 
 
-class SME(_Strict):
+class SME(Drive):
     """Sliding-mode estimator with the SM current loop (docs/controllers.md §4, paper eq. 33-34, 39-41).
 
     ==========  ===========  ========  =======  ==========================================================
@@ -92,7 +114,7 @@ class SME(_Strict):
     """
 
     type: Literal["sme"] = "sme"
-    c_union: ClassVar[str] = "sme"
+    float_twin: ClassVar[Optional[str]] = "sme_f32"
     c0: float = Field(20000.0, gt=0)
     c1: float = Field(200.0, gt=0)
     M_s: float = Field(2e6, gt=0)
@@ -109,7 +131,7 @@ class SME(_Strict):
         return dict(c0=self.c0, c1=self.c1, M_s=self.M_s, mu=self.mu, i_max=self.i_max)
 
 
-class OpenSwitch(_Strict):
+class OpenSwitch(Drive):
     """Open-loop drive: phase switch states from a table.
 
     ``table``: rows ``[t, s1, s2, s3]`` (t in s, ascending; s_k > 0 means +U0, otherwise -U0). Each row holds from
@@ -117,7 +139,6 @@ class OpenSwitch(_Strict):
     """
 
     type: Literal["open_switch"] = "open_switch"
-    c_union: ClassVar[str] = "open"
     table: List[List[float]] = Field(default_factory=lambda: [[0.0, 1.0, 1.0, 1.0]])
 
     @model_validator(mode="after")
@@ -130,7 +151,7 @@ class OpenSwitch(_Strict):
         return dict(table=[list(r) for r in self.table])
 
 
-class OpenDQ(_Strict):
+class OpenDQ(Drive):
     """Open-loop drive: dq voltages through the averaged inverter (clipped to the switching hexagon).
 
     Either constant ``u_d``, ``u_q`` [V], or a piecewise-linear ``profile`` of rows ``[t, u_d, u_q]``
@@ -138,7 +159,6 @@ class OpenDQ(_Strict):
     """
 
     type: Literal["open_dq"] = "open_dq"
-    c_union: ClassVar[str] = "open"
     u_d: float = Field(0.0, description="constant d-axis voltage [V]")
     u_q: float = Field(0.0, description="constant q-axis voltage [V]")
     profile: Optional[List[List[float]]] = None
@@ -159,90 +179,55 @@ class OpenDQ(_Strict):
         return dict(table=self.rows())
 
 
-class Short(_Strict):
+class Short(Drive):
     """Zero voltage: u_d = u_q = 0, all three phases on the same rail (short-circuit braking: the back-EMF drives
     the current through R and L only). No parameters."""
 
     type: Literal["short"] = "short"
-    c_union: ClassVar[str] = ""
-
-    def c_params(self) -> dict:
-        return {}
-
-
-class PDF32(PD):
-    """:class:`PD` computed in single precision: the float build of the same C source (``fjc_pd.c`` compiled with
-    ``FJC_SINGLE_PRECISION``, the code a Cortex-M4F runs; docs/embedded.md). Same fields; parameters and
-    measurements are rounded to float, the outputs widened back."""
-
-    type: Literal["pd_f32"] = "pd_f32"
-
-
-class DSMCF32(DSMC):
-    """:class:`DSMC` computed in single precision (``fjc_dsmc.c`` in float; docs/embedded.md). Same fields."""
-
-    type: Literal["dsmc_f32"] = "dsmc_f32"
-
-
-class SMEF32(SME):
-    """:class:`SME` computed in single precision (``fjc_sme.c`` in float; docs/embedded.md). Same fields; the
-    nominal model (a_hat, b_hat) is derived in double, as for ``sme``, then rounded."""
-
-    type: Literal["sme_f32"] = "sme_f32"
-
-
-#: the single-precision kind of each controller that has one, and back
-F32_OF = {"pd": "pd_f32", "dsmc": "dsmc_f32", "sme": "sme_f32"}
-DOUBLE_OF = {v: k for k, v in F32_OF.items()}
 
 
 #: modulation names -> the constant of the C enum fjc_modulation (FJC_MOD_<NAME>)
 MODULATIONS = ("sine", "svpwm", "duty")
 
 
-class _PWM(_Strict):
-    """The PWM carrier of a drive (docs/drives.md §1-2).
+#: the inverter's fields a PWM drive used to carry (the carrier belongs to the inverter: plant.joints[j].inverter)
+_CARRIER_FIELDS = ("f_pwm", "dead_time", "updates", "averaged")
 
-    ==============  ====  =======  =====================  =====================================================
-    field           unit  default  allowed                meaning
-    ==============  ====  =======  =====================  =====================================================
-    ``f_pwm``       Hz    20000    > 0                    carrier frequency; 1/f_pwm must be a whole (even, in
-                                                          the exact mode) number of samples
-    ``dead_time``   s     0        0 <= t_d < 1/(2 f_pwm)  dead time per leg (current-direction dependent)
-    ``dt_comp``     -     false                           dead-time compensation of the duties
-    ``modulation``  -     svpwm    sine, svpwm            sine-triangle or min-max zero-sequence injection
-    ``updates``     -     2        1, 2                   duty updates per carrier period (one period of delay)
-    ``averaged``    -     false                           mean leg voltages per sample instead of the switching
-                                                          instants (fast; the engine may run at T_s = T_c / 2)
-    ==============  ====  =======  =====================  =====================================================
+
+class _Modulated(Drive):
+    """What the firmware of a drive on a PWM inverter adds to its law (docs/drives.md §1-2): the modulator and the
+    dead-time compensation. The carrier itself (frequency, duty loads per period, dead time, exact or averaged
+    model) is the inverter's: ``plant.joints[j].inverter``.
+
+    ==============  ====  =======  ============  =============================================================
+    field           unit  default  allowed       meaning
+    ==============  ====  =======  ============  =============================================================
+    ``modulation``  -     svpwm    sine, svpwm   sine-triangle or min-max zero-sequence injection
+    ``dt_comp``     -     false                  dead-time compensation of the duties (sign(i_k) t_d f_pwm)
+    ==============  ====  =======  ============  =============================================================
     """
 
-    f_pwm: float = Field(20000.0, gt=0, description="carrier frequency [Hz]")
-    dead_time: float = Field(0.0, ge=0, description="dead time per leg [s]")
-    dt_comp: bool = False
     modulation: Literal["sine", "svpwm"] = "svpwm"
-    updates: Literal[1, 2] = 2
-    averaged: bool = False
+    dt_comp: bool = False
 
-    @model_validator(mode="after")
-    def _check_dead_time(self):
-        if self.dead_time >= 0.5 / self.f_pwm:
-            raise ValueError(f"dead_time = {self.dead_time!r} s: allowed 0 <= dead_time < 1/(2 f_pwm) = "
-                             f"{0.5 / self.f_pwm:g} s (half the carrier period)")
-        return self
+    @model_validator(mode="before")
+    @classmethod
+    def _carrier_moved(cls, data):
+        if isinstance(data, dict):
+            moved = [k for k in _CARRIER_FIELDS if k in data]
+            if moved:
+                hint = ", ".join(f"{k} = {data[k]!r}" for k in moved)
+                raise ValueError(
+                    f"{hint}: the PWM carrier is the inverter's, not the drive's; set it in plant.joints[j].inverter "
+                    "(f_pwm, updates, dead_time; averaged = true is kind = 'pwm_averaged', docs/drives.md)")
+        return data
 
-    def pwm_params(self, modulation: str | None = None) -> dict:
-        return dict(f_pwm=self.f_pwm, dead_time=self.dead_time, dt_comp=int(self.dt_comp),
-                    modulation=MODULATIONS.index(modulation or self.modulation), updates=self.updates,
-                    averaged=int(self.averaged))
 
-
-class OpenPWM(_PWM):
+class OpenPWM(_Modulated):
     """Open-loop PWM drive: a constant dq voltage (u_d, u_q) [V], modulated at the measured rotor angle of each
     update instant, or constant leg duties ``duty = [d_a, d_b, d_c]`` in [0, 1] (then u_d, u_q are unused)."""
 
     type: Literal["open_pwm"] = "open_pwm"
-    c_union: ClassVar[str] = "open_pwm"
     u_d: float = Field(0.0, description="d-axis voltage [V]")
     u_q: float = Field(0.0, description="q-axis voltage [V]")
     duty: Optional[List[float]] = None
@@ -258,12 +243,14 @@ class OpenPWM(_PWM):
         return self
 
     def c_params(self) -> dict:
+        """``fj_open_pwm_params``."""
         da, db, dc = self.duty if self.duty is not None else (0.5, 0.5, 0.5)
-        return dict(pwm=self.pwm_params("duty" if self.duty is not None else None), u_d=self.u_d, u_q=self.u_q,
-                    duty_a=da, duty_b=db, duty_c=dc)
+        mod = "duty" if self.duty is not None else self.modulation
+        return dict(u_d=self.u_d, u_q=self.u_q, duty_a=da, duty_b=db, duty_c=dc, modulation=MODULATIONS.index(mod),
+                    dt_comp=int(self.dt_comp))
 
 
-class FOC(_PWM):
+class FOC(_Modulated):
     """Field-oriented control on a PWM carrier (docs/drives.md §4): synchronous-frame PI current loops (i_d* = 0)
     with decoupling and back-EMF feed-forward, anti-windup (conditional integration), a voltage limit; gains designed in
     discrete time from R, L and ``bandwidth`` with the one-update-period delay; i_q* from the ``outer`` loop.
@@ -286,7 +273,6 @@ class FOC(_PWM):
     """
 
     type: Literal["foc"] = "foc"
-    c_union: ClassVar[str] = "foc"
     outer: Literal["pd", "sme", "ff"] = "pd"
     bandwidth: float = Field(2000.0 * math.pi, gt=0, description="current-loop bandwidth [rad/s]")
     u_lim: Optional[float] = Field(None, gt=0)
@@ -299,8 +285,8 @@ class FOC(_PWM):
     def c_params(self) -> dict:
         """``fj_foc_drive_params`` without the plant data (R, L, lambda0 and the SME's model: the core's resolver,
         ``flexjoint.core.build.foc_params``)."""
-        return dict(pwm=self.pwm_params(), outer=("pd", "sme", "ff").index(self.outer),
-                    pd=self.pd.c_params(),
+        return dict(outer=("pd", "sme", "ff").index(self.outer), modulation=MODULATIONS.index(self.modulation),
+                    dt_comp=int(self.dt_comp), pd=self.pd.c_params(),
                     foc=dict(R=self.R, L=self.L, lambda0=self.lambda0, bandwidth=self.bandwidth,
                              u_lim=self.u_lim or 0.0))
 
@@ -317,5 +303,24 @@ def _check_table(rows, width, name, shape):
                              "times must be ascending")
 
 
-Controller = Annotated[Union[PD, DSMC, SME, OpenSwitch, OpenDQ, Short, PDF32, DSMCF32, SMEF32, OpenPWM, FOC],
-                       Field(discriminator="type")]
+def _float_twin(cls) -> type:
+    """The single-precision twin of drive class ``cls``: the same fields, ``type`` = its ``float_twin``."""
+    tag = cls.float_twin
+    twin = create_model(f"{cls.__name__}F32", __base__=cls, __module__=__name__,
+                        type=(Literal[tag], tag))  # type: ignore[valid-type]
+    twin.float_twin = None
+    twin.__doc__ = (f":class:`{cls.__name__}` computed in single precision: the float build of the same C source (the "
+                    "code an MCU with a single-precision FPU runs; docs/embedded.md). Same fields; parameters and "
+                    "measurements are rounded to float, the outputs widened back.")
+    return twin
+
+
+for _cls in [c for c in DRIVES if c.float_twin]:
+    globals()[f"{_cls.__name__}F32"] = _float_twin(_cls)
+
+#: the single-precision kind of each drive kind that has one, and back
+F32_OF: Dict[str, str] = {c.model_fields["type"].default: c.float_twin for c in DRIVES if c.float_twin}
+DOUBLE_OF: Dict[str, str] = {v: k for k, v in F32_OF.items()}
+
+#: the TOML union of every drive kind, chosen by its ``type`` tag
+Controller = Annotated[Union[tuple(DRIVES)], Field(discriminator="type")]  # type: ignore[valid-type]

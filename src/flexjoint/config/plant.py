@@ -180,30 +180,63 @@ class Motor(_Strict):
     theta_e0: float = Field(0.0, description="electrical angle offset [rad]")
 
 
+#: the inverter models, by the name of their C constant (FJ_INV_<NAME>, fj_inverter.h)
+INVERTER_KINDS = ("auto", "switched", "averaged", "pwm", "pwm_averaged")
+
+
 class Inverter(_Strict):
-    """Two-level three-phase inverter (docs/model.md §2 "Inverter and Park transform").
+    """The two-level three-phase inverter of one joint (docs/model.md §2 "Inverter and Park transform",
+    docs/drives.md §1-3): one home for the physical object, its bus voltage, the carrier of a PWM bridge, the dead
+    time of its legs and the loss model of its devices.
 
-    =========  =====  =======  =======  ======================================================
-    field      unit   default  allowed  meaning
-    =========  =====  =======  =======  ======================================================
-    ``U0``     V      120.0    > 0      each phase terminal is switched to -U0 or +U0 (Table 2)
-    ``V0``     V      1.0      >= 0     device threshold voltage (loss model, docs/drives.md §3)
-    ``r_on``   ohm    0.01     >= 0     device on-state resistance
-    ``E_sw``   J      1e-3     >= 0     switching energy per leg transition at U_ref, I_ref
-    ``U_ref``  V      300      > 0      DC-link voltage of E_sw
-    ``I_ref``  A      50       > 0      current of E_sw
-    =========  =====  =======  =======  ======================================================
+    =============  =====  =======  ======================  ======================================================
+    field          unit   default  allowed                 meaning
+    =============  =====  =======  ======================  ======================================================
+    ``U0``         V      120.0    > 0                     each phase terminal is switched to -U0 or +U0 (the
+                                                           seed paper's Table 2); DC link U_dc = 2 U0
+    ``kind``       -      auto     auto, switched,         the model: ``auto`` takes the one the drive needs
+                                   averaged, pwm,          (switched for switch states, averaged for dq voltages,
+                                   pwm_averaged            pwm for leg duties); ``pwm_averaged`` holds each leg's
+                                                           mean voltage over the sample (fast; the engine may run at
+                                                           T_s = 1/(updates f_pwm))
+    ``f_pwm``      Hz     20000    > 0                     PWM models: carrier frequency; 1/f_pwm a whole (even, in
+                                                           the exact model) number of samples
+    ``updates``    -      2        1, 2                    PWM models: duty loads per carrier period (the drive
+                                                           computes at each: one update period of delay)
+    ``dead_time``  s      0        0 <= t_d < 1/(2 f_pwm)  PWM models: dead time per leg (current-direction
+                                                           dependent); the other models have none
+    ``V0``         V      1.0      >= 0                    device threshold voltage (loss model, docs/drives.md §3)
+    ``r_on``       ohm    0.01     >= 0                    device on-state resistance
+    ``E_sw``       J      1e-3     >= 0                    switching energy per leg transition at U_ref, I_ref
+    ``U_ref``      V      300      > 0                     DC-link voltage of E_sw
+    ``I_ref``      A      50       > 0                     current of E_sw
+    =============  =====  =======  ======================  ======================================================
 
-    An active switching vector has |u_dq| = (4/3) U0; the averaged inverter clips commands to that hexagon. The loss
+    An active switching vector has |u_dq| = (4/3) U0; the averaged model clips commands to that hexagon. The loss
     model's defaults are an assumption (a 600 V, 50 A IGBT module class); they do not act on the dynamics.
     """
 
     U0: float = Field(120.0, gt=0, description="phase voltage amplitude [V]")
+    kind: Literal["auto", "switched", "averaged", "pwm", "pwm_averaged"] = Field(
+        "auto", description="inverter model (auto: the one the drive's output needs)")
+    f_pwm: float = Field(20000.0, gt=0, description="PWM carrier frequency [Hz]")
+    updates: Literal[1, 2] = Field(2, description="PWM duty loads per carrier period")
+    dead_time: float = Field(0.0, ge=0, description="PWM dead time per leg [s]")
     V0: float = Field(1.0, ge=0, description="device threshold voltage [V]")
     r_on: float = Field(0.01, ge=0, description="device on-state resistance [ohm]")
     E_sw: float = Field(1e-3, ge=0, description="switching energy per transition at U_ref, I_ref [J]")
     U_ref: float = Field(300.0, gt=0, description="DC-link voltage of E_sw [V]")
     I_ref: float = Field(50.0, gt=0, description="current of E_sw [A]")
+
+    @model_validator(mode="after")
+    def _check_dead_time(self):
+        if self.dead_time >= 0.5 / self.f_pwm:
+            raise ValueError(f"dead_time = {self.dead_time!r} s: allowed 0 <= dead_time < 1/(2 f_pwm) = "
+                             f"{0.5 / self.f_pwm:g} s (half the carrier period)")
+        if self.dead_time > 0 and self.kind in ("switched", "averaged"):
+            raise ValueError(f"dead_time = {self.dead_time!r} s with kind = {self.kind!r}: the switched and averaged "
+                             "models have no dead time; allowed: dead_time = 0, or a PWM kind ('pwm', 'pwm_averaged')")
+        return self
 
 
 class Joint(_Strict):

@@ -33,9 +33,12 @@ CONTROLLERS = {"pd": PD, "dsmc": DSMC, "sme": SME}
 #: updates per period, 1 kHz current-loop bandwidth) with the paper's PD law as the outer loop, its gains retuned
 #: for that inner loop (k_p = 1, k_d = 0.02; the paper's k_p = 4, k_d = 0.05 assume the microsecond sliding-mode
 #: current loop and end in a limit cycle in cases a and c behind the PI loop: docs/drives.md §5)
-FOC_BASELINE = dict(type="foc", outer="pd", f_pwm=20000.0, bandwidth=2000.0 * math.pi, updates=2,
-                    pd=dict(k_p=1.0, k_d=0.02, i_max=60.0))
+FOC_BASELINE = dict(type="foc", outer="pd", bandwidth=2000.0 * math.pi, pd=dict(k_p=1.0, k_d=0.02, i_max=60.0))
+#: its inverter: the carrier at 20 kHz with two duty loads per period
+FOC_INVERTER = dict(f_pwm=20000.0, updates=2)
 BASELINES = {"foc": FOC_BASELINE}
+#: the inverter fields each baseline needs (the carrier of a PWM drive)
+BASELINE_INVERTERS = {"foc": FOC_INVERTER}
 #: the joint stiffnesses of the paper's study [N m/rad]: the nominal one and the very compliant one
 PAPER_STIFFNESSES = (10000.0, 1000.0)
 #: the paper's supply voltage U0 [V] (Table 2); a paper case at another U0 is labelled e.g. ``c600``
@@ -55,10 +58,12 @@ def _positive(name: str, value, unit: str) -> float:
     return float(value)
 
 
-def paper_plant(stiffness: float = PAPER_STIFFNESSES[0], supply_voltage: float = PAPER_U0) -> Plant:
-    """The two-link robot of the paper with both joints at ``stiffness`` [N m/rad] and inverter ``U0`` [V]."""
+def paper_plant(stiffness: float = PAPER_STIFFNESSES[0], supply_voltage: float = PAPER_U0,
+                inverter: Optional[dict] = None) -> Plant:
+    """The two-link robot of the paper with both joints at ``stiffness`` [N m/rad] and inverter ``U0`` [V] (other
+    inverter fields from ``inverter``, e.g. the carrier of a PWM drive)."""
     joint = dict(k=_positive("stiffness", stiffness, "N m/rad"),
-                 inverter=dict(U0=_positive("supply_voltage", supply_voltage, "V")))
+                 inverter=dict(inverter or {}, U0=_positive("supply_voltage", supply_voltage, "V")))
     return validate(Plant, dict(joints=[joint, dict(joint)]), source="paper_plant()")
 
 
@@ -80,7 +85,7 @@ def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNES
         name=f"paper-{case}-{controller}-k{stiffness:g}-U{supply_voltage:g}",
         description=f"Xiong et al. 2019 study: case ({case}), {controller.upper()}, k = {stiffness:g} N m/rad, "
                     f"U0 = {supply_voltage:g} V",
-        plant=paper_plant(stiffness, supply_voltage).model_dump(),
+        plant=paper_plant(stiffness, supply_voltage, BASELINE_INVERTERS.get(controller)).model_dump(),
         controllers=[dict(BASELINES.get(controller, dict(type=controller))) for _ in range(2)],
         references=[dict(ref), dict(ref)],
         settings=dict(duration=duration, sample_time=sample_time, **settings),

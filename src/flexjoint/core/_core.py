@@ -1,8 +1,9 @@
 """Loader for the C core (``libflexjoint``), through cffi in ABI mode.
 
 The declarations are read from the very headers the core was compiled with (installed next to it, in
-``include/``), starting at ``fj.h`` and following its ``#include "..."`` lines in order, so there is one definition
-of every struct. The headers keep to what a small preprocessor here understands (include guards, ``#include``,
+``include/``: every public header of the C layers, the internal ``*_impl.h`` ones are not installed), ``fj.h`` first,
+then every other one in name order (a drive kind's parameter header among them), each following its
+``#include "..."`` lines, so there is one definition of every struct. The headers keep to what a small preprocessor here understands (include guards, ``#include``,
 integer ``#define`` constants and ``#ifdef``/``#ifndef``/``#else``/``#endif``, evaluated with no macro defined but
 the include guards: the double-precision build). At import the struct sizes seen by cffi are checked against
 ``fj_sizeof`` in the library, so a layout mismatch fails loudly instead of corrupting memory. cffi releases the
@@ -68,8 +69,10 @@ def _find_core() -> Tuple[Path, Path]:
 _DIRECTIVE = re.compile(r"^\s*#\s*(\w+)\s*(.*?)\s*$")
 
 
-def preprocess(include_dir: Path, top: str = TOP_HEADER, defined: Optional[set] = None) -> Tuple[str, Dict[str, int]]:
-    """The C declarations of ``top`` and the headers it includes (each once, in include order) with comments and
+def preprocess(include_dir: Path, top: str = TOP_HEADER, defined: Optional[set] = None,
+               rest: bool = False) -> Tuple[str, Dict[str, int]]:
+    """The C declarations of ``top`` and the headers it includes (each once, in include order), then (``rest``)
+    those of every other header of ``include_dir`` in name order, with comments and
     preprocessor lines removed and integer ``#define`` constants substituted; returns (text, constants). Handles
     what the public headers use: include guards, ``#include "x.h"`` (``<...>`` is skipped), ``#define NAME
     integer``, ``#ifdef``/``#ifndef``/``#else``/``#endif``; anything else is an error, so a header cannot silently
@@ -123,6 +126,9 @@ def preprocess(include_dir: Path, top: str = TOP_HEADER, defined: Optional[set] 
             raise ImportError(f"flexjoint: {name}: unterminated #if")
 
     read(top)
+    if rest:
+        for other in sorted(p.name for p in include_dir.glob("*.h")):
+            read(other)
     body = "\n".join(out)
     for cname in sorted(consts, key=len, reverse=True):
         body = re.sub(rf"\b{cname}\b", str(consts[cname]), body)
@@ -131,7 +137,7 @@ def preprocess(include_dir: Path, top: str = TOP_HEADER, defined: Optional[set] 
 
 LIBRARY_PATH, INCLUDE_DIR = _find_core()
 ffi = cffi.FFI()
-_cdef, DEFINES = preprocess(INCLUDE_DIR)
+_cdef, DEFINES = preprocess(INCLUDE_DIR, rest=True)
 ffi.cdef(_cdef)
 lib = ffi.dlopen(str(LIBRARY_PATH))
 
@@ -139,12 +145,21 @@ MAX_JOINTS = DEFINES["FJ_MAX_JOINTS"]
 NREC = DEFINES["FJ_NREC"]
 
 #: the structs fj_sizeof reports, by its index
-SIZED = ["fj_model", "fj_data", "fjc_meas", "fjc_out", "fj_drive", "fj_ref", "fj_plant", "fj_sensing"]
+SIZED = ["fj_model", "fj_data", "fjc_meas", "fjc_out", "fj_drive", "fj_ref", "fj_plant", "fj_sensing", "fj_inverter",
+         "fj_cmd"]
 for _i, _name in enumerate(SIZED):
     _c = lib.fj_sizeof(_i)
     _p = ffi.sizeof(_name)
     if _c != _p:  # pragma: no cover - a build defect
         raise ImportError(f"flexjoint: ABI mismatch for {_name}: C says {_c} bytes, cffi says {_p}")
+
+#: the core's version must be the package's: a core built from other sources (a stale `make dev`) is refused
+_core_version = ffi.string(lib.fj_version()).decode()
+from .._version import __version__ as _pkg_version  # noqa: E402
+
+if _core_version != _pkg_version:  # pragma: no cover - a build defect
+    raise ImportError(f"flexjoint: the C core at {LIBRARY_PATH} is version {_core_version}, the package is "
+                      f"{_pkg_version}; {_HOWTO_BUILD}")
 
 __all__ = ["ffi", "lib", "DEFINES", "MAX_JOINTS", "NREC", "INCLUDE_DIR", "LIBRARY_PATH", "preprocess"]
 if sys.version_info < (3, 11):  # pragma: no cover

@@ -19,7 +19,7 @@ from ..config.scenario import Scenario
 from ..config.sensing import Sensing
 from ..errors import ConfigError, FlexjointError, SimulationDiverged
 from ._core import MAX_JOINTS, NREC, ffi, lib
-from .enums import STATUS, code, drive_kind
+from .enums import DRIVE_KINDS, STATUS, code, drive_kind
 
 #: names of the physical state, in the order of the state layout x[i n + j] (docs/model.md §1)
 STATE_NAMES = ["q", "q_dot", "theta", "theta_dot", "i_d", "i_q"]
@@ -77,6 +77,15 @@ def foc_params(c: FOC, plant: Plant, j: int, k_t: Optional[float] = None) -> dic
 RESOLVE = {"sme": sme_params, "sme_f32": sme_params, "foc": foc_params}
 
 
+def drive_params(slot, kind: str):
+    """The params of the C drive slot ``slot`` (``fj_drive``) as the struct of drive kind ``kind`` (the type the
+    drive table names, e.g. ``fjc_pd_params *``): the slot's storage is opaque in C."""
+    ptype = DRIVE_KINDS[kind].params_type
+    if ptype is None:
+        raise FlexjointError(f"controller type {kind!r}: the C drive has no parameters to set")
+    return ffi.cast(f"{ptype} *", ffi.addressof(slot, "p"))
+
+
 def fill_serial_arm(a, arm: SerialArm) -> None:
     """Write the serial arm ``arm`` into the C struct ``fj_arm`` ``a`` (kind, chain arrays, gravity, algorithm;
     friction zero: the caller sets it per joint)."""
@@ -120,7 +129,15 @@ def fill_plant(cp, plant: Plant) -> None:
         cj.k, cj.d, cj.J, cj.gamma, cj.k_omega = jp.k, jp.d, jp.J, jp.gamma, jp.k_omega
         mo = jp.motor
         cj.R, cj.L, cj.lambda0, cj.P, cj.theta_e0 = mo.R, mo.L, mo.lambda0, mo.P, mo.theta_e0
-        cj.U0 = jp.inverter.U0
+        fill_inverter(cp.inverter[j], jp.inverter)
+
+
+def fill_inverter(ci, inv) -> None:
+    """Write the inverter config ``inv`` into the C struct ``fj_inverter`` ``ci`` (docs/drives.md §1-3)."""
+    ci.kind = code("inverter", inv.kind)
+    ci.U0, ci.f_pwm, ci.updates, ci.dead_time = inv.U0, inv.f_pwm, inv.updates, inv.dead_time
+    lo = ci.loss
+    lo.V0, lo.r_on, lo.E_sw, lo.U_ref, lo.I_ref = inv.V0, inv.r_on, inv.E_sw, inv.U_ref, inv.I_ref
 
 
 def _raise_rejected(err, st, what="scenario") -> None:
@@ -205,8 +222,6 @@ class _Built:
         m.record_every = s.record_every
         m.t_steady = s.t_steady
         for j in range(n):
-            inv, ci = sc.plant.joints[j].inverter, m.inverter[j]
-            ci.V0, ci.r_on, ci.E_sw, ci.U_ref, ci.I_ref = inv.V0, inv.r_on, inv.E_sw, inv.U_ref, inv.I_ref
             self._set_drive(m.drive[j], sc.controllers[j], j, m.plant.k_t[j])
             self._set_ref(m.ref[j], sc.references[j])
             if sc.sensing is not None:
@@ -251,13 +266,13 @@ class _Built:
 
     def _set_drive(self, slot, c, j, k_t):
         """Fill drive slot ``j`` from the controller config ``c``: its table index by name, then the members of its
-        params struct (``c_params()``, or the resolver of :data:`RESOLVE` where plant data is needed). A list of
-        rows becomes a table pointer plus ``n_<name>``, kept alive with this object."""
+        params struct, the C type the drive table names for the kind (``c_params()``, or the resolver of
+        :data:`RESOLVE` where plant data is needed). A list of rows becomes a table pointer plus ``n_<name>``, kept
+        alive with this object."""
         slot.kind = drive_kind(c.type)
         params = RESOLVE[c.type](c, self.sc.plant, j, k_t) if c.type in RESOLVE else c.c_params()
-        if not params:
-            return
-        self._fill(getattr(slot.p, c.c_union), params)
+        if params:
+            self._fill(drive_params(slot, c.type), params)
 
     def _fill(self, target, params: dict) -> None:
         for k, v in params.items():

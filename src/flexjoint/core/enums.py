@@ -9,6 +9,8 @@ header; a config name without a constant fails loudly instead of sending a wrong
 
 from __future__ import annotations
 
+from typing import NamedTuple, Optional
+
 from ..errors import FlexjointError
 from ._core import NREC, ffi, lib
 
@@ -22,6 +24,7 @@ ENUMS = {
     "angle": ("fj_angle_source", "FJ_ANGLE_"),        # Sensing.angle
     "deriv": ("fj_deriv_source", "FJ_DERIV_"),        # DerivativeSensing.source
     "scheme": ("fjc_levant_scheme", "FJC_LEVANT_"),   # DerivativeSensing.scheme
+    "inverter": ("fj_inverter_kind", "FJ_INV_"),      # Inverter.kind
 }
 
 #: config names whose C constant is named otherwise: (choice, name) -> constant name without the prefix
@@ -61,26 +64,44 @@ def drive_kind(name: str) -> int:
     return kind
 
 
-#: the drive table of the C core, in index order: name -> (output kind, closed-loop torque controller)
-DRIVE_KINDS = {ffi.string(lib.fj_drive_name(i)).decode(): (lib.fj_drive_output_of(i), bool(lib.fj_drive_closed_loop(i)))
-               for i in range(lib.fj_drive_count())}
+class DriveKind(NamedTuple):
+    """One entry of the C core's drive table, as the table describes itself."""
 
+    output: int                 #: fj_drive_output: FJ_OUT_SWITCH, FJ_OUT_DQ or FJ_OUT_DUTY
+    tracks_tau: bool            #: it controls the joint torque to tau_d
+    sliding: bool               #: it has sliding surfaces (the quasi-sliding band metrics apply)
+    params_type: Optional[str]  #: the C type of its params (None: it has none)
+    twin: Optional[str]         #: its single-precision twin kind (None: none)
+
+
+def _str(p) -> Optional[str]:
+    return None if p == ffi.NULL else ffi.string(p).decode()
+
+
+#: the drive table of the C core, in index order: name -> DriveKind
+DRIVE_KINDS = {ffi.string(lib.fj_drive_name(i)).decode(): DriveKind(
+    lib.fj_drive_output_of(i), bool(lib.fj_drive_tracks_tau(i)), bool(lib.fj_drive_sliding(i)),
+    _str(lib.fj_drive_params_type(i)), _str(lib.fj_drive_twin(i))) for i in range(lib.fj_drive_count())}
 
 
 def drive_switches(name: str) -> bool:
-    """The drive kind sets the phase switches (FJ_OUT_SWITCH), rather than dq voltages through the averaged
-    inverter."""
-    return DRIVE_KINDS[name][0] == lib.FJ_OUT_SWITCH
+    """The drive kind sets the phase switches (FJ_OUT_SWITCH), rather than dq voltages or leg duties."""
+    return DRIVE_KINDS[name].output == lib.FJ_OUT_SWITCH
 
 
 def drive_pwm(name: str) -> bool:
     """The drive kind sets leg duty cycles on a PWM carrier (FJ_OUT_DUTY)."""
-    return DRIVE_KINDS[name][0] == lib.FJ_OUT_DUTY
+    return DRIVE_KINDS[name].output == lib.FJ_OUT_DUTY
 
 
-def drive_closed_loop(name: str) -> bool:
-    """The drive kind is a closed-loop torque controller (its sliding surfaces are diagnosed)."""
-    return DRIVE_KINDS[name][1]
+def drive_tracks_tau(name: str) -> bool:
+    """The drive kind controls the joint torque to tau_d (a torque controller, not an open-loop drive)."""
+    return DRIVE_KINDS[name].tracks_tau
+
+
+def drive_sliding(name: str) -> bool:
+    """The drive kind has sliding surfaces: its quasi-sliding bands are diagnosed."""
+    return DRIVE_KINDS[name].sliding
 
 
 #: names of the recorded variables, in the order of the fj_rec_var enum: FJ_REC_TAU_REF -> "tau_ref"

@@ -14,7 +14,7 @@ from .._atomic import atomic_path
 from .._version import __version__
 from ..config.scenario import Scenario
 from ..core.build import STATE_NAMES, _Built
-from ..core.enums import REC_VARS, drive_closed_loop, drive_pwm, drive_switches
+from ..core.enums import REC_VARS, drive_pwm, drive_sliding, drive_switches
 from ..errors import FlexjointError
 
 #: units and long names of the dataset variables
@@ -145,7 +145,10 @@ def _dataset(b: _Built) -> xr.Dataset:
     switched = [drive_switches(sc.controllers[j].type) for j in range(n)]
     # drives with switching instants: phase switch states or a PWM carrier (their transitions are counted)
     counted = [sw or drive_pwm(sc.controllers[j].type) for j, sw in enumerate(switched)]
-    closed = [drive_closed_loop(sc.controllers[j].type) for j in range(n)]
+    closed = [drive_sliding(sc.controllers[j].type) for j in range(n)]
+    # updates of each drive: every sample, or a PWM drive's at its inverter's update instants (samples 0, n_u, ...)
+    n_upd = [max(1, -(-b.n_samples // m.inv_c[j].n_u)) if drive_pwm(sc.controllers[j].type) else ns
+             for j in range(n)]
     per_joint = {
         "peak_abs_iq": ([a.peak_abs_iq for a in acc], "A", "max |i_q| over all samples"),
         "peak_abs_emf": ([a.peak_abs_emf for a in acc], "V", "max |lambda0 omega_e| over all samples"),
@@ -165,8 +168,9 @@ def _dataset(b: _Built) -> xr.Dataset:
                                   "N m", "RMS of tau_d - tau for t >= t_steady, every sample"),
         "max_error_steady_full": ([a.max_abs_e_steady if a.n_steady else np.nan for a in acc], "N m",
                                   "max |tau_d - tau| for t >= t_steady, every sample"),
-        "dq_clipped_fraction": ([a.n_dq_clipped / ns if not sw else np.nan for a, sw in zip(acc, switched)], "",
-                                "averaged inverter: fraction of samples clipped to the voltage hexagon"),
+        "dq_clipped_fraction": ([a.n_dq_clipped / u if not sw else np.nan for a, sw, u in zip(acc, switched, n_upd)],
+                                "", "fraction of the drive's updates whose dq command was clipped (averaged inverter: "
+                                "to the voltage hexagon; PWM drive: by its modulator or voltage limit)"),
         "k_t": ([m.plant.k_t[j] for j in range(n)], "N m/A", "motor torque constant (3/2) P lambda0"),
         "u_max": ([m.plant.u_max[j] for j in range(n)], "V", "largest dq voltage of an active switching vector, (4/3) U0"),
         "band_d": ([m.band_d[j] for j in range(n)], "", "quasi-sliding band of sigma_d"),

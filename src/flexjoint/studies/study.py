@@ -89,7 +89,7 @@ def study_runs(duration: float = 0.5, sample_time: float = 1e-6) -> List[dict]:
         ts = sample_time
         if r["controller"] in BASELINES:
             # a PWM drive needs the carrier period to be a whole even number of samples (same T_s at 1 us)
-            ts = presets.pwm_sample_time(presets.BASELINES[r["controller"]]["f_pwm"], sample_time)
+            ts = presets.pwm_sample_time(presets.BASELINE_INVERTERS[r["controller"]]["f_pwm"], sample_time)
         r["scenario"] = paper_scenario(r["case"][0], r["controller"], r["stiffness"], r["supply_voltage"],
                                        duration=duration, sample_time=ts, t_steady=t_steady)
     return runs

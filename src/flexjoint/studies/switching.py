@@ -68,8 +68,8 @@ def scenarios(duration: float = 0.3, stiffness: float = presets.PAPER_STIFFNESSE
             T_s = presets.pwm_sample_time(f, H_MAX)
             sc = presets.paper_scenario(case, "foc", stiffness, duration=duration, sample_time=T_s,
                                         t_steady=t_steady, record_rate=RECORD_RATE)
-            foc = dict(sc.controllers[0].model_dump(), f_pwm=f)
-            sc = sc.with_updates(controllers=[foc, foc], name=f"{sc.name}-f{f:g}")
+            joints = [dict(jp.model_dump(), inverter=dict(jp.inverter.model_dump(), f_pwm=f)) for jp in sc.plant.joints]
+            sc = sc.with_updates(plant=dict(joints=joints), name=f"{sc.name}-f{f:g}")
             out.append((dict(case=case, controller="foc", rate=f, stiffness=stiffness), sc))
     return out
 

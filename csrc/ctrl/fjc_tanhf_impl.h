@@ -1,4 +1,4 @@
-/* tanh in single precision, the library's own (internal; fjc_math.h makes it FJC_TANH of the float build), so that
+/* tanh in single precision, the library's own (internal; fjc_math_impl.h makes it FJC_TANH of the float build), so that
  * the float build computes the same bits on every target: newlib's tanhf (MCU) and glibc's (host) differ in the last
  * bit for some arguments. Float operations only, in a fixed order (compile without FMA contraction: -std=c99 or
  * -ffp-contract=off). Accuracy: within 2 ulp of glibc's tanhf over the float range (tests/test_embedded.py).

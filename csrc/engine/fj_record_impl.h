@@ -2,36 +2,22 @@
 #ifndef FJ_RECORD_H
 #define FJ_RECORD_H
 #include "fj_engine_impl.h"
-#include "fj_integrator.h"
+#include "fj_integrator_impl.h"
 
-#if defined(__GNUC__)
-#define FJ_COLD __attribute__((noinline, cold))
-#else
-#define FJ_COLD
-#endif
-
-/* The terminal voltages of a record row: s_k U0 (switched), the PWM legs' sample means, or the phase voltages of the
- * averaged inverter's dq command. Out of line: record rows only. */
-static FJ_COLD void fj_record_voltages(const fj_model *m, const fj_data *d, int j, const fjc_meas *truth,
-                                       const fjc_out *out, double *r, int n) {
+/* The terminal voltages of a record row (fj_inverter_terminal). Out of line: record rows only. */
+static FJ_COLD void fj_record_voltages(const fj_model *m, const fj_data *d, int j, const fjc_meas *truth, double *r,
+                                       int n) {
     double v[3];
-    const int kind = fj_drive_def_of(m->drive[j].kind)->output;
-    if (kind == FJ_OUT_SWITCH) {
-        for (int k = 0; k < 3; ++k) v[k] = m->plant.joint[j].U0 * out->s[k];
-    } else if (kind == FJ_OUT_DUTY) {
-        for (int k = 0; k < 3; ++k) v[k] = d->v_leg[j][k];
-    } else {
-        double va, vb;
-        fjc_inv_park(truth->cos_e, truth->sin_e, d->u_d[j], d->u_q[j], &va, &vb);
-        fjc_inv_clarke(va, vb, v);
-    }
+    fj_inverter_terminal(&m->plant.inverter[j], &m->inv_c[j], &d->inv[j], truth->cos_e, truth->sin_e, d->u_d[j],
+                         d->u_q[j], v);
     r[FJ_REC_V_A * n + j] = v[0];
     r[FJ_REC_V_B * n + j] = v[1];
     r[FJ_REC_V_C * n + j] = v[2];
 }
 
 /* Accumulators of joint j at t_k (true signals `truth`, the drive's output `out`, the reference tau_d), and the
- * record row `r` when not NULL (layout fj_rec_var; meas: what the controller saw). */
+ * record row `r` when not NULL (layout fj_rec_var; meas: what the controller saw; the switch or leg states of the
+ * inverter). */
 static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *truth,
                                                const fjc_meas *meas, const fjc_out *out, double *r, const int n) {
     const fj_joint *jp = &m->plant.joint[j];
@@ -72,9 +58,10 @@ static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, in
     r[FJ_REC_SIGMA_Q * n + j] = out->sigma_q;
     r[FJ_REC_I_Q_REF * n + j] = out->i_q_ref;
     r[FJ_REC_AUX * n + j] = out->aux;
-    r[FJ_REC_S1 * n + j] = out->s[0];
-    r[FJ_REC_S2 * n + j] = out->s[1];
-    r[FJ_REC_S3 * n + j] = out->s[2];
+    const int8_t *sw = d->inv[j].s;
+    r[FJ_REC_S1 * n + j] = sw[0];
+    r[FJ_REC_S2 * n + j] = sw[1];
+    r[FJ_REC_S3 * n + j] = sw[2];
     /* phase currents i_k = i_d cos theta_k - i_q sin theta_k */
     double ia, ib, ip[3];
     fjc_inv_park(truth->cos_e, truth->sin_e, id, iq, &ia, &ib);
@@ -88,8 +75,8 @@ static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, in
     r[FJ_REC_I_Q_MEAS * n + j] = meas->i_q;
     r[FJ_REC_COS_E_MEAS * n + j] = meas->cos_e;
     r[FJ_REC_SIN_E_MEAS * n + j] = meas->sin_e;
-    r[FJ_REC_P_INV * n + j] = d->p_inv[j];
-    fj_record_voltages(m, d, j, truth, out, r, n);
+    r[FJ_REC_P_INV * n + j] = d->inv[j].p_loss;
+    fj_record_voltages(m, d, j, truth, r, n);
 }
 
 /* The finite check of joint j's sample inputs and outputs, folded into the once-per-sample state check (fj_step.c):

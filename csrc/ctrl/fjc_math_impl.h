@@ -9,11 +9,11 @@
 #include "fjc.h"
 
 #ifdef FJC_SINGLE_PRECISION
-#include "fjc_tanhf.h"
+#include "fjc_tanhf_impl.h"
 #define FJC_R(x) (x##f)
 #define FJC_SIN(x) sinf(x)
 #define FJC_COS(x) cosf(x)
-#define FJC_TANH(x) fjc_tanhf(x) /* the library's own (fjc_tanhf.h): the same bits on every target */
+#define FJC_TANH(x) fjc_tanhf(x) /* the library's own (fjc_tanhf_impl.h): the same bits on every target */
 #define FJC_FABS(x) fabsf(x)
 #define FJC_POW(x, y) powf(x, y)
 #define FJC_SQRT(x) sqrtf(x)

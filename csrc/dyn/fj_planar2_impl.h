@@ -4,12 +4,8 @@
 #define FJ_PLANAR2_H
 #include "fj_dyn.h"
 
-/* h = L1 L2 M2, m22 = L2^2 M2, m11_0 = L1^2 (M1 + M2) + m22 (so m11 = m11_0 + 2 h cos q2),
- * g1 = L1 (M1 + M2) g, g2 = L2 M2 g */
-typedef struct {
-    double h, m22, m11_0, g1, g2;
-} fj_planar2_consts;
-
+/* fj_planar2_consts (fj_dyn.h): h = L1 L2 M2, m22 = L2^2 M2, m11_0 = L1^2 (M1 + M2) + m22 (so
+ * m11 = m11_0 + 2 h cos q2), g1 = L1 (M1 + M2) g, g2 = L2 M2 g */
 static inline void fj_planar2_consts_init(const fj_arm *a, fj_planar2_consts *c) {
     c->h = a->L1 * a->L2 * a->M2;
     c->m22 = a->L2 * a->L2 * a->M2;

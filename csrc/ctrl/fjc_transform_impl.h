@@ -6,7 +6,7 @@
 #ifndef FJC_TRANSFORM_H
 #define FJC_TRANSFORM_H
 
-#include "fjc_math.h"
+#include "fjc_math_impl.h"
 
 #define FJC_SQRT3_2 FJC_R(0.86602540378443864676)
 
