@@ -52,3 +52,43 @@ def test_a_config_module_importing_the_core_breaks_the_contracts(tmp_path):
     assert "The config layer is pure data: it reaches neither cffi nor the C core BROKEN" in out
     assert "flexjoint.config.plant -> flexjoint.core" in out
     assert "2 broken" in out
+
+
+def test_a_sim_module_importing_the_loaded_library_breaks_the_core_boundary(tmp_path):
+    pkg = _copy(tmp_path)
+    mod = pkg / "sim" / "result.py"
+    mod.write_text(mod.read_text() + "\nfrom flexjoint.core._core import ffi  # noqa: E402,F401  (injected violation)\n")
+    p = _lint(pkg.parent, tmp_path)
+    assert p.returncode != 0, p.stdout
+    assert "Only core reaches the loaded C library (flexjoint.core._core: ffi, lib) BROKEN" in p.stdout
+    assert "flexjoint.sim.result -> flexjoint.core._core" in p.stdout
+
+
+# ---------------------------------------------------------------------------------------------- ffi and lib
+def _cffi_uses(path: Path) -> list:
+    """Where the module at ``path`` imports or reads cffi's objects by name: ``ffi`` or ``lib`` imported from
+    anywhere (a core module may re-export them), or an attribute ``.ffi`` / ``.lib`` of a module."""
+    import ast
+
+    tree = ast.parse(path.read_text(), str(path))
+    hits = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            hits += [f"{path.name}:{node.lineno}: from {node.module} import {a.name}" for a in node.names
+                     if a.name in ("ffi", "lib")]
+        elif isinstance(node, ast.Attribute) and node.attr in ("ffi", "lib"):
+            hits.append(f"{path.name}:{node.lineno}: .{node.attr}")
+    return hits
+
+
+def test_nothing_outside_core_touches_ffi_or_lib():
+    outside = [p for p in PKG.rglob("*.py") if "core" not in p.relative_to(PKG).parts[:1]]
+    assert len(outside) > 50  # the whole package but core/
+    hits = [h for p in outside for h in _cffi_uses(p)]
+    assert hits == [], "cffi objects used outside flexjoint.core:\n" + "\n".join(hits)
+
+
+def test_the_ffi_check_finds_a_re_exported_lib(tmp_path):
+    bad = tmp_path / "m.py"
+    bad.write_text("from flexjoint.core.build import lib\nfrom flexjoint.core import _core\nx = _core.ffi.new('int *')\n")
+    assert _cffi_uses(bad) == ["m.py:1: from flexjoint.core.build import lib", "m.py:3: .ffi"]

@@ -15,6 +15,7 @@ import flexjoint as fj
 import importlib
 
 simmod = importlib.import_module("flexjoint.sim.runner")
+from flexjoint.core.build import CHUNK
 from flexjoint.errors import ConfigError
 
 
@@ -122,7 +123,7 @@ def test_ctrl_c_stops_in_flight_runs_of_simulate_many(monkeypatch):
     shutdown(wait=True) then waits for every in-flight run to finish all of its chunks (nothing tells a worker to
     stop), so Ctrl-C on a long sweep hangs for the rest of the current runs. Counted in chunks, not seconds."""
     sc = fj.paper_scenario("a", "dsmc", duration=2.0)  # 20 chunks of 1e5 samples
-    n_chunks = sc.settings.n_samples // simmod._CHUNK
+    n_chunks = sc.settings.n_samples // CHUNK
     done = []
     main = threading.main_thread().ident
     orig = simmod.simulate

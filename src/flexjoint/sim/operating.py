@@ -13,49 +13,29 @@ import numpy as np
 
 from ..config.plant import Plant
 from ..config.scenario import Scenario
-from ..core import build as _build
-from ..core._core import ffi, lib
+from ..core.plant import CPlant
 from ..errors import ConfigError
 
 __all__ = ["plant_constants", "plant_derivative", "plant_jacobian", "static_equilibrium"]
 
 
-def _c_plant(plant: Plant):
-    cp = ffi.new("fj_plant *")
-    _build.fill_plant(cp, plant)
-    err = ffi.new("fj_error *")
-    st = lib.fj_plant_init(cp, err)
-    if st != lib.FJ_OK:
-        _build._raise_rejected(err, st, "plant")
-    return cp
-
-
 def plant_constants(plant: Plant) -> dict:
     """Per joint, as the core derives them: ``k_t`` = (3/2) P lambda0 [N m/A], ``u_max`` = (4/3) U0 [V]."""
-    return _build.derived_plant(plant)
+    cp = CPlant(plant)
+    return {"k_t": cp.k_t.tolist(), "u_max": cp.u_max.tolist()}
 
 
 def plant_derivative(plant: Plant, x: Sequence[float], u_d: Sequence[float], u_q: Sequence[float]) -> np.ndarray:
     """dx/dt of the 6 n physical states (q, q_dot, theta, theta_dot, i_d, i_q; docs/model.md §1) at ``x`` with the
     dq voltages held, from the core's ``fj_deriv``."""
-    cp = _c_plant(plant)
-    return _deriv(cp, plant.n, np.asarray(x, float), np.asarray(u_d, float), np.asarray(u_q, float))
-
-
-def _deriv(cp, n, x, ud, uq):
-    xx = np.zeros(8 * n)
-    xx[: 6 * n] = x
-    dx = np.zeros(8 * n)
-    lib.fj_deriv(cp, ffi.cast("double *", ffi.from_buffer(xx)), ffi.cast("double *", ffi.from_buffer(ud)),
-                 ffi.cast("double *", ffi.from_buffer(uq)), ffi.cast("double *", ffi.from_buffer(dx)))
-    return dx[: 6 * n]
+    return CPlant(plant).deriv(x, u_d, u_q)
 
 
 def plant_jacobian(plant: Plant, x: Sequence[float], u_d: Sequence[float], u_q: Sequence[float]):
     """Jacobians of the plant's state derivative at (x, u): ``A`` = d(dx/dt)/dx (6 n x 6 n), ``B_d`` and ``B_q`` =
     d(dx/dt)/du_d and /du_q (6 n x n), by central differences of the core's ``fj_deriv`` (step 1e-6 (1 + |x_i|);
     the model is smooth, its tanh friction has the slope k_c / eps_c at zero speed)."""
-    cp = _c_plant(plant)
+    cp = CPlant(plant)
     n = plant.n
     x = np.asarray(x, float)
     ud, uq = np.asarray(u_d, float), np.asarray(u_q, float)
@@ -65,7 +45,7 @@ def plant_jacobian(plant: Plant, x: Sequence[float], u_d: Sequence[float], u_q: 
         xp, xm = x.copy(), x.copy()
         xp[i] += h
         xm[i] -= h
-        A[:, i] = (_deriv(cp, n, xp, ud, uq) - _deriv(cp, n, xm, ud, uq)) / (2 * h)
+        A[:, i] = (cp.deriv(xp, ud, uq) - cp.deriv(xm, ud, uq)) / (2 * h)
     B = []
     for u, other, first in ((ud, uq, True), (uq, ud, False)):
         Bu = np.zeros((6 * n, n))
@@ -75,9 +55,9 @@ def plant_jacobian(plant: Plant, x: Sequence[float], u_d: Sequence[float], u_q: 
             up[j] += h
             um[j] -= h
             if first:
-                Bu[:, j] = (_deriv(cp, n, x, up, other) - _deriv(cp, n, x, um, other)) / (2 * h)
+                Bu[:, j] = (cp.deriv(x, up, other) - cp.deriv(x, um, other)) / (2 * h)
             else:
-                Bu[:, j] = (_deriv(cp, n, x, other, up) - _deriv(cp, n, x, other, um)) / (2 * h)
+                Bu[:, j] = (cp.deriv(x, other, up) - cp.deriv(x, other, um)) / (2 * h)
         B.append(Bu)
     return A, B[0], B[1]
 
@@ -90,7 +70,7 @@ def static_equilibrium(scenario: Scenario, tau: Sequence[float]) -> dict:
     plant = scenario.plant
     n = plant.n
     tau = np.asarray(tau, float)
-    cp = _c_plant(plant)
+    cp = CPlant(plant)
     k = np.array([jp.k for jp in plant.joints])
     gk = np.array([jp.gamma * cp.k_t[j] for j, jp in enumerate(plant.joints)])
     zero = np.zeros(n)
@@ -104,7 +84,7 @@ def static_equilibrium(scenario: Scenario, tau: Sequence[float]) -> dict:
         return x
 
     def qdd(q):
-        return _deriv(cp, n, state(q), zero, zero)[n: 2 * n]
+        return cp.deriv(state(q), zero, zero)[n: 2 * n]
 
     for _ in range(100):
         r = qdd(q)

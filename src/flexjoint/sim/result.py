@@ -13,8 +13,8 @@ import xarray as xr
 from .._atomic import atomic_path
 from .._version import __version__
 from ..config.scenario import Scenario
-from ..core.build import STATE_NAMES, _Built
-from ..core.enums import REC_VARS, drive_closed_loop, drive_pwm, drive_switches
+from ..core.enums import drive_closed_loop, drive_pwm, drive_switches
+from ..core.records import STATE_NAMES, RunOutputs
 from ..errors import FlexjointError
 
 #: units and long names of the dataset variables
@@ -122,16 +122,18 @@ def write_netcdf(ds: xr.Dataset, path) -> Path:
     return Path(path)
 
 
-def _dataset(b: _Built) -> xr.Dataset:
-    sc, n, d, m = b.sc, b.n, b.d, b.m
+def _dataset(out: RunOutputs, sc: Scenario) -> xr.Dataset:
+    """The labelled dataset of a run of ``sc`` from the run's outputs (plain arrays from the core)."""
+    n = sc.plant.n
     s = sc.settings
-    rec = b.rec[: b.n_rec]
+    rec = out.records
+    n_rec = rec.shape[0]
     T_s = s.sample_time
-    time = np.arange(b.n_rec) * s.record_every * T_s
+    time = np.arange(n_rec) * s.record_every * T_s
     coords = dict(time=("time", time, {"units": "s"}), joint=np.arange(1, n + 1), phase=np.arange(1, 4))
     data = {}
-    idx = {v: i for i, v in enumerate(REC_VARS)}
-    for v in REC_VARS:
+    idx = {v: i for i, v in enumerate(out.record_names)}
+    for v in out.record_names:
         if v in ("s1", "s2", "s3", "i_a", "i_b", "i_c", "v_a", "v_b", "v_c"):
             continue
         data[v] = (("time", "joint"), rec[:, idx[v], :])
@@ -139,46 +141,49 @@ def _dataset(b: _Built) -> xr.Dataset:
                       np.stack([rec[:, idx[k], :] for k in ("s1", "s2", "s3")], axis=-1).astype(np.int8))
     data["i_phase"] = (("time", "joint", "phase"), np.stack([rec[:, idx[k], :] for k in ("i_a", "i_b", "i_c")], -1))
     data["v_phase"] = (("time", "joint", "phase"), np.stack([rec[:, idx[k], :] for k in ("v_a", "v_b", "v_c")], -1))
-    ns = max(b.n_samples, 1)
-    acc = [d.acc[j] for j in range(n)]
-    duration = b.n_samples * T_s
-    switched = [drive_switches(sc.controllers[j].type) for j in range(n)]
+    ns = max(out.n_samples, 1)
+    a = out.accumulators
+    duration = out.n_samples * T_s
+    switched = np.array([drive_switches(sc.controllers[j].type) for j in range(n)])
     # drives with switching instants: phase switch states or a PWM carrier (their transitions are counted)
-    counted = [sw or drive_pwm(sc.controllers[j].type) for j, sw in enumerate(switched)]
-    closed = [drive_closed_loop(sc.controllers[j].type) for j in range(n)]
-    per_joint = {
-        "peak_abs_iq": ([a.peak_abs_iq for a in acc], "A", "max |i_q| over all samples"),
-        "peak_abs_emf": ([a.peak_abs_emf for a in acc], "V", "max |lambda0 omega_e| over all samples"),
-        "emf_over_fraction": ([a.n_emf_over / ns for a in acc], "",
-                              "fraction of samples with |lambda0 omega_e| > (4/3) U0"),
-        "n_transitions": ([a.n_transitions for a in acc], "", "phase switch transitions, all three phases"),
-        "switching_rate": ([a.n_transitions / (3 * duration) if sw else np.nan for a, sw in zip(acc, counted)],
-                           "1/s", "switch transitions per phase per second"),
-        "inverter_loss": ([a.e_inv / duration if duration > 0 else np.nan for a in acc], "W",
-                          "mean inverter loss power (conduction + switching, docs/drives.md)"),
-        "inverter_loss_switching": ([a.e_inv_sw / duration if duration > 0 else np.nan for a in acc], "W",
-                                    "its switching part"),
-        "sliding_lost_fraction": ([a.n_out_band / ns if c else np.nan for a, c in zip(acc, closed)], "",
-                                  "fraction of samples with a sliding surface outside its quasi-sliding band"),
-        "rms_error_full": ([math.sqrt(a.sum_e2 / ns) for a in acc], "N m", "RMS of tau_d - tau, every sample"),
-        "rms_error_steady_full": ([math.sqrt(a.sum_e2_steady / a.n_steady) if a.n_steady else np.nan for a in acc],
-                                  "N m", "RMS of tau_d - tau for t >= t_steady, every sample"),
-        "max_error_steady_full": ([a.max_abs_e_steady if a.n_steady else np.nan for a in acc], "N m",
-                                  "max |tau_d - tau| for t >= t_steady, every sample"),
-        "dq_clipped_fraction": ([a.n_dq_clipped / ns if not sw else np.nan for a, sw in zip(acc, switched)], "",
-                                "averaged inverter: fraction of samples clipped to the voltage hexagon"),
-        "k_t": ([m.plant.k_t[j] for j in range(n)], "N m/A", "motor torque constant (3/2) P lambda0"),
-        "u_max": ([m.plant.u_max[j] for j in range(n)], "V", "largest dq voltage of an active switching vector, (4/3) U0"),
-        "band_d": ([m.band_d[j] for j in range(n)], "", "quasi-sliding band of sigma_d"),
-        "band_q": ([m.band_q[j] for j in range(n)], "", "quasi-sliding band of sigma_q"),
-        "energy_in": ([d.x[6 * n + j] for j in range(n)], "J", "electrical energy delivered by the inverter"),
-        "energy_loss": ([d.x[7 * n + j] for j in range(n)], "J", "energy dissipated (copper, friction)"),
-    }
+    counted = switched | np.array([drive_pwm(sc.controllers[j].type) for j in range(n)])
+    closed = np.array([drive_closed_loop(sc.controllers[j].type) for j in range(n)])
+    nan = np.full(n, np.nan)
+    steady = a["n_steady"] > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        per_joint = {
+            "peak_abs_iq": (a["peak_abs_iq"], "A", "max |i_q| over all samples"),
+            "peak_abs_emf": (a["peak_abs_emf"], "V", "max |lambda0 omega_e| over all samples"),
+            "emf_over_fraction": (a["n_emf_over"] / ns, "",
+                                  "fraction of samples with |lambda0 omega_e| > (4/3) U0"),
+            "n_transitions": (a["n_transitions"], "", "phase switch transitions, all three phases"),
+            "switching_rate": (np.where(counted, a["n_transitions"] / (3 * duration), nan) if duration > 0 else nan,
+                               "1/s", "switch transitions per phase per second"),
+            "inverter_loss": (a["e_inv"] / duration if duration > 0 else nan, "W",
+                              "mean inverter loss power (conduction + switching, docs/drives.md)"),
+            "inverter_loss_switching": (a["e_inv_sw"] / duration if duration > 0 else nan, "W",
+                                        "its switching part"),
+            "sliding_lost_fraction": (np.where(closed, a["n_out_band"] / ns, nan), "",
+                                      "fraction of samples with a sliding surface outside its quasi-sliding band"),
+            "rms_error_full": (np.sqrt(a["sum_e2"] / ns), "N m", "RMS of tau_d - tau, every sample"),
+            "rms_error_steady_full": (np.where(steady, np.sqrt(a["sum_e2_steady"] / np.maximum(a["n_steady"], 1)),
+                                               nan),
+                                      "N m", "RMS of tau_d - tau for t >= t_steady, every sample"),
+            "max_error_steady_full": (np.where(steady, a["max_abs_e_steady"], nan), "N m",
+                                      "max |tau_d - tau| for t >= t_steady, every sample"),
+            "dq_clipped_fraction": (np.where(~switched, a["n_dq_clipped"] / ns, nan), "",
+                                    "averaged inverter: fraction of samples clipped to the voltage hexagon"),
+            "k_t": (out.derived["k_t"], "N m/A", "motor torque constant (3/2) P lambda0"),
+            "u_max": (out.derived["u_max"], "V", "largest dq voltage of an active switching vector, (4/3) U0"),
+            "band_d": (out.derived["band_d"], "", "quasi-sliding band of sigma_d"),
+            "band_q": (out.derived["band_q"], "", "quasi-sliding band of sigma_q"),
+            "energy_in": (out.energy["energy_in"], "J", "electrical energy delivered by the inverter"),
+            "energy_loss": (out.energy["energy_loss"], "J", "energy dissipated (copper, friction)"),
+        }
     for name, (vals, unit, long) in per_joint.items():
         data[name] = ("joint", np.asarray(vals, dtype=float), {"units": unit, "long_name": long})
-    final = np.array([d.x[i] for i in range(6 * n)]).reshape(6, n)
-    for i, name in enumerate(STATE_NAMES):
-        data[f"final_{name}"] = ("joint", final[i], {"long_name": f"{name} at the end of the run"})
+    for name in STATE_NAMES:
+        data[f"final_{name}"] = ("joint", out.state[name], {"long_name": f"{name} at the end of the run"})
     ds = xr.Dataset(data, coords=coords)
     for v, (unit, long) in VAR_INFO.items():
         if v in ds:
@@ -188,7 +193,7 @@ def _dataset(b: _Built) -> xr.Dataset:
         scenario_name=sc.name,
         controllers=",".join(c.type for c in sc.controllers),
         sample_time=T_s,
-        n_samples=b.n_samples,
+        n_samples=out.n_samples,
         record_every=s.record_every,
         flexjoint_version=__version__,
     )

@@ -14,8 +14,8 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Callable, List, Optional, Sequence
 
 from ..config.scenario import Scenario
-from ..core.build import CHUNK as _CHUNK  # noqa: F401  (samples per C call: the unit of progress and cancellation)
 from ..core.build import _Built
+from ..core.records import run_outputs
 from ..errors import ConfigError
 from .result import Result, _dataset
 
@@ -93,7 +93,7 @@ def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False,
             b.run(bar.update)
     else:
         b.run(progress if callable(progress) else None)
-    return Result(_dataset(b), scenario)
+    return Result(_dataset(run_outputs(b), scenario), scenario)
 
 
 def simulate_many(scenarios: Sequence[Scenario], jobs: Optional[int] = None, progress: bool = False,

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..config.scenario import Scenario
 from ..core.build import _Built
+from ..core.records import recorded_rows, run_outputs, samples_done
 from ..errors import ConfigError
 from .result import Result, _dataset
 
@@ -56,7 +57,7 @@ class Simulator:
     @property
     def samples(self) -> int:
         """Samples stepped since the last reset."""
-        return int(self._b.d.k)
+        return samples_done(self._b)
 
     @property
     def time(self) -> float:
@@ -103,21 +104,11 @@ class Simulator:
 
     # ------------------------------------------------------------------ results
     def result(self) -> Result:
-        """The run so far as a :class:`Result` (records, accumulators, final state), as :func:`simulate` builds it."""
-        b = self._b
-        rec = np.concatenate(self._chunks + [b.rec[: b.d.rec_count]]) if self._chunks else b.rec[: b.d.rec_count]
-        view = _RunView(b, rec, self.samples)
-        return Result(_dataset(view), self.scenario)
+        """The run so far as a :class:`Result` (records, accumulators, final state), as :func:`simulate` builds it.
+        The result is a snapshot: stepping or resetting afterwards does not change it."""
+        rows = recorded_rows(self._b)
+        rec = np.concatenate(self._chunks + [rows]) if self._chunks else rows
+        return Result(_dataset(run_outputs(self._b, rec, self.samples), self.scenario), self.scenario)
 
     def __repr__(self):
         return f"<flexjoint.Simulator {self.scenario.name!r}: t = {self.time:.6g} s, {self.samples} samples>"
-
-
-class _RunView:
-    """What the dataset builder reads from a built run, for the samples stepped so far."""
-
-    def __init__(self, b: _Built, rec: np.ndarray, n_samples: int):
-        self.sc, self.n, self.m, self.d = b.sc, b.n, b.m, b.d
-        self.rec = rec
-        self.n_rec = rec.shape[0]
-        self.n_samples = n_samples

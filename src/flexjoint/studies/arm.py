@@ -33,7 +33,7 @@ from ..config import robots
 from ..config.controllers import DSMC, PD
 from ..config.plant import Plant
 from ..config.scenario import Scenario
-from ..core.build import derived_plant
+from ..sim.operating import plant_constants
 from ..errors import ConfigError
 
 CONTROLLERS = ("pd", "dsmc")
@@ -47,7 +47,7 @@ def controller(kind: str, plant: Plant, j: int) -> dict:
     if kind == "dsmc":
         return DSMC().model_dump()
     jp = plant.joints[j]
-    k_t = derived_plant(plant)["k_t"][j]  # (3/2) P lambda0, as the core derives it
+    k_t = plant_constants(plant)["k_t"][j]  # (3/2) P lambda0, as the core derives it
     scale = (40.0 * 1.44) / (jp.gamma * k_t)
     pd0 = PD()
     return dict(pd0.model_dump(), k_p=pd0.k_p * scale, k_d=pd0.k_d * scale, i_max=1.5 * robots.I_MAX)

@@ -1,0 +1,90 @@
+"""What a run produced, read out of the C structs into plain numpy data (:class:`RunOutputs`): the record rows, the
+full-rate accumulators, the final state and the quantities ``fj_model_init`` derived. The simulation layer builds
+its ``xarray.Dataset`` from this and never sees a cffi object.
+
+Names come from the C library itself: the record variables from the ``fj_rec_var`` enum (:data:`REC_VARS`), the
+accumulators from the fields of the ``fj_accum`` struct, so a variable added in C appears here without a change.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Optional
+
+import numpy as np
+
+from ._core import ffi
+from .build import STATE_NAMES, _Built
+from .enums import REC_VARS
+
+__all__ = ["RunOutputs", "run_outputs", "recorded_rows", "samples_done", "REC_VARS", "STATE_NAMES"]
+
+#: the energy accumulators that follow the 6 n physical states in the state vector (docs/model.md §1)
+ENERGY_NAMES = ("energy_in", "energy_loss")
+
+
+@dataclass(frozen=True)
+class RunOutputs:
+    """One run's outputs as plain numpy data (n joints, R record rows).
+
+    ``records``: R x len(:data:`REC_VARS`) x n, ``records[row, var, joint]``, one row every ``record_every``
+    samples; ``accumulators``: each field of ``fj_accum`` -> n values (float64, or int64 for the counters);
+    ``state``: each name of :data:`STATE_NAMES` -> its n values at the end of the run; ``energy``: ``energy_in``
+    [J] (delivered by the inverter) and ``energy_loss`` [J] (copper and friction) -> n values; ``derived``:
+    ``k_t`` [N m/A], ``u_max`` [V], ``band_d``, ``band_q`` (the quasi-sliding bands) -> n values, as
+    ``fj_model_init`` derived them; ``n_samples``: samples done."""
+
+    n_samples: int
+    records: np.ndarray
+    accumulators: Dict[str, np.ndarray]
+    state: Dict[str, np.ndarray]
+    energy: Dict[str, np.ndarray]
+    derived: Dict[str, np.ndarray]
+
+    @property
+    def record_names(self):
+        return REC_VARS
+
+
+def _per_joint(arr, n: int, dtype=float) -> np.ndarray:
+    return np.array([arr[j] for j in range(n)], dtype=dtype)
+
+
+def _accumulators(acc, n: int) -> Dict[str, np.ndarray]:
+    """Every field of the ``fj_accum`` structs ``acc[0 .. n-1]``, by name."""
+    out = {}
+    for name, field in ffi.typeof("fj_accum").fields:
+        dtype = np.int64 if field.type.kind == "primitive" and field.type.cname.startswith("int") else float
+        out[name] = np.array([getattr(acc[j], name) for j in range(n)], dtype=dtype)
+    return out
+
+
+def samples_done(b: _Built) -> int:
+    """Samples stepped since the last reset (``fj_data.k``)."""
+    return int(b.d.k)
+
+
+def recorded_rows(b: _Built) -> np.ndarray:
+    """A copy of the record rows written so far into the current record buffer (``fj_data.rec_count`` rows)."""
+    return b.rec[: b.d.rec_count].copy()
+
+
+def run_outputs(b: _Built, records: Optional[np.ndarray] = None, n_samples: Optional[int] = None) -> RunOutputs:
+    """The outputs of the built run ``b``: its record buffer (or ``records``, the rows gathered by a stepped run)
+    and ``n_samples`` (default: the scenario's), with the accumulators, final state and derived quantities as they
+    are now in ``fj_data`` and ``fj_model``."""
+    n, m, d = b.n, b.m, b.d
+    x = d.x
+    state = {name: np.array([x[i * n + j] for j in range(n)], dtype=float) for i, name in enumerate(STATE_NAMES)}
+    energy = {name: np.array([x[(6 + i) * n + j] for j in range(n)], dtype=float)
+              for i, name in enumerate(ENERGY_NAMES)}
+    derived = dict(k_t=_per_joint(m.plant.k_t, n), u_max=_per_joint(m.plant.u_max, n),
+                   band_d=_per_joint(m.band_d, n), band_q=_per_joint(m.band_q, n))
+    return RunOutputs(
+        n_samples=b.n_samples if n_samples is None else int(n_samples),
+        records=b.rec[: b.n_rec] if records is None else records,
+        accumulators=_accumulators(d.acc, n),
+        state=state,
+        energy=energy,
+        derived=derived,
+    )
