@@ -104,3 +104,19 @@ def test_divergence_reports_time_and_state():
         sim.step(10)
     assert e.value.t == pytest.approx(10e-6)  # the state was already non-finite at t_10
     assert np.isnan(e.value.state["theta"][1])  # x[5] of two joints is theta_2
+
+
+def test_a_result_taken_is_a_snapshot():
+    """Simulator.result() copies the records: resetting and stepping on with another reference rewrites the record
+    buffer from row 0, and a result taken before must not change with it."""
+    sc = fj.paper_scenario("a", "dsmc", duration=0.002, t_steady=0.001)
+    sim = fj.Simulator(sc)
+    sim.step(1000)
+    first = sim.result()
+    tau = first.dataset.tau.values.copy()
+    sim.reset()
+    sim.set_reference(1, -10.0)
+    sim.set_reference(2, -10.0)
+    sim.step(1000)
+    assert not np.array_equal(sim.result().dataset.tau.values, tau)  # the new run differs ...
+    np.testing.assert_array_equal(first.dataset.tau.values, tau)     # ... and the old result kept its records
