@@ -111,3 +111,27 @@ def test_study_titles_all_name_u0():
     for stem, (case, k, caption) in study.FIGURES.items():
         assert "U0 = " in caption, stem
         assert "stiffer supply" not in caption
+
+
+def test_a_result_of_the_simulation_layer_alone_plots_and_measures(tmp_path):
+    """In a fresh interpreter that imports flexjoint.sim (and the presets) only, a run's Result.plot() and
+    .metrics() work: they import their views when called, no registry has to be filled by importing
+    flexjoint.analysis first (which nothing here does: checked before the calls)."""
+    import subprocess
+    import sys
+
+    code = "\n".join([
+        "import sys",
+        "import flexjoint.sim as sim",
+        "from flexjoint.config.presets import paper_scenario",
+        "res = sim.simulate(paper_scenario('a', 'dsmc', duration=0.002, t_steady=0.001))",
+        "assert 'flexjoint.analysis' not in sys.modules, 'the simulation layer loaded analysis'",
+        "assert 'matplotlib' not in sys.modules, 'the simulation layer loaded matplotlib'",
+        "fig = res.plot()",
+        "m = res.metrics()",
+        "print(type(fig).__name__, len(fig.get_axes()), list(m['joint']), m['rms_error'].notna().all())",
+    ])
+    env = dict(os.environ, MPLBACKEND="Agg")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == ["Figure", "8", "[1,", "2]", "True"]

@@ -16,10 +16,22 @@ from .config import (  # noqa: E402
     Settings, Sine, Step, from_callable, paper_plant, paper_scenario,
 )
 from .sim import Result, Simulator, simulate, simulate_many  # noqa: E402
-from . import analysis as _analysis  # noqa: E402,F401  (gives Result its .plot() and .metrics())
 
 __all__ = [
     "__version__", "ConfigError", "FlexjointError", "SimulationDiverged", "Arm", "InitialState", "Inverter",
     "Joint", "Motor", "Plant", "Settings", "DSMC", "PD", "SME", "OpenDQ", "OpenSwitch", "Samples", "Sine", "Step",
     "from_callable", "Scenario", "paper_plant", "paper_scenario", "Result", "Simulator", "simulate", "simulate_many",
 ]
+
+
+#: the packages above the simulation layer, loaded on first use (``fj.analysis.frequency_response``): importing
+#: flexjoint loads the scenario models and the simulator only
+_LAZY = ("analysis", "sweep", "studies", "dynamics", "presets")
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'flexjoint' has no attribute {name!r}")

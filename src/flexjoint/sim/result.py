@@ -3,9 +3,7 @@ record buffer and accumulators, and its netCDF form."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
-from typing import Callable, Dict
 
 import numpy as np
 import xarray as xr
@@ -79,30 +77,22 @@ class Result:
         return cls(ds, Scenario.from_toml(ds.attrs["scenario"]))
 
     def plot(self, **kw):
-        """Joint torques and references, currents and voltages per joint; returns the matplotlib figure."""
-        return _view("plot")(self, **kw)
+        """Joint torques and references, currents and voltages per joint
+        (:func:`flexjoint.analysis.plotting.plot_result`); returns the matplotlib figure."""
+        # The views of a result live in the analysis layer above this one and are imported when called (as
+        # python-control's result objects import their plotting module): importing the simulation layer loads
+        # neither analysis nor matplotlib, and no registry has to be filled first. The layers contract in
+        # pyproject.toml names these two imports as its only exceptions (docs/developing.md, "Results and their
+        # views").
+        from ..analysis.plotting import plot_result
+
+        return plot_result(self, **kw)
 
     def metrics(self):
-        """Per-joint metrics (see :mod:`flexjoint.analysis.metrics`) as a pandas DataFrame."""
-        return _view("metrics")(self)
+        """Per-joint metrics (:func:`flexjoint.analysis.metrics.run_metrics`) as a pandas DataFrame."""
+        from ..analysis.metrics import run_metrics  # a call-time import, as in plot()
 
-
-#: the functions behind Result.plot() and Result.metrics(). They live in flexjoint.analysis, a layer above this
-#: one, which registers them when it is imported (flexjoint's __init__ does), so this layer does not import it.
-_VIEWS: Dict[str, Callable] = {}
-
-
-def register_view(name: str, fn: Callable) -> None:
-    """Make ``Result.<name>(...)`` call ``fn(result, ...)`` (``name``: 'plot' or 'metrics')."""
-    _VIEWS[name] = fn
-
-
-def _view(name: str) -> Callable:
-    try:
-        return _VIEWS[name]
-    except KeyError:
-        raise FlexjointError(f"Result.{name}() is provided by flexjoint.analysis, which is not loaded; "
-                             "import flexjoint (or flexjoint.analysis) first") from None
+        return run_metrics(self)
 
 
 def write_netcdf(ds: xr.Dataset, path) -> Path:
