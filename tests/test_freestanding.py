@@ -108,7 +108,7 @@ def test_controllers_are_defined(objects):
     pre = "fjcf_" if prec else "fjc_"
     for name in ["fjc_switching_law", "fjc_pd_init", "fjc_pd_reset", "fjc_pd_step", "fjc_dsmc_init",
                  "fjc_dsmc_reset", "fjc_dsmc_step", "fjc_sme_init", "fjc_sme_reset", "fjc_sme_step",
-                 "fjc_sme_nominal_planar2", "fjc_diff_init", "fjc_diff_reset", "fjc_diff_step"]:
+                 "fjc_diff_init", "fjc_diff_reset", "fjc_diff_step"]:
         assert pre + name[len("fjc_"):] in defined
 
 

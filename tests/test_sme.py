@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 
 import flexjoint as fj
+from flexjoint.config.presets import sme_nominal_planar2
 from flexjoint.core._core import ffi, lib
 from flexjoint.core.build import sme_params
 
@@ -34,9 +35,7 @@ K_T = 1.44
 
 
 def _nominal(j, k_n=5000.0, J=1.5, gamma=40.0, L1=0.5, L2=0.5, M1=4.0, M2=2.0):
-    pa, pb = ffi.new("double *"), ffi.new("double *")
-    st = lib.fjc_sme_nominal_planar2(k_n, J, gamma, L1, L2, M1, M2, j, pa, pb)
-    return st, pa[0], pb[0]
+    return sme_nominal_planar2(k_n, J, gamma, L1, L2, M1, M2, j)
 
 
 def test_paper_nominal_model():
@@ -45,21 +44,23 @@ def test_paper_nominal_model():
     k_n, J, gamma = 5000.0, 1.5, 40.0
     jl = [1.5 * (0.25 * 4.0 + 1.0 * 2.0), 1.5 * 0.25 * 2.0]
     for j in range(2):
-        st, a_hat, b_hat = _nominal(j)
-        assert st == 0
+        a_hat, b_hat = _nominal(j)
         assert a_hat == pytest.approx(k_n / (1.3 * J) + k_n / jl[j], rel=1e-14)
         assert b_hat == pytest.approx(k_n * gamma / (1.3 * J), rel=1e-14)
+    # the values of docs/controllers.md §4 for the paper's robot
+    assert [round(v, 2) for v in _nominal(0)] == [3675.21, 102564.1] and round(_nominal(1)[0], 2) == 9230.77
     # the erratum matters: the printed eq. 40 (b_hat = k_n / (gamma^2 J_m,n)) is smaller by gamma
-    assert _nominal(0)[2] / (k_n / (1.3 * J)) == pytest.approx(gamma)
-    assert _nominal(2)[0] == 1 and _nominal(0, k_n=0.0)[0] == 1 and _nominal(1, J=-1.0)[0] == 1
+    assert _nominal(0)[1] / (k_n / (1.3 * J)) == pytest.approx(gamma)
+    for bad, field in ((dict(j=2), "joint = 2"), (dict(j=0, k_n=0.0), "k_n = 0.0"), (dict(j=1, J=-1.0), "J = -1.0")):
+        with pytest.raises(fj.ConfigError, match=field):
+            _nominal(**bad)
 
 
 def test_resolved_parameters_use_the_nominal_model():
     sc = fj.paper_scenario("a", "sme")
     for j in range(2):
         r = sme_params(sc.controllers[j], sc.plant, j)
-        _, a_hat, b_hat = _nominal(j)
-        assert (r["a_hat"], r["b_hat"]) == (a_hat, b_hat)
+        assert (r["a_hat"], r["b_hat"]) == _nominal(j)
         assert r["k_t"] == pytest.approx(1.5 * 4 * 0.24)
 
 
@@ -82,7 +83,7 @@ class _OraclePlant:
 
 def _run_oracle(c0, c1, a, b, d, tau_d, n, tau0):
     """Drive fjc_sme_step against the oracle plant; returns per-sample w, tau_p, tau, z - tau_dot."""
-    st0, a_hat, b_hat = _nominal(1)
+    a_hat, b_hat = _nominal(1)
     p = ffi.new("fjc_sme_params *", dict(c0=c0, c1=c1, M_s=M_S, mu=MU, i_max=60.0, k_t=K_T, a_hat=a_hat,
                                         b_hat=b_hat, T_s=T_S))
     c = ffi.new("fjc_sme_coeffs *")
@@ -127,7 +128,7 @@ def test_w_estimates_tau_p_on_oracle_plant():
     average of v is tau_p and w = low-pass(v) equals low-pass(tau_p) up to the switching ripple (T_s/mu) M_s per
     sample; tau_r then cancels tau_p and tau stays at tau_d (without it the error would reach tau_p / c0 ~ 2 N m)."""
     n = 10000  # 10 mu
-    _, a_hat, b_hat = _nominal(1)
+    a_hat, b_hat = _nominal(1)
     d = lambda t: -4e4 + 2e4 * math.sin(2 * math.pi * 50 * t)  # noqa: E731
     r = _run_oracle(2e4, 200.0, 1.8 * a_hat, 2.6 * b_hat, d, 10.0, n, tau0=10.0)
     w, tp = r["w"], r["tp"]
@@ -151,7 +152,7 @@ def test_w_converges_to_constant_tau_p():
     w(0) = 0 (fast pole placement c0 = 2e6, c1 = 2e3, so that tau itself settles within the run; the estimator's
     M_s and mu are the paper's)."""
     n = 12000
-    _, a_hat, b_hat = _nominal(1)
+    a_hat, b_hat = _nominal(1)
     a, b, d0, tau_d = 1.8 * a_hat, 2.6 * b_hat, -4e4, 10.0
     r = _run_oracle(2e6, 2000.0, a, b, lambda t: d0, tau_d, n, tau0=tau_d)
     tm_star = (a * tau_d + d0) / b

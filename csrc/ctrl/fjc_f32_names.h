@@ -18,7 +18,6 @@
 #define fjc_sme_init fjcf_sme_init
 #define fjc_sme_reset fjcf_sme_reset
 #define fjc_sme_step fjcf_sme_step
-#define fjc_sme_nominal_planar2 fjcf_sme_nominal_planar2
 #define fjc_diff_init fjcf_diff_init
 #define fjc_diff_reset fjcf_diff_reset
 #define fjc_diff_step fjcf_diff_step

@@ -79,15 +79,3 @@ fjc_status fjc_sme_step(const fjc_sme_params *p, const fjc_sme_coeffs *c, fjc_sm
 #endif
     return FJC_OK;
 }
-
-fjc_status fjc_sme_nominal_planar2(fjc_real k_n, fjc_real J, fjc_real gamma, fjc_real L1, fjc_real L2, fjc_real M1,
-                                   fjc_real M2, int j, fjc_real *a_hat, fjc_real *b_hat) {
-    if (!FJC_POS(k_n) || !FJC_POS(J) || !FJC_POS(gamma) || (j != 0 && j != 1)) return FJC_EARG;
-    const fjc_real jm = FJC_R(1.3) * J;
-    const fjc_real jl = (j == 0) ? FJC_R(1.5) * (L1 * L1 * M1 + (L1 + L2) * (L1 + L2) * M2)
-                                 : FJC_R(1.5) * L2 * L2 * M2;
-    if (!FJC_POS(jl)) return FJC_EARG;
-    *a_hat = k_n / jm + k_n / jl;
-    *b_hat = k_n * gamma / jm;
-    return FJC_OK;
-}

@@ -29,12 +29,5 @@ fjc_status fjc_sme_init(const fjc_sme_params *p, fjc_sme_coeffs *c);
 void fjc_sme_reset(fjc_sme_state *s, const fjc_meas *in0);
 fjc_status fjc_sme_step(const fjc_sme_params *p, const fjc_sme_coeffs *c, fjc_sme_state *s, const fjc_meas *in,
                         fjc_out *out);
-/* The nominal design model for joint j (0 or 1) of a planar two-link arm with point masses M1, M2 at the ends of
- * links L1, L2 (paper eq. 39-40 with erratum E7 of docs/errata.md, docs/controllers.md §4.3), from the nominal
- * stiffness k_n:
- *   gamma^2 J_m,n = 1.3 J,  J_l1,n = 1.5 (L1^2 M1 + (L1+L2)^2 M2),  J_l2,n = 1.5 L2^2 M2
- *   a_hat = k_n / (gamma^2 J_m,n) + k_n / J_l,n,   b_hat = k_n gamma / (gamma^2 J_m,n) */
-fjc_status fjc_sme_nominal_planar2(fjc_real k_n, fjc_real J, fjc_real gamma, fjc_real L1, fjc_real L2, fjc_real M1,
-                                   fjc_real M2, int j, fjc_real *a_hat, fjc_real *b_hat);
 
 #endif

@@ -6,6 +6,21 @@
 #include "fj.h"
 #include <string.h>
 
+/* The SME's nominal design model (a_hat, b_hat) of joint j of the paper's planar arm, from the nominal stiffness
+ * k_n (paper eq. 39-40 with erratum E7 of docs/errata.md). It is the paper's tuning rule, so it is not part of the
+ * controller library: Python has it in src/flexjoint/config/presets.py (sme_nominal_planar2). This copy for the
+ * C-only tools does the same operations in the same order, so both give the same bits:
+ *   gamma^2 J_m,n = 1.3 J,  J_l1,n = 1.5 (L1^2 M1 + (L1+L2)^2 M2),  J_l2,n = 1.5 L2^2 M2
+ *   a_hat = k_n / (gamma^2 J_m,n) + k_n / J_l,n,   b_hat = k_n gamma / (gamma^2 J_m,n) */
+static void fj_paper_sme_nominal(double k_n, double J, double gamma, const fj_arm *arm, int j, double *a_hat,
+                                 double *b_hat) {
+    const double jm = 1.3 * J;
+    const double L1 = arm->L1, L2 = arm->L2, M1 = arm->M1, M2 = arm->M2;
+    const double jl = (j == 0) ? 1.5 * (L1 * L1 * M1 + (L1 + L2) * (L1 + L2) * M2) : 1.5 * L2 * L2 * M2;
+    *a_hat = k_n / jm + k_n / jl;
+    *b_hat = k_n * gamma / jm;
+}
+
 static void fj_paper_model(fj_model *m, const char *ctrl) {
     memset(m, 0, sizeof *m);
     fj_arm *arm = &m->plant.arm;
@@ -54,8 +69,7 @@ static void fj_paper_model(fj_model *m, const char *ctrl) {
             q->mu = 1e-3;
             q->i_max = 60.0;
             q->k_t = 1.5 * jp->P * jp->lambda0;
-            fjc_sme_nominal_planar2(5000.0, jp->J, jp->gamma, arm->L1, arm->L2, arm->M1, arm->M2, j, &q->a_hat,
-                                    &q->b_hat);
+            fj_paper_sme_nominal(5000.0, jp->J, jp->gamma, arm, j, &q->a_hat, &q->b_hat);
         }
     }
 }

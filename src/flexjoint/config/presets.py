@@ -8,7 +8,7 @@ controllers, stiffnesses and supply voltage; the studies, the sweeps and the met
 from __future__ import annotations
 
 import math
-from typing import List, Optional
+from typing import List, Optional, Tuple
 
 from .controllers import DSMC, PD, SME
 from ..errors import ConfigError
@@ -40,6 +40,33 @@ BASELINES = {"foc": FOC_BASELINE}
 PAPER_STIFFNESSES = (10000.0, 1000.0)
 #: the paper's supply voltage U0 [V] (Table 2); a paper case at another U0 is labelled e.g. ``c600``
 PAPER_U0 = 120.0
+
+
+def sme_nominal_planar2(k_n: float, J: float, gamma: float, L1: float, L2: float, M1: float, M2: float,
+                        j: int) -> Tuple[float, float]:
+    """The SME's nominal design model (a_hat, b_hat) [1/s^2] for joint ``j`` (0 or 1) of a planar two-link arm with
+    point masses M1, M2 [kg] at the ends of links L1, L2 [m], from the nominal stiffness ``k_n`` [N m/rad], the
+    reflected motor inertia ``J`` [kg m^2] and the gear ratio ``gamma`` (paper eq. 39-40 with erratum E7 of
+    docs/errata.md; docs/controllers.md §4):
+
+        gamma^2 J_m,n = 1.3 J,   J_l1,n = 1.5 (L1^2 M1 + (L1 + L2)^2 M2),   J_l2,n = 1.5 L2^2 M2
+        a_hat = k_n / (gamma^2 J_m,n) + k_n / J_l,n,     b_hat = k_n gamma / (gamma^2 J_m,n)
+
+    A tuning rule of the paper for its arm (nominal inertias 1.3 and 1.5 times the true ones, the arm stretched
+    out), not a control law: the SME takes a_hat and b_hat as parameters, and this is where their default comes
+    from. The operations are in the order of the C function it replaced, so the values are the same to the bit.
+    Raises ConfigError for a joint other than 0 or 1 or a non-positive inertia."""
+    if j not in (0, 1):
+        raise ConfigError(f"joint = {j!r}: the paper's nominal model (a_hat, b_hat) exists for joints 0 and 1 of the "
+                          "planar arm only; give a_hat and b_hat explicitly")
+    # nominal motor inertia gamma^2 J_m,n and link inertia J_l,n of joint j [kg m^2]
+    jm = 1.3 * J
+    jl = 1.5 * (L1 * L1 * M1 + (L1 + L2) * (L1 + L2) * M2) if j == 0 else 1.5 * L2 * L2 * M2
+    for name, v in (("k_n", k_n), ("J", J), ("gamma", gamma), ("J_l,n", jl)):
+        if not v > 0:
+            raise ConfigError(f"{name} = {v!r}: the nominal model needs it > 0")
+    # eq. 39 and eq. 40 with the erratum (b_hat carries gamma) [1/s^2]
+    return k_n / jm + k_n / jl, k_n * gamma / jm
 
 
 def pwm_sample_time(f_pwm: float, sample_time: float) -> float:

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..config.controllers import FOC, SME
 from ..config.plant import Plant, SerialArm
+from ..config.presets import sme_nominal_planar2
 from ..config.scenario import Scenario
 from ..config.sensing import Sensing
 from ..errors import ConfigError, FlexjointError, SimulationDiverged
@@ -37,21 +38,18 @@ MAX_RECORD_BYTES = 4 * 2**30
 
 def sme_params(c: SME, plant: Plant, j: int, k_t: Optional[float] = None) -> dict:
     """Concrete parameters of the SME ``c`` for joint ``j`` of ``plant``: k_t defaults to the joint motor's (``k_t``,
-    as the core derives it), a_hat and b_hat to the paper's nominal model (computed by the core)."""
+    as the core derives it), a_hat and b_hat to the paper's nominal model (:func:`~flexjoint.config.presets.
+    sme_nominal_planar2`, the paper's tuning rule for its planar arm)."""
     jp = plant.joints[j]
     a_hat, b_hat = c.a_hat, c.b_hat
     if (a_hat is None or b_hat is None) and isinstance(plant.arm, SerialArm):
         raise ConfigError(f"controllers[{j}] (sme): the paper's nominal model (a_hat, b_hat) exists for the planar "
                           "arm only; give a_hat and b_hat explicitly for a serial arm")
     if a_hat is None or b_hat is None:
-        pa, pb = ffi.new("double *"), ffi.new("double *")
         arm = plant.arm
-        st = lib.fjc_sme_nominal_planar2(c.k_n, jp.J, jp.gamma, arm.L1, arm.L2, arm.M1, arm.M2, j, pa, pb)
-        if st != lib.FJC_OK:
-            raise ConfigError(f"controllers[{j}] (sme): the paper's nominal model (a_hat, b_hat) exists for joints 0 "
-                              "and 1 of the planar arm only; give a_hat and b_hat explicitly")
-        a_hat = pa[0] if a_hat is None else a_hat
-        b_hat = pb[0] if b_hat is None else b_hat
+        na, nb = sme_nominal_planar2(c.k_n, jp.J, jp.gamma, arm.L1, arm.L2, arm.M1, arm.M2, j)
+        a_hat = na if a_hat is None else a_hat
+        b_hat = nb if b_hat is None else b_hat
     if c.k_t is not None:
         k_t = c.k_t
     elif k_t is None:
