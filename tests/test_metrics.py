@@ -137,7 +137,7 @@ def test_run_metrics_step_uses_accumulators_and_step_metrics():
     df = M.run_metrics(res)
     assert list(df.columns) == M.COLUMNS and len(df) == 2
     r = df.iloc[1]
-    assert (r["case"], r["controller"], r["stiffness"], r["joint"], r["status"]) == ("a", "dsmc", 1000.0, 2, "ok")
+    assert (r["controller"], r["stiffness"], r["joint"], r["status"]) == ("dsmc", 1000.0, 2, "ok")
     assert r["rms_error"] == 0.22 and r["rms_error_steady"] == 0.02 and r["max_error_steady"] == 0.04
     assert r["rise_time"] == pytest.approx(tc * math.log(9), abs=2e-6)
     assert r["settling_time"] == pytest.approx(tc * math.log(50), abs=2e-6)
@@ -154,7 +154,7 @@ def test_run_metrics_sine_without_accumulators_falls_back_to_record():
     tau = 100 * np.sin(2 * np.pi * 4 * (T - D))
     df = M.run_metrics(fake_result(sc, tau, ref, accumulators=False))
     r = df.iloc[0]
-    assert r["case"] == "c600" and r["supply_voltage"] == 600.0 and r["controller"] == "sme"
+    assert r["supply_voltage"] == 600.0 and r["controller"] == "sme"
     assert r["delay"] == pytest.approx(D, abs=1e-6)
     assert all(math.isnan(r[c]) for c in ("rise_time", "overshoot", "settling_time", "rise_roughness"))
     assert r["rms_error_steady"] == pytest.approx(M.rms_error(T, tau, ref, 0.1))
@@ -167,15 +167,13 @@ def test_run_metrics_sine_without_accumulators_falls_back_to_record():
     assert math.isnan(r2["switching_rate"])
 
 
-def test_case_is_the_reference_type_outside_the_presets():
-    sc = fj.paper_scenario("b", "pd")
-    data = sc.to_dict()
-    data["references"] = [dict(type="sine", amplitude=5.0, frequency=2.0)] * 2
-    assert M.scenario_case(fj.Scenario.build(data)) == "sine"
-    data["references"] = [dict(type="step", amplitude=10.0)] * 2
-    assert M.scenario_case(fj.Scenario.build(data)) == "a"
-    data["references"] = [dict(type="step", amplitude=10.0), dict(type="sine")]
-    assert M.scenario_case(fj.Scenario.build(data)) == "mixed"
+def test_the_metrics_know_no_study_case():
+    """The paper's case labels are the study's (studies/): a run's metrics carry the general labels only, the same
+    for a paper preset and for a scenario that is not one."""
+    assert "case" not in M.COLUMNS
+    sc = fj.paper_scenario("b", "pd", duration=0.5)
+    df = M.run_metrics(fake_result(sc, np.zeros(T.size), np.zeros(T.size)))
+    assert list(df.columns) == M.COLUMNS and list(df["reference"]) == ["sine", "sine"]
 
 
 def test_failed_metrics_rows():
@@ -183,7 +181,7 @@ def test_failed_metrics_rows():
     df = M.failed_metrics(sc, RuntimeError("boom"))
     assert len(df) == 2 and set(df["status"]) == {"failed"}
     assert df["message"].iloc[0] == "RuntimeError: boom"
-    assert df["rms_error"].isna().all() and (df["case"] == "c").all()
+    assert df["rms_error"].isna().all() and list(df.columns) == M.COLUMNS
 
 
 def test_run_metrics_on_a_real_run_matches_the_record():

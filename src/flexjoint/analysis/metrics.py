@@ -25,12 +25,9 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-# the case label of a run (the ``case`` column): defined with the cases themselves, in the presets
-from ..config.presets import classify_reference, scenario_case  # noqa: F401
-
 #: columns of :func:`run_metrics`, in order
 COLUMNS = [
-    "run", "status", "message", "case", "controller", "stiffness", "supply_voltage", "joint", "reference",
+    "run", "status", "message", "controller", "stiffness", "supply_voltage", "joint", "reference",
     "rms_error", "rms_error_steady", "max_error_steady", "rise_time", "overshoot", "settling_time",
     "rise_roughness", "delay", "peak_iq", "peak_abs_emf", "emf_ratio", "emf_over_fraction",
     "sliding_lost_fraction", "switching_rate", "duration", "sample_time", "t_steady",
@@ -333,15 +330,15 @@ def run_metrics(result, run: Optional[str] = None) -> pd.DataFrame:
     """All metrics of one run, one row per joint (columns :data:`COLUMNS`; NaN where a metric does not apply:
     step metrics only for step references, delay only for sine references).
 
-    The labels come from the scenario (``result.scenario``): ``controller`` = the joint's controller type,
-    ``stiffness`` = its k [N m/rad], ``supply_voltage`` = its U0 [V], ``case`` = :func:`scenario_case`.
+    The labels come from the scenario (``result.scenario``): ``run`` = its name (or ``run``), ``controller`` = the
+    joint's controller type, ``stiffness`` = its k [N m/rad], ``supply_voltage`` = its U0 [V], ``reference`` = its
+    reference type. What a run means beyond that (a study's case names, say) is the caller's to add as columns.
     """
     sc = result.scenario
     ds = result.dataset
     st = sc.settings
     t = ds["time"].values
     t_steady = st.t_steady
-    case = scenario_case(sc)
     rows = []
     for j, joint in enumerate(ds["joint"].values):
         joint = int(joint)
@@ -351,7 +348,7 @@ def run_metrics(result, run: Optional[str] = None) -> pd.DataFrame:
         tau = ds["tau"].sel(joint=joint).values
         tau_ref = ds["tau_ref"].sel(joint=joint).values
         row = dict(
-            run=run or sc.name, status="ok", message="", case=case, controller=sc.controllers[j].type,
+            run=run or sc.name, status="ok", message="", controller=sc.controllers[j].type,
             stiffness=jp.k, supply_voltage=U0, joint=joint, reference=ref.type,
             rms_error=_acc(ds, "rms_error_full", joint, lambda: rms_error(t, tau, tau_ref)),
             rms_error_steady=_acc(ds, "rms_error_steady_full", joint,
@@ -389,7 +386,7 @@ def failed_metrics(scenario, error: BaseException, run: Optional[str] = None) ->
     for j, jp in enumerate(scenario.plant.joints):
         row = {c: math.nan for c in COLUMNS}
         row.update(run=run or scenario.name, status="failed", message=f"{type(error).__name__}: {error}",
-                   case=scenario_case(scenario), controller=scenario.controllers[j].type, stiffness=jp.k,
+                   controller=scenario.controllers[j].type, stiffness=jp.k,
                    supply_voltage=jp.inverter.U0, joint=j + 1, reference=scenario.references[j].type,
                    duration=st.duration, sample_time=st.sample_time, t_steady=st.t_steady)
         rows.append(row)

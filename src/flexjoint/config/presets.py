@@ -2,7 +2,8 @@
 scenarios (docs/study.md). These are data, built from the same pydantic models a user's TOML file fills.
 
 This module is the one definition of the paper's cases (:data:`CASES`, their text :data:`CASE_TEXT`), its
-controllers, stiffnesses and supply voltage; the studies, the sweeps and the metrics' case labels use these.
+controllers, stiffnesses and supply voltage, and its tuning rule for the SME's nominal model
+(:func:`sme_nominal_planar2`); the studies and the sweeps' ``case`` axis use these.
 """
 
 from __future__ import annotations
@@ -115,38 +116,7 @@ def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNES
     return Scenario.build(data)
 
 
-# ---------------------------------------------------------------------------------------------- case labels
-def classify_reference(ref) -> str:
-    """The paper's case of a reference: 'a' (step of 10 N m at t = 0), 'b' (10 sin(2 pi 4 t) N m), 'c'
-    (100 sin(2 pi 4 t) N m), matched exactly against :data:`flexjoint.config.presets.CASES`; otherwise the reference
-    type ('step', 'sine', 'samples')."""
-    for case, spec in CASES.items():
-        if ref.type != spec["type"]:
-            continue
-        if ref.type == "step" and ref.amplitude == spec["amplitude"] and ref.t_step == 0.0:
-            return case
-        if (ref.type == "sine" and ref.amplitude == spec["amplitude"] and ref.frequency == spec["frequency"]
-                and ref.phase == 0.0 and ref.offset == 0.0):
-            return case
-    return ref.type
-
-
-def scenario_case(scenario) -> str:
-    """Case label of a scenario: the paper's case when every joint has the same preset reference (see
-    :func:`classify_reference`), with the supply voltage appended when U0 != 120 V (e.g. 'c600' for case c at
-    600 V);
-    otherwise the reference type of joint 1 (or 'mixed' when joints differ)."""
-    cases = {classify_reference(r) for r in scenario.references}
-    if len(cases) != 1:
-        return "mixed"
-    case = cases.pop()
-    if case in CASES:
-        u0 = {j.inverter.U0 for j in scenario.plant.joints}
-        if len(u0) == 1 and (v := u0.pop()) != PAPER_U0:
-            case = f"c{v:g}"
-    return case
-
-
+# ------------------------------------------------------------------------------------ the cases as a sweep axis
 def apply_case(data: dict, case) -> None:
     """Set every joint's reference of the scenario dict ``data`` to the paper's ``case`` ('a', 'b', 'c')."""
     if case not in CASES:

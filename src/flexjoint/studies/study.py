@@ -166,9 +166,12 @@ def _reproduce_into(out: Path, runs, duration, sample_time, jobs, progress) -> D
         r["result"] = res
         if isinstance(res, BaseException):
             failed.append(sc.name)
-            frames.append(_metrics.failed_metrics(sc, res))
+            m = _metrics.failed_metrics(sc, res)
         else:
-            frames.append(_metrics.run_metrics(res))
+            m = _metrics.run_metrics(res)
+        # the study's own label of the run, next to the general ones: the paper's case ('c600': case c at 600 V)
+        m.insert(m.columns.get_loc("message") + 1, "case", r["case"])
+        frames.append(m)
     df = pd.concat(frames, ignore_index=True)
     files: Dict[str, Path] = {}
     files["metrics.csv"] = _report.atomic_write_text(out / "metrics.csv", df.to_csv(index=False))
