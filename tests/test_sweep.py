@@ -209,6 +209,25 @@ def test_spec_errors_before_anything_runs(tmp_path, body, match):
     assert not out.exists()
 
 
+@pytest.mark.parametrize("base,match", [
+    (dict(case="a", controller="dsmc"), r"base.preset: missing; allowed: 'paper' \(or give base.file\)"),
+    (dict(preset="papr", case="a", controller="dsmc"), r"base.preset = 'papr': unknown; allowed: 'paper'"),
+    (dict(preset="paper", case="a"), r"base: the preset 'paper' needs case, controller; missing: controller"),
+    (dict(preset="paper", controller="dsmc"), r"needs case, controller; missing: case"),
+    (dict(preset="paper", case="z", controller="dsmc"), r"base \(preset 'paper'\): case = 'z': unknown"),
+    (dict(preset="paper", case="a", controller="dsmc", stiffness=True), r"stiffness = True: must be a finite"),
+    (dict(preset="paper", case="a", controller="dsmc", gains=1), r"base.gains: unknown key; allowed: case, "),
+])
+def test_a_sweep_names_its_base(tmp_path, base, match):
+    """No preset, case or controller is taken for granted: a preset base names all three; the preset's optional
+    parameters (stiffness, supply_voltage) default to the preset's own."""
+    data = dict(name="b", metrics=["rms_error"], base=base)
+    with pytest.raises(fj.ConfigError, match=match):
+        sweep.parse_spec(data, tmp_path)
+    ok = sweep.parse_spec(dict(data, base=dict(preset="paper", case="b", controller="sme")), tmp_path)
+    assert ok.base == fj.paper_scenario("b", "sme")
+
+
 def test_cli_spec_error_writes_nothing(tmp_path):
     spec = write_spec(tmp_path, BAD_SPECS[0][0])
     out = tmp_path / "out"

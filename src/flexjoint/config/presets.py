@@ -116,6 +116,12 @@ def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNES
     return Scenario.build(data)
 
 
+#: the scenario presets a sweep's base names (``[base] preset = "paper"``): name -> the function that builds it.
+#: Its parameters without a default must be given (for "paper": ``case`` and ``controller``); the others default to
+#: the function's own (the paper's stiffness and supply voltage), and its settings come from ``base.settings``.
+SCENARIO_PRESETS = {"paper": paper_scenario}
+
+
 # ------------------------------------------------------------------------------------ the cases as a sweep axis
 def apply_case(data: dict, case) -> None:
     """Set every joint's reference of the scenario dict ``data`` to the paper's ``case`` ('a', 'b', 'c')."""

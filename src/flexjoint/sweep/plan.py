@@ -179,7 +179,8 @@ def _generate(spec: SweepSpec) -> Runs:
     return Runs(spec)
 
 
-def _run_case(sc: Scenario, spec_case: Optional[str], params: dict) -> str:
+def _run_case(sc: Scenario, params: dict) -> str:
+    """The ``case`` column of a run: its case axis value, else the preset case all its references match, else ''."""
     if _CASE_PATH in params:
         return str(params[_CASE_PATH])
     return match_case([r.model_dump(exclude_none=True) for r in sc.references]) or ""
@@ -198,7 +199,7 @@ def _task(run: Run, spec: SweepSpec) -> dict:
     """What a worker needs for one run (plain data: it crosses process boundaries under dask)."""
     row = dict(run_id=run.run_id, index=run.index, grid_index=run.grid_index, mc_index=run.mc_index, seed=run.seed,
                controller=",".join(sorted({c.type for c in run.scenario.controllers})),
-               case=_run_case(run.scenario, spec.preset_case, run.params))
+               case=_run_case(run.scenario, run.params))
     for a in spec.axes:
         v = run.params[a.path]
         kind = _axis_kind(spec, a)

@@ -12,7 +12,7 @@ from typing import Any, Dict, List, Optional
 import numpy as np
 
 from ..config.settings import Settings
-from ..config.presets import CASES, paper_scenario
+from ..config.presets import CASES, SCENARIO_PRESETS
 from ..config.scenario import Scenario
 from ..errors import ConfigError
 from .metrics import _ACC_NAMES, DEFAULT_METRICS, _run_metrics_columns, available_metrics
@@ -26,8 +26,8 @@ _MC_KEYS = {"samples", "param"}
 MAX_RUNS = 10_000_000
 _DIST_PARAMS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "lognormal": ("median", "sigma")}
 _MC_PARAM_KEYS = {"path", "distribution", "mean", "std", "median", "sigma", "low", "high", "truncate", "relative"}
-_PRESET_KEYS = {"preset", "case", "controller", "stiffness", "supply_voltage", "settings", "reference",
-                "references"}
+#: keys of a preset base besides the preset's own parameters
+_BASE_KEYS = {"preset", "settings", "reference", "references"}
 
 
 @dataclass
@@ -115,7 +115,6 @@ class SweepSpec:
     batch_size: Optional[int]
     success_metric: str
     success_percent: float
-    preset_case: Optional[str] = None
     runs: List[Run] = field(default_factory=list)
     #: success.tracks_within: an absolute bound of the success metric in its own unit (replaces the percentage)
     success_abs: Optional[float] = None
@@ -178,11 +177,27 @@ def _check_keys(d: dict, allowed: set, where: str):
             raise ConfigError(f"{where}.{k}: unknown key; allowed: {', '.join(sorted(allowed))}")
 
 
-def _parse_base(base, base_dir: Path):
-    """The base scenario and, for the paper preset, its case."""
+def _preset_parameters(builder) -> tuple:
+    """(required, optional) keyword parameters of a preset's builder, the settings fields left out (they come from
+    ``base.settings``)."""
+    import inspect
+
+    required, optional = [], []
+    for name, p in inspect.signature(builder).parameters.items():
+        if p.kind in (p.VAR_KEYWORD, p.VAR_POSITIONAL) or name in Settings.model_fields:
+            continue
+        (required if p.default is p.empty else optional).append(name)
+    return tuple(required), tuple(optional)
+
+
+def _parse_base(base, base_dir: Path) -> Scenario:
+    """The base scenario. A sweep names its base: a scenario file, or a preset of
+    :data:`flexjoint.config.presets.SCENARIO_PRESETS` with the parameters it requires (no preset, case or controller
+    is taken for granted)."""
+    names = ", ".join(repr(n) for n in SCENARIO_PRESETS)
     if base is None:
-        raise ConfigError("base: missing; give a scenario file path or { preset = \"paper\", case = \"a\", "
-                          "controller = \"dsmc\", ... }")
+        raise ConfigError(f"base: missing; give a scenario file path, or a preset ({names}) with its parameters, e.g. "
+                          "{ preset = \"paper\", case = \"a\", controller = \"dsmc\" }")
     if isinstance(base, str):
         base = {"file": base}
     if not isinstance(base, dict):
@@ -194,17 +209,25 @@ def _parse_base(base, base_dir: Path):
         sc = Scenario.load(p)
         if base.get("settings"):
             sc = sc.with_updates(settings=dict(sc.settings.model_dump(), **base["settings"]))
-        return sc, None
-    _check_keys(base, _PRESET_KEYS, "base")
-    if base.get("preset") != "paper":
-        raise ConfigError(f"base.preset = {base.get('preset')!r}: unknown; allowed: 'paper' (or give base.file)")
-
+        return sc
+    preset = base.get("preset")
+    if preset is None:
+        raise ConfigError(f"base.preset: missing; allowed: {names} (or give base.file)")
+    if not isinstance(preset, str) or preset not in SCENARIO_PRESETS:
+        raise ConfigError(f"base.preset = {preset!r}: unknown; allowed: {names} (or give base.file)")
+    builder = SCENARIO_PRESETS[preset]
+    required, optional = _preset_parameters(builder)
+    _check_keys(base, _BASE_KEYS | set(required) | set(optional), "base")
+    missing = [k for k in required if k not in base]
+    if missing:
+        raise ConfigError(f"base: the preset {preset!r} needs {', '.join(required)}; missing: {', '.join(missing)}")
     settings = base.get("settings", {}) or {}
     _check_keys(settings, set(Settings.model_fields), "base.settings")
-    case = base.get("case", "a")
-    sc = paper_scenario(case, base.get("controller", "dsmc"),
-                        stiffness=_num(base.get("stiffness", 10000.0), "base.stiffness"),
-                        supply_voltage=_num(base.get("supply_voltage", 120.0), "base.supply_voltage"), **settings)
+    fields = {k: base[k] for k in (*required, *optional) if k in base}
+    try:
+        sc = builder(**fields, **settings)
+    except ConfigError as e:  # the preset names the parameter; say where it was given
+        raise ConfigError(f"base (preset {preset!r}): {e}") from None
     # base.reference (one table for every joint) or base.references (one per joint) replace the case's references
     if "reference" in base and "references" in base:
         raise ConfigError("base: give reference (every joint) or references (one per joint), not both")
@@ -218,10 +241,7 @@ def _parse_base(base, base_dir: Path):
             cur = [r.model_dump() for r in sc.references]
             refs = [dict(c, **r) if r.get("type", c["type"]) == c["type"] else r for c, r in zip(cur, refs)]
         sc = sc.with_updates(references=refs)
-        from ..config.presets import match_case
-
-        case = match_case([r.model_dump(exclude_none=True) for r in sc.references])
-    return sc, case
+    return sc
 
 
 def _parse_axis(a: dict, i: int) -> Axis:
@@ -308,7 +328,7 @@ def read_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepSp
     if not isinstance(data, dict):
         raise ConfigError("sweep spec must be a table")
     _check_keys(data, _TOP_KEYS, "spec")
-    base, preset_case = _parse_base(data.get("base"), Path(base_dir))
+    base = _parse_base(data.get("base"), Path(base_dir))
 
     axes_raw = data.get("axis", [])
     if isinstance(axes_raw, dict):
@@ -388,7 +408,7 @@ def read_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepSp
                           f"{n_grid * mc_samples} runs; allowed at most {MAX_RUNS}: split it into several sweeps")
     spec = SweepSpec(name=str(data.get("name", "sweep")), text=text, base=base, axes=axes, mc_samples=mc_samples,
                      mc_params=mc_params, seed=seed, metrics=list(metrics), keep_timeseries=keep, batch_size=batch,
-                     success_metric=s_metric, success_percent=float(s_pct), preset_case=preset_case,
+                     success_metric=s_metric, success_percent=float(s_pct),
                      success_abs=s_abs)
     return spec
 
