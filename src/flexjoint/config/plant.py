@@ -1,8 +1,10 @@
 """Physical parameters of the plant: arm, elastic joints, motors, inverters (pydantic models).
 
-Each model's docstring is its parameter sheet: symbol, unit, default, allowed range, source. Defaults are the
-seed paper's Tables 1-3 as corrected in ``docs/model.md`` (§7: the inductance erratum); friction values, which the
-paper does not give, are an assumption (``docs/model.md`` §7). Every model rejects unknown fields, NaN and Inf.
+Each model's docstring is its parameter sheet: symbol, unit, default, allowed range, source. A default marked
+``(paper)`` is the seed paper's robot (Tables 1-3 as corrected in ``docs/model.md`` §7: the inductance erratum), one
+marked ``(assumption)`` a value the paper does not give (friction, ``docs/model.md`` §7); both are named constants
+of :mod:`flexjoint.config.paper`. They describe that one robot: set them for another. Every model rejects unknown
+fields, NaN and Inf.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import numpy as np
 from pydantic import Discriminator, Field, Tag, model_validator
 from typing_extensions import Annotated
 
+from . import paper
 from ._base import _Strict
 
 
@@ -23,22 +26,22 @@ class Arm(_Strict):
     ============  ======  ========  ============  ===========================================
     field         unit    default   allowed       meaning
     ============  ======  ========  ============  ===========================================
-    ``M1``        kg      4.0       > 0           point mass at the end of link 1 (Table 1)
-    ``M2``        kg      2.0       > 0           point mass at the end of link 2 (Table 1)
-    ``L1``        m       0.5       > 0           length of link 1 (Table 1)
-    ``L2``        m       0.5       > 0           length of link 2 (Table 1)
-    ``g``         m/s^2   9.81      >= 0          gravity, in the plane of motion
-    ``eps_c``     rad/s   0.01      > 0           smoothing rate of the tanh Coulomb friction
+    ``M1``        kg      4.0       > 0           point mass at the end of link 1 (paper, Table 1)
+    ``M2``        kg      2.0       > 0           point mass at the end of link 2 (paper, Table 1)
+    ``L1``        m       0.5       > 0           length of link 1 (paper, Table 1)
+    ``L2``        m       0.5       > 0           length of link 2 (paper, Table 1)
+    ``g``         m/s^2   9.81      >= 0          gravity, in the plane of motion (standard gravity)
+    ``eps_c``     rad/s   0.01      > 0           smoothing rate of the tanh Coulomb friction (numerical)
     ============  ======  ========  ============  ===========================================
 
     Angles are measured from the horizontal; q = (-pi/2, 0) hangs straight down.
     """
 
     kind: str = Field("planar2", description="arm kind; only 'planar2' exists")
-    M1: float = Field(4.0, gt=0, description="point mass at the end of link 1 [kg]")
-    M2: float = Field(2.0, gt=0, description="point mass at the end of link 2 [kg]")
-    L1: float = Field(0.5, gt=0, description="length of link 1 [m]")
-    L2: float = Field(0.5, gt=0, description="length of link 2 [m]")
+    M1: float = Field(paper.M1, gt=0, description="point mass at the end of link 1 [kg]")
+    M2: float = Field(paper.M2, gt=0, description="point mass at the end of link 2 [kg]")
+    L1: float = Field(paper.L1, gt=0, description="length of link 1 [m]")
+    L2: float = Field(paper.L2, gt=0, description="length of link 2 [m]")
     g: float = Field(9.81, ge=0, description="gravity [m/s^2]")
     eps_c: float = Field(0.01, gt=0, description="Coulomb friction smoothing rate [rad/s]")
 
@@ -162,10 +165,10 @@ class Motor(_Strict):
     =============  ======  =========  =========  ==================================================
     field          unit    default    allowed    meaning
     =============  ======  =========  =========  ==================================================
-    ``R``          ohm     0.68       >= 0       stator resistance
-    ``L``          H       44.5e-3    > 0        stator inductance L_d = L_q (erratum: printed 44.5e3)
-    ``lambda0``    Wb      0.24       >= 0       permanent-magnet flux linkage
-    ``P``          -       4          > 0        pole pairs
+    ``R``          ohm     0.68       >= 0       stator resistance (paper)
+    ``L``          H       44.5e-3    > 0        stator inductance L_d = L_q (paper; erratum: printed 44.5e3)
+    ``lambda0``    Wb      0.24       >= 0       permanent-magnet flux linkage (paper)
+    ``P``          -       4          > 0        pole pairs (paper)
     ``theta_e0``   rad     0.0        finite     electrical angle offset
     =============  ======  =========  =========  ==================================================
 
@@ -173,10 +176,10 @@ class Motor(_Strict):
     (1.44 for the defaults).
     """
 
-    R: float = Field(0.68, ge=0, description="stator resistance [ohm]")
-    L: float = Field(44.5e-3, gt=0, description="stator inductance [H]")
-    lambda0: float = Field(0.24, ge=0, description="flux linkage [Wb]")
-    P: float = Field(4.0, gt=0, description="pole pairs [-]")
+    R: float = Field(paper.R, ge=0, description="stator resistance [ohm]")
+    L: float = Field(paper.L, gt=0, description="stator inductance [H]")
+    lambda0: float = Field(paper.LAMBDA0, ge=0, description="flux linkage [Wb]")
+    P: float = Field(paper.P, gt=0, description="pole pairs [-]")
     theta_e0: float = Field(0.0, description="electrical angle offset [rad]")
 
 
@@ -186,7 +189,7 @@ class Inverter(_Strict):
     =========  =====  =======  =======  ======================================================
     field      unit   default  allowed  meaning
     =========  =====  =======  =======  ======================================================
-    ``U0``     V      120.0    > 0      each phase terminal is switched to -U0 or +U0 (Table 2)
+    ``U0``     V      120.0    > 0      each phase terminal is switched to -U0 or +U0 (paper, Table 2)
     ``V0``     V      1.0      >= 0     device threshold voltage (loss model, docs/drives.md §3)
     ``r_on``   ohm    0.01     >= 0     device on-state resistance
     ``E_sw``   J      1e-3     >= 0     switching energy per leg transition at U_ref, I_ref
@@ -198,7 +201,7 @@ class Inverter(_Strict):
     model's defaults are an assumption (a 600 V, 50 A IGBT module class); they do not act on the dynamics.
     """
 
-    U0: float = Field(120.0, gt=0, description="phase voltage amplitude [V]")
+    U0: float = Field(paper.U0, gt=0, description="phase voltage amplitude [V]")
     V0: float = Field(1.0, ge=0, description="device threshold voltage [V]")
     r_on: float = Field(0.01, ge=0, description="device on-state resistance [ohm]")
     E_sw: float = Field(1e-3, ge=0, description="switching energy per transition at U_ref, I_ref [J]")
@@ -212,11 +215,11 @@ class Joint(_Strict):
     =============  =========  ========  =======  ===============================================
     field          unit       default   allowed  meaning
     =============  =========  ========  =======  ===============================================
-    ``k``          N m/rad    10000     > 0      joint stiffness (robustness case: 1000)
+    ``k``          N m/rad    10000     > 0      joint stiffness (paper; its robustness case: 1000)
     ``d``          N m s/rad  0         >= 0     joint damping (spring-damper joint; 0 in the paper)
-    ``J``          kg m^2     1.5       > 0      motor + gear inertia reflected to the link side
-    ``gamma``      -          40        > 0      gear ratio
-    ``k_omega``    N m s/rad  1.0       >= 0     motor-side disturbance tau_ds = k_omega theta_dot
+    ``J``          kg m^2     1.5       > 0      motor + gear inertia reflected to the link side (paper)
+    ``gamma``      -          40        > 0      gear ratio (paper)
+    ``k_omega``    N m s/rad  1.0       >= 0     motor-side disturbance tau_ds = k_omega theta_dot (paper)
     ``k_v``        N m s/rad  1.0       >= 0     viscous link friction (assumption, docs/model.md §7)
     ``k_c``        N m        0.5       >= 0     Coulomb link friction (assumption, docs/model.md §7)
     ``motor``      -          Motor()            PMSM parameters
@@ -224,12 +227,12 @@ class Joint(_Strict):
     =============  =========  ========  =======  ===============================================
     """
 
-    k: float = Field(10000.0, gt=0, description="joint stiffness [N m/rad]")
-    J: float = Field(1.5, gt=0, description="reflected motor inertia [kg m^2]")
-    gamma: float = Field(40.0, gt=0, description="gear ratio [-]")
-    k_omega: float = Field(1.0, ge=0, description="motor-side viscous coefficient [N m s/rad]")
-    k_v: float = Field(1.0, ge=0, description="viscous link friction [N m s/rad]")
-    k_c: float = Field(0.5, ge=0, description="Coulomb link friction [N m]")
+    k: float = Field(paper.STIFFNESS, gt=0, description="joint stiffness [N m/rad]")
+    J: float = Field(paper.J, gt=0, description="reflected motor inertia [kg m^2]")
+    gamma: float = Field(paper.GAMMA, gt=0, description="gear ratio [-]")
+    k_omega: float = Field(paper.K_OMEGA, ge=0, description="motor-side viscous coefficient [N m s/rad]")
+    k_v: float = Field(paper.K_V, ge=0, description="viscous link friction [N m s/rad]")
+    k_c: float = Field(paper.K_C, ge=0, description="Coulomb link friction [N m]")
     d: float = Field(0.0, ge=0, description="joint damping, tau = k (theta - q) + d (theta_dot - q_dot) [N m s/rad]")
     motor: Motor = Field(default_factory=Motor)
     inverter: Inverter = Field(default_factory=Inverter)
@@ -248,7 +251,8 @@ ARM_TAGS = {"planar2": Arm, "serial": SerialArm}
 
 
 class Plant(_Strict):
-    """The robot: an arm and one elastic joint + PMSM + inverter per link (two for the planar arm)."""
+    """The robot: an arm and one elastic joint + PMSM + inverter per link (two for the planar arm). Default: the
+    seed paper's robot (``Arm()`` and two ``Joint()``, every default of theirs the paper's)."""
 
     arm: AnyArm = Field(default_factory=Arm)
     joints: List[Joint] = Field(default_factory=lambda: [Joint(), Joint()])

@@ -1,5 +1,6 @@
-"""Built-in presets: the seed paper's plant (Tables 1-3, with the errata of docs/model.md §7) and its study
-scenarios (docs/study.md). These are data, built from the same pydantic models a user's TOML file fills.
+"""Built-in presets: the seed paper's plant (Tables 1-3, with the errata of docs/model.md §7; its numbers are named
+in :mod:`flexjoint.config.paper`) and its study scenarios (docs/study.md). These are data, built from the same
+pydantic models a user's TOML file fills.
 
 This module is the one definition of the paper's cases (:data:`CASES`, their text :data:`CASE_TEXT`), its
 controllers, stiffnesses and supply voltage, and its tuning rule for the SME's nominal model
@@ -11,6 +12,7 @@ from __future__ import annotations
 import math
 from typing import List, Optional, Tuple
 
+from . import paper
 from .controllers import DSMC, PD, SME
 from ..errors import ConfigError
 from .plant import Plant
@@ -38,9 +40,9 @@ FOC_BASELINE = dict(type="foc", outer="pd", f_pwm=20000.0, bandwidth=2000.0 * ma
                     pd=dict(k_p=1.0, k_d=0.02, i_max=60.0))
 BASELINES = {"foc": FOC_BASELINE}
 #: the joint stiffnesses of the paper's study [N m/rad]: the nominal one and the very compliant one
-PAPER_STIFFNESSES = (10000.0, 1000.0)
+PAPER_STIFFNESSES = (paper.STIFFNESS, paper.STIFFNESS_COMPLIANT)
 #: the paper's supply voltage U0 [V] (Table 2); a paper case at another U0 is labelled e.g. ``c600``
-PAPER_U0 = 120.0
+PAPER_U0 = paper.U0
 
 
 def sme_nominal_planar2(k_n: float, J: float, gamma: float, L1: float, L2: float, M1: float, M2: float,
@@ -92,7 +94,7 @@ def paper_plant(stiffness: float = PAPER_STIFFNESSES[0], supply_voltage: float =
 
 def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNESSES[0],
                    supply_voltage: float = PAPER_U0,
-                   duration: float = 0.5, sample_time: float = 1e-6, **settings) -> Scenario:
+                   duration: float = paper.DURATION, sample_time: float = paper.SAMPLE_TIME, **settings) -> Scenario:
     """One run of the paper's study: ``case`` in 'a', 'b', 'c' (step 10 N m, 10 sin(8 pi t), 100 sin(8 pi t)),
     ``controller`` in 'pd', 'dsmc', 'sme' with the paper's gains (not retuned for other stiffnesses), or the baseline
     'foc' (:data:`FOC_BASELINE`)."""

@@ -8,6 +8,7 @@ from typing import List, Optional
 
 from pydantic import Field, model_validator
 
+from . import paper
 from ._base import _Strict
 
 
@@ -17,20 +18,22 @@ class Settings(_Strict):
     ===============  ====  =======  ===========  =======================================================
     field            unit  default  allowed      meaning
     ===============  ====  =======  ===========  =======================================================
-    ``duration``     s     0.5      > 0          simulated time
-    ``sample_time``  s     1e-6     > 0          controller sample time T_s (sample -> compute -> hold)
+    ``duration``     s     0.5      > 0          simulated time (the paper's study)
+    ``sample_time``  s     1e-6     > 0          controller sample time T_s (sample -> compute -> hold;
+                                                 the paper's study: 1 MHz)
     ``n_sub``        -     1        1 .. 1000    RK4 substeps per sample
     ``record_rate``  Hz    1e4      > 0          rate of the recorded time series (rounded to a whole
                                                  number of samples, at most one record per sample)
-    ``t_steady``     s     0.1      >= 0         start of the window of the "steady" error metrics
+    ``t_steady``     s     0.1      >= 0         start of the window of the "steady" error metrics (the
+                                                 paper's study)
     ===============  ====  =======  ===========  =======================================================
     """
 
-    duration: float = Field(0.5, gt=0, description="simulated time [s]")
-    sample_time: float = Field(1e-6, gt=0, description="controller sample time [s]")
+    duration: float = Field(paper.DURATION, gt=0, description="simulated time [s]")
+    sample_time: float = Field(paper.SAMPLE_TIME, gt=0, description="controller sample time [s]")
     n_sub: int = Field(1, ge=1, le=1000, description="RK4 substeps per sample")
     record_rate: float = Field(1e4, gt=0, description="recording rate [Hz]")
-    t_steady: float = Field(0.1, ge=0, description="start of the steady-state window [s]")
+    t_steady: float = Field(paper.T_STEADY, ge=0, description="start of the steady-state window [s]")
 
     @property
     def n_samples(self) -> int:
@@ -57,8 +60,9 @@ class Settings(_Strict):
 
 
 class InitialState(_Strict):
-    """Initial state (docs/model.md §1). Any field left out takes the default: at rest in the hanging
-    equilibrium, q = (-pi/2, 0), theta = q (so tau = 0), all rates and currents zero.
+    """Initial state (docs/model.md §1). Any field left out takes the default: at rest, q = (-pi/2, 0, ..., 0) (the
+    paper's planar arm hanging straight down; for another arm an arbitrary pose, so give ``q``), theta = q (so
+    tau = 0), all rates and currents zero.
 
     Fields (one value per joint): ``q`` [rad], ``q_dot`` [rad/s], ``theta`` [rad] (link side), ``theta_dot``
     [rad/s], ``i_d`` [A], ``i_q`` [A].
@@ -72,7 +76,7 @@ class InitialState(_Strict):
     i_q: Optional[List[float]] = None
 
     def vector(self, n: int) -> list:
-        q = self.q if self.q is not None else [-math.pi / 2] + [0.0] * (n - 1)
+        q = self.q if self.q is not None else [paper.Q1_HANGING] + [0.0] * (n - 1)
         theta = self.theta if self.theta is not None else list(q)
         def given(v):
             return list(v) if v is not None else [0.0] * n
