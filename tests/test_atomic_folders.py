@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from flexjoint.studies import study
+from flexjoint.studies import paper
 from flexjoint._atomic import atomic_path, clean_stale
 
 KW = dict(duration=0.002, sample_time=4e-6, jobs=2, progress=False)
@@ -21,7 +21,7 @@ KW = dict(duration=0.002, sample_time=4e-6, jobs=2, progress=False)
 def done(tmp_path_factory):
     """A folder holding a complete reproduce result (made once, copied by each test)."""
     d = tmp_path_factory.mktemp("done")
-    study.reproduce(d, **KW)
+    paper.reproduce(d, **KW)
     return d
 
 
@@ -40,7 +40,7 @@ def test_an_interrupted_reproduce_leaves_the_old_result_whole(done, tmp_path, mo
     shutil.copytree(done, tmp_path, dirs_exist_ok=True)
     old = _snapshot(tmp_path)
     assert "report.md" in old and "metrics.csv" in old
-    real, calls = study._plot.fig_case, []
+    real, calls = paper._plot.fig_case, []
 
     def second_figure_interrupts(*a, **k):
         calls.append(1)
@@ -48,9 +48,9 @@ def test_an_interrupted_reproduce_leaves_the_old_result_whole(done, tmp_path, mo
             raise KeyboardInterrupt
         return real(*a, **k)
 
-    monkeypatch.setattr(study._plot, "fig_case", second_figure_interrupts)
+    monkeypatch.setattr(paper._plot, "fig_case", second_figure_interrupts)
     with pytest.raises(KeyboardInterrupt):
-        study.reproduce(tmp_path, **{**KW, "duration": 0.003})  # other numbers: a mix would show
+        paper.reproduce(tmp_path, **{**KW, "duration": 0.003})  # other numbers: a mix would show
     assert len(calls) == 2
     assert _snapshot(tmp_path) == old
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # staging folder removed
@@ -64,10 +64,10 @@ def test_a_completed_reproduce_replaces_every_file(done, tmp_path):
     (tmp_path / f".reproduce.{pid}-abc.tmp" / "metrics.csv").write_text("half")
     (tmp_path / f".metrics.csv.{pid}-x1.tmp").write_text("half")
     (tmp_path / ".keep.tmp").write_text("not ours")  # no pid in the name: left alone
-    res = study.reproduce(tmp_path, **{**KW, "duration": 0.003})
+    res = paper.reproduce(tmp_path, **{**KW, "duration": 0.003})
     new = _snapshot(tmp_path)
     assert set(new) == set(old) | {".keep.tmp"} and new["metrics.csv"] != old["metrics.csv"]
-    assert all(p.parent == tmp_path for p in res["files"].values())
+    assert all(p.parent == tmp_path for p in res.files.values())
     assert not (tmp_path / ".incomplete").exists()
     assert not any(str(pid) in p.name for p in tmp_path.iterdir())
 

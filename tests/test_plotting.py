@@ -106,9 +106,9 @@ def test_fig_emf_legend_does_not_cover_the_curves(short_runs):
 
 
 def test_study_titles_all_name_u0():
-    from flexjoint.studies import study
+    from flexjoint.studies import paper
 
-    for stem, (case, k, caption) in study.FIGURES.items():
+    for stem, (case, k, caption) in paper.FIGURES.items():
         assert "U0 = " in caption, stem
         assert "stiffer supply" not in caption
 

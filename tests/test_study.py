@@ -9,7 +9,7 @@ import pytest
 import flexjoint as fj
 from flexjoint import cli
 from flexjoint.analysis import metrics
-from flexjoint.studies import study
+from flexjoint.studies import paper
 from flexjoint.errors import SimulationDiverged
 
 # the module, not the function that flexjoint re-exports under the same name
@@ -47,8 +47,8 @@ def test_metrics_table(out):
         ("a", 1000.0): 8, ("a", 10000.0): 8, ("b", 1000.0): 8, ("b", 10000.0): 8, ("c", 1000.0): 8,
         ("c", 10000.0): 8, ("c600", 10000.0): 8}.items())
     assert (df[df["case"] == "c600"]["supply_voltage"] == 600).all()
-    paper = df[df["controller"] != "foc"]
-    assert (df["duration"] == 0.05).all() and (paper["sample_time"] == 2e-6).all()
+    direct = df[df["controller"] != "foc"]
+    assert (df["duration"] == 0.05).all() and (direct["sample_time"] == 2e-6).all()
     # FOC: a sample time near 2 us with a whole even number of samples per 50 us carrier period
     n_c = 50e-6 / df[df["controller"] == "foc"]["sample_time"]
     assert (abs(n_c - 2 * (n_c / 2).round()) < 1e-9).all() and (abs(n_c * 2e-6 / 50e-6 - 1) < 0.05).all()
@@ -75,7 +75,7 @@ def test_report_has_six_verdicts_and_settings(out):
     assert "inverter loss [W]" in md
     html = (out / "report.html").read_text()
     # each paper figure with its companion error figure, and the back-EMF figure
-    assert html.count("data:image/png;base64,") == 2 * len(study.FIGURES) + 1
+    assert html.count("data:image/png;base64,") == 2 * len(paper.FIGURES) + 1
     assert len(re.findall(r"Claim \d: <span class='(agrees|differs)'>", html)) == 6
 
 
@@ -88,8 +88,8 @@ def test_a_diverging_run_is_recorded_not_fatal(tmp_path, monkeypatch):
                 for sc, r in zip(scenarios, res)]
 
     monkeypatch.setattr(simulate_mod, "simulate_many", flaky)
-    res = study.reproduce(tmp_path, duration=0.02, sample_time=4e-6, jobs=2, progress=False)
-    assert res["failed"] == ["paper-c-pd-k10000-U120"]
+    res = paper.reproduce(tmp_path, duration=0.02, sample_time=4e-6, jobs=2, progress=False)
+    assert res.failed == ["paper-c-pd-k10000-U120"] and len(res.table) == 56
     df = pd.read_csv(tmp_path / "metrics.csv")
     bad = df[df["status"] == "failed"]
     assert len(bad) == 2 and bad["message"].str.contains("diverged").all() and bad["rms_error"].isna().all()
@@ -101,11 +101,11 @@ def test_a_diverging_run_is_recorded_not_fatal(tmp_path, monkeypatch):
 
 def test_bad_arguments_are_config_errors(tmp_path):
     with pytest.raises(fj.ConfigError, match="duration"):
-        study.reproduce(tmp_path, duration=-1.0)
+        paper.reproduce(tmp_path, duration=-1.0)
     f = tmp_path / "file"
     f.write_text("x")
-    with pytest.raises(fj.ConfigError, match="not a directory"):
-        study.reproduce(f)
+    with pytest.raises(fj.ConfigError, match="exists and is not a folder"):
+        paper.reproduce(f)
     assert metrics.COLUMNS[0] == "run"
 
 

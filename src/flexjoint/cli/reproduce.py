@@ -1,10 +1,10 @@
-"""``flexjoint reproduce --out DIR``: the seed paper's study (:func:`flexjoint.studies.study.reproduce`)."""
+"""``flexjoint reproduce --out DIR``: the seed paper's study (:func:`flexjoint.studies.paper.reproduce`)."""
 
 from __future__ import annotations
 
 import sys
 
-from ..studies.study import reproduce
+from ..studies.paper import reproduce
 from ._options import add_common
 
 
@@ -15,9 +15,9 @@ def add_arguments(p) -> None:
 def main(args) -> int:
     res = reproduce(args.out, duration=args.duration, sample_time=args.sample_time, jobs=args.jobs,
                     progress=not args.no_progress)
-    for n, v in res["verdicts"].items():
+    for n, v in res.verdicts.items():
         print(f"claim {n}: {v}", file=sys.stderr)
-    if res["failed"]:
-        print(f"{len(res['failed'])} run(s) failed: {', '.join(res['failed'])} (see report.md)", file=sys.stderr)
-    print(f"wrote {len(res['files'])} files to {args.out}", file=sys.stderr)
+    if res.failed:
+        print(f"{len(res.failed)} run(s) failed: {', '.join(res.failed)} (see report.md)", file=sys.stderr)
+    print(f"wrote {len(res.files)} files to {args.out}", file=sys.stderr)
     return 0

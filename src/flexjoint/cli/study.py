@@ -70,39 +70,36 @@ def _add_arm(sub):
 
 
 def main(args) -> int:
+    res = _run(args)
+    print(f"wrote {len(res.files)} files to {args.out}: {', '.join(sorted(res.files))}" +
+          (f"; failed runs: {', '.join(res.failed)}" if res.failed else ""), file=sys.stderr)
+    for n, v in res.verdicts.items():
+        print(f"claim {n}: {v}", file=sys.stderr)
+    return 0 if not res.failed or args.study != "arm" else 1
+
+
+def _run(args):
+    """The study's library function on the parsed arguments (each returns a StudyResult)."""
     if args.study == "arm":
         from ..studies.arm import arm_study
 
-        out = arm_study(args.out, robot=args.robot, duration=args.duration, sample_time=args.sample_time,
-                        jobs=args.jobs, progress=not args.no_progress)
-        print(f"wrote {len(out['files'])} files to {args.out}" +
-              (f"; failed runs: {', '.join(out['failed'])}" if out["failed"] else ""), file=sys.stderr)
-        return 0 if not out["failed"] else 1
+        return arm_study(args.out, robot=args.robot, duration=args.duration, sample_time=args.sample_time,
+                         jobs=args.jobs, progress=not args.no_progress)
     if args.study == "embedded":
         from ..studies.embedded import embedded_study
 
-        out = embedded_study(args.out, duration=args.duration, jobs=args.jobs, progress=not args.no_progress)
-        print(f"wrote {out['summary']} and {out['metrics']}", file=sys.stderr)
-        return 0
+        return embedded_study(args.out, duration=args.duration, jobs=args.jobs, progress=not args.no_progress)
     if args.study == "sensing":
-        out = sensing_study(args.out, duration=args.duration, jobs=args.jobs, stiffness=args.stiffness,
-                            cases=args.cases, seed=args.seed, progress=not args.no_progress)
-        print(f"wrote {out['summary']}, {out['metrics']} and {len(out['figures'])} figures", file=sys.stderr)
-        return 0
+        return sensing_study(args.out, duration=args.duration, jobs=args.jobs, stiffness=args.stiffness,
+                             cases=args.cases, seed=args.seed, progress=not args.no_progress)
     if args.study == "bandwidth":
         from ..studies.bandwidth import FREQUENCIES, bandwidth_study
 
-        out = bandwidth_study(args.out, stiffness=args.stiffness, amplitudes=args.amplitudes,
-                              frequencies=args.frequencies or FREQUENCIES, periods=args.periods,
-                              sample_time=args.sample_time, jobs=args.jobs, progress=not args.no_progress)
-        f = out["files"]
-        print(f"wrote {f['summary']}, {f['metrics']}, {f['netcdf']} and {len(f['figures'])} figures "
-              f"({out['wall']:.0f} s)", file=sys.stderr)
-        return 0
+        return bandwidth_study(args.out, stiffness=args.stiffness, amplitudes=args.amplitudes,
+                               frequencies=args.frequencies or FREQUENCIES, periods=args.periods,
+                               sample_time=args.sample_time, jobs=args.jobs, progress=not args.no_progress)
     if args.study == "switching":
-        out = _switching.switching_study(args.out, duration=args.duration, stiffness=args.stiffness,
-                                         cases=args.cases, jobs=args.jobs, progress=not args.no_progress,
-                                         rates=args.rates, foc_rates=args.foc_rates)
-        print(f"wrote {', '.join(sorted(out['files']))} to {args.out}", file=sys.stderr)
-        return 0
+        return _switching.switching_study(args.out, duration=args.duration, stiffness=args.stiffness,
+                                          cases=args.cases, jobs=args.jobs, progress=not args.no_progress,
+                                          rates=args.rates, foc_rates=args.foc_rates)
     raise SystemExit(f"unknown study {args.study!r}")  # pragma: no cover - argparse restricts it

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from typing import List, Optional, Tuple
 
+from .._checks import positive
 from . import paper
 from .controllers import DSMC, PD, SME
 from ..errors import ConfigError
@@ -79,16 +80,10 @@ def pwm_sample_time(f_pwm: float, sample_time: float) -> float:
     return half / max(1, round(half / sample_time))
 
 
-def _positive(name: str, value, unit: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ConfigError(f"{name} = {value!r}: must be a finite number > 0 [{unit}]")
-    return float(value)
-
-
 def paper_plant(stiffness: float = PAPER_STIFFNESSES[0], supply_voltage: float = PAPER_U0) -> Plant:
     """The two-link robot of the paper with both joints at ``stiffness`` [N m/rad] and inverter ``U0`` [V]."""
-    joint = dict(k=_positive("stiffness", stiffness, "N m/rad"),
-                 inverter=dict(U0=_positive("supply_voltage", supply_voltage, "V")))
+    joint = dict(k=positive("stiffness", stiffness, "N m/rad"),
+                 inverter=dict(U0=positive("supply_voltage", supply_voltage, "V")))
     return validate(Plant, dict(joints=[joint, dict(joint)]), source="paper_plant()")
 
 
@@ -103,8 +98,8 @@ def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNES
     if controller not in CONTROLLERS and controller not in BASELINES:
         raise ConfigError(f"controller = {controller!r}: unknown; allowed: "
                           f"{', '.join(repr(c) for c in (*CONTROLLERS, *BASELINES))}")
-    stiffness = _positive("stiffness", stiffness, "N m/rad")
-    supply_voltage = _positive("supply_voltage", supply_voltage, "V")
+    stiffness = positive("stiffness", stiffness, "N m/rad")
+    supply_voltage = positive("supply_voltage", supply_voltage, "V")
     ref = CASES[case]
     data = dict(
         name=f"paper-{case}-{controller}-k{stiffness:g}-U{supply_voltage:g}",

@@ -13,10 +13,10 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 from typing import Callable, List, Optional, Sequence
 
+from .. import _checks
 from ..config.scenario import Scenario
 from ..core.build import _Built
 from ..core.records import run_outputs
-from ..errors import ConfigError
 from .result import Result, _dataset
 
 
@@ -104,10 +104,7 @@ def simulate_many(scenarios: Sequence[Scenario], jobs: Optional[int] = None, pro
     ``return_exceptions``: put a run's exception in its slot instead of raising it.
     """
     scenarios = list(scenarios)
-    if jobs is None:
-        jobs = os.cpu_count() or 1
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise ConfigError(f"jobs = {jobs!r}: must be an integer >= 1 (or None for the number of cores)")
+    jobs = _checks.jobs(jobs) or os.cpu_count() or 1
     for i, sc in enumerate(scenarios):
         if not isinstance(sc, Scenario):
             raise TypeError(f"simulate_many(): scenarios[{i}] is a {type(sc).__name__}, not a flexjoint.Scenario")

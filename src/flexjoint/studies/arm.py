@@ -34,7 +34,7 @@ from ..config.controllers import DSMC, PD
 from ..config.plant import Plant
 from ..config.scenario import Scenario
 from ..sim.operating import plant_constants
-from ..errors import ConfigError
+from ._common import StudyResult, check_settings, out_folder
 
 CONTROLLERS = ("pd", "dsmc")
 #: initial pose of each preset [rad] (Panda: its "ready" pose; UR5: upper arm up, forearm horizontal)
@@ -135,19 +135,15 @@ def _fig_margins(table: pd.DataFrame, title):
 
 
 def arm_study(out_dir, robot: str = "panda", duration: float = 0.3, sample_time: float = 1e-6,
-              jobs: Optional[int] = None, progress: bool = True) -> Dict:
-    """Run the study of ``robot`` and write metrics, figures and report into ``out_dir``; returns a dict with
-    ``files``, ``metrics`` (DataFrame) and ``failed``."""
+              jobs: Optional[int] = None, progress: bool = True) -> StudyResult:
+    """Run the study of ``robot`` and write metrics, figures and report into ``out_dir``; returns a
+    :class:`~flexjoint.studies._common.StudyResult` (the files, the table of metrics.csv, the failed runs)."""
     from ..sim.runner import simulate_many
 
-    for name, v in (("duration", duration), ("sample_time", sample_time)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
-            raise ConfigError(f"{name} = {v!r}: must be a number > 0 [s]")
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"out = {str(out)!r}: exists and is not a directory")
+    check_settings(duration=duration, sample_time=sample_time, jobs=jobs)
+    out = out_folder(out_dir, create=False)
+    scs = arm_scenarios(robot, duration, sample_time)  # the robot and every scenario checked before a file is made
     out.mkdir(parents=True, exist_ok=True)
-    scs = arm_scenarios(robot, duration, sample_time)
     t0 = time.perf_counter()
     results = simulate_many(list(scs.values()), jobs=jobs, progress=progress, return_exceptions=True)
     wall = time.perf_counter() - t0
@@ -172,7 +168,8 @@ def arm_study(out_dir, robot: str = "panda", duration: float = 0.3, sample_time:
         _plot.close(fig)
     files["report.md"] = atomic_write_text(out / "report.md", _report(robot, df, duration, sample_time, wall,
                                                                      failed))
-    return dict(files=files, metrics=df, failed=failed)
+    return StudyResult(files=files, table=df, failed=failed,
+                       settings=dict(robot=robot, duration=duration, sample_time=sample_time, wall_time=wall))
 
 
 def _report(robot, df, duration, sample_time, wall, failed) -> str:

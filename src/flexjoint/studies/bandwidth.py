@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -29,8 +28,9 @@ from ..analysis.bode import plot_bode
 from ..analysis.frequency import frequency_response
 from ..analysis.linear import linear_prediction
 from ..analysis.plotting import _new_figure, savefig_atomic
+from .. import _checks
 from ..config import presets
-from ..errors import ConfigError
+from ._common import StudyResult, check_choices, check_settings, out_folder
 from .report import DELAY_GROWTH, DELAY_VISIBLE, MUCH_BETTER
 
 CONTROLLERS = tuple(presets.CONTROLLERS)
@@ -43,13 +43,16 @@ PERIODS = 4
 
 
 def bandwidth_study(out_dir, stiffness=presets.PAPER_STIFFNESSES, controllers=CONTROLLERS, amplitudes=AMPLITUDES,
-                    frequencies=FREQUENCIES, periods=PERIODS, sample_time=1e-6, jobs=None, progress=True) -> dict:
-    """Run the study and write its files into ``out_dir``; returns the files, the metrics table and the verdicts."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    for c in controllers:
-        if c not in presets.CONTROLLERS:
-            raise ConfigError(f"controllers: {c!r} unknown; allowed: {', '.join(presets.CONTROLLERS)}")
+                    frequencies=FREQUENCIES, periods=PERIODS, sample_time=1e-6, jobs=None,
+                    progress=True) -> StudyResult:
+    """Run the study and write its files into ``out_dir``; returns a :class:`~flexjoint.studies._common.
+    StudyResult` (the files, the table of bandwidth.csv, the verdicts of the speed claims)."""
+    check_settings(sample_time=sample_time, jobs=jobs)
+    stiffness = _checks.positives("stiffness", stiffness, "N m/rad")
+    amplitudes = _checks.positives("amplitudes", amplitudes, "N m")
+    frequencies = _checks.positives("frequencies", frequencies, "Hz")
+    controllers = check_choices("controllers", controllers, CONTROLLERS)
+    out = out_folder(out_dir)
     t0 = time.perf_counter()
     rows, frs, sim_time = [], {}, 0.0
     for k in stiffness:
@@ -78,10 +81,7 @@ def bandwidth_study(out_dir, stiffness=presets.PAPER_STIFFNESSES, controllers=CO
     df = pd.concat(rows, ignore_index=True).drop(columns=["pair"])
     df.attrs.update(frequency_min=float(frs[next(iter(frs))].dataset.frequency.values[0]),
                     frequency_max=float(frs[next(iter(frs))].dataset.frequency.values[-1]))
-    files = {}
-    p = out / "bandwidth.csv"
-    atomic_write_text(p, df.to_csv(index=False))
-    files["metrics"] = p
+    files = {"bandwidth.csv": atomic_write_text(out / "bandwidth.csv", df.to_csv(index=False))}
     # all points in one netCDF
     parts = []
     for (k, ctrl), fr in frs.items():
@@ -92,8 +92,7 @@ def bandwidth_study(out_dir, stiffness=presets.PAPER_STIFFNESSES, controllers=CO
                                  combine_attrs="drop")
     from ..sim import write_netcdf
 
-    files["netcdf"] = write_netcdf(allds, out / "frequency_response.nc")
-    figs = []
+    files["frequency_response.nc"] = write_netcdf(allds, out / "frequency_response.nc")
     for k in stiffness:
         for j in (1, 2):
             fig = _new_figure((4.6 * len(controllers), 7.5))
@@ -108,15 +107,15 @@ def bandwidth_study(out_dir, stiffness=presets.PAPER_STIFFNESSES, controllers=CO
                 axes[0, c].set_ylim(-40, 15)
             fig.suptitle(f"tau / tau_d of joint {j} (stepped sine; amplitudes in N m; dashed: linear model of the PD "
                          "with an ideal current loop)", fontsize=9)
-            pth = out / f"bode_k{k:g}_joint{j}.png"
-            savefig_atomic(fig, pth)
-            figs.append(pth)
-    files["figures"] = figs
-    verdicts = check_claims(df, stiffness, amplitudes)
-    p = out / "summary.md"
-    atomic_write_text(p, _summary(df, verdicts, stiffness, amplitudes, frequencies, periods, sample_time, wall))
-    files["summary"] = p
-    return dict(files=files, metrics=df, verdicts=verdicts, wall=wall)
+            name = f"bode_k{k:g}_joint{j}.png"
+            files[name] = savefig_atomic(fig, out / name)
+    claims = check_claims(df, stiffness, amplitudes)
+    files["summary.md"] = atomic_write_text(out / "summary.md", _summary(df, claims, stiffness, amplitudes,
+                                                                          frequencies, periods, sample_time, wall))
+    # claim number ('1', '3a', ...) -> verdict, in the words of the summary
+    verdicts = {claim.split(".", 1)[0]: _verdict(ok) for claim, ok, _ in claims}
+    return StudyResult(files=files, table=df, verdicts=verdicts,
+                       settings=dict(sample_time=sample_time, periods=periods, wall_time=wall))
 
 
 def _bw(df, k, ctrl, j, a):
@@ -245,6 +244,10 @@ def check_claims(df, stiffness, amplitudes) -> list:
     return out
 
 
+def _verdict(ok) -> str:
+    return "undecided on this grid" if ok is None else ("agrees" if ok else "differs")
+
+
 def _summary(df, verdicts, stiffness, amplitudes, frequencies, periods, sample_time, wall) -> str:
     L = ["# Torque bandwidth of the paper's robot", "",
          f"Stepped sine on tau_d of one joint at a time (the other holds 0), about tau_d = 0 at rest (hanging), "
@@ -273,7 +276,7 @@ def _summary(df, verdicts, stiffness, amplitudes, frequencies, periods, sample_t
           "Each claim agrees when every comparison holds; 'undecided on this grid' when a comparison is between two "
           "bandwidths limited by the coherence at the same grid point (they lie in the same grid interval).", ""]
     for claim, ok, nums in verdicts:
-        verdict = "undecided on this grid" if ok is None else ("agrees" if ok else "differs")
+        verdict = _verdict(ok)
         L.append(f"- **{verdict}** — {claim}: {nums}.")
     L += ["", "Where joint 2 is below -3 dB already at the lowest frequency at the largest amplitude, its drive is at "
           "its voltage limit (the back-EMF of the link speed the torque needs; docs/study.md §3), whatever the "

@@ -2,7 +2,7 @@
 their single-precision build (drive kinds ``pd_f32``, ``dsmc_f32``, ``sme_f32``: the same C sources compiled with
 ``FJC_SINGLE_PRECISION``, the code a Cortex-M4F runs; docs/embedded.md §5).
 
-Each run of :func:`flexjoint.studies.study.study_runs` at U0 = 120 V (cases a, b, c; k = 10 000 and 1 000 N m/rad;
+Each run of :func:`flexjoint.studies.paper.study_runs` at U0 = 120 V (cases a, b, c; k = 10 000 and 1 000 N m/rad;
 PD, DSMC, SME) is simulated twice, the plant and everything else in double precision, only the controller's
 arithmetic changing. Written to DIR (atomically):
 
@@ -16,13 +16,12 @@ arithmetic changing. Written to DIR (atomically):
 from __future__ import annotations
 
 import math
-from pathlib import Path
-from typing import Dict, Optional
+from typing import Optional
 
 import pandas as pd
 
 from ..config.controllers import F32_OF
-from ..errors import ConfigError
+from ._common import StudyResult, check_settings, out_folder
 
 #: a float run whose steady RMS error differs from the double run's by more than this (relative) is reported
 CHANGE_LIMIT = 0.10
@@ -30,7 +29,7 @@ CHANGE_LIMIT = 0.10
 
 def runs(duration: float = 0.5, sample_time: float = 1e-6):
     """The 18 runs (case, stiffness, controller) as pairs of scenarios (double, float)."""
-    from .study import U0_PAPER, study_runs
+    from .paper import U0_PAPER, study_runs
 
     out = []
     for r in study_runs(duration, sample_time):
@@ -51,23 +50,19 @@ def _row(res, j):
 
 
 def embedded_study(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: Optional[int] = None,
-                   progress: bool = False) -> Dict:
-    """Run the study and write its outputs into ``out_dir``; returns ``{"metrics", "summary", "table"}``."""
+                   progress: bool = False) -> StudyResult:
+    """Run the study and write its outputs into ``out_dir``; returns a :class:`~flexjoint.studies._common.
+    StudyResult` (files ``embedded_metrics.csv`` and ``embedded_summary.md``, the table, the failed runs)."""
     from .._atomic import atomic_write_text
     from ..analysis.metrics import run_metrics
     from ..sim.runner import simulate_many
 
-    for name, v in (("duration", duration), ("sample_time", sample_time)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not v > 0:
-            raise ConfigError(f"{name} = {v!r}: must be a finite number > 0 [s]")
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"out = {str(out)!r}: exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+    check_settings(duration=duration, sample_time=sample_time, jobs=jobs)
+    out = out_folder(out_dir)
     pairs = runs(duration, sample_time)
     scs = [sc for _, a, b in pairs for sc in (a, b)]
     results = simulate_many(scs, jobs=jobs, progress=progress, return_exceptions=True)
-    rows = []
+    rows, failed = [], [sc.name for sc, res in zip(scs, results) if isinstance(res, BaseException)]
     for i, (label, sc, _) in enumerate(pairs):
         case, k, ctrl = label
         r64, r32 = results[2 * i], results[2 * i + 1]
@@ -86,9 +81,12 @@ def embedded_study(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jo
             row["change"] = (b - a) / a if a and b is not None and a > 0 else math.nan
             rows.append(row)
     table = pd.DataFrame(rows)
-    metrics_path = atomic_write_text(out / "embedded_metrics.csv", table.to_csv(index=False, float_format="%.9g"))
-    summary_path = atomic_write_text(out / "embedded_summary.md", summary(table, duration, sample_time))
-    return dict(metrics=Path(metrics_path), summary=Path(summary_path), table=table)
+    files = {"embedded_metrics.csv": atomic_write_text(out / "embedded_metrics.csv",
+                                                       table.to_csv(index=False, float_format="%.9g")),
+             "embedded_summary.md": atomic_write_text(out / "embedded_summary.md",
+                                                      summary(table, duration, sample_time))}
+    return StudyResult(files=files, table=table, failed=failed,
+                       settings=dict(duration=duration, sample_time=sample_time))
 
 
 def summary(table: pd.DataFrame, duration: float, sample_time: float) -> str:

@@ -16,12 +16,13 @@ the ``realistic`` preset (:func:`flexjoint.config.sensing.preset`). Written to D
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from .. import _checks
 from ..config import presets
+from ._common import StudyResult, check_choices, check_settings, out_folder
 
 CASES = tuple(presets.CASES)
 CONTROLLERS = tuple(presets.CONTROLLERS)
@@ -31,16 +32,14 @@ SENSINGS = ("ideal", "realistic")
 # ---------------------------------------------------------------------------------------------- runs
 def scenarios(duration=0.5, stiffness=presets.PAPER_STIFFNESSES[:1], cases=CASES, seed=0):
     """The study's scenarios and their labels (case, stiffness, controller, sensing)."""
-    from ..errors import ConfigError
     from ..config.presets import paper_scenario
     from ..config.sensing import preset
 
-    if not duration > 0 or not math.isfinite(duration):
-        raise ConfigError(f"duration = {duration!r}: must be a finite number > 0 [s]")
+    check_settings(duration=duration)
+    stiffness = _checks.positives("stiffness", stiffness, "N m/rad")
+    cases = check_choices("cases", cases, CASES)
     out = []
     for k in stiffness:
-        if not k > 0:
-            raise ConfigError(f"stiffness = {k!r}: must be > 0 [N m/rad]")
         for case in cases:
             for ctrl in CONTROLLERS:
                 for sname in SENSINGS:
@@ -79,21 +78,21 @@ def _metrics(result, label):
 
 def sensing_study(out_dir, duration=0.5, jobs=None, stiffness=presets.PAPER_STIFFNESSES[:1], cases=CASES, seed=0,
                   progress=False) -> dict:
-    """Run the study and write its outputs into ``out_dir``; returns the paths written."""
+    """Run the study and write its outputs into ``out_dir``; returns a :class:`~flexjoint.studies._common.
+    StudyResult` (files ``sensing_metrics.csv``, ``sensing_summary.md``, the figures; the table; the failed runs)."""
     from ..analysis import plotting
     from .._atomic import atomic_write_text
     from ..sim.runner import simulate_many
 
-    from .._atomic import check_destination
-
-    out_dir = Path(out_dir)
-    check_destination(out_dir, kind="folder", what="out")
+    check_settings(duration=duration, jobs=jobs)
+    out_dir = out_folder(out_dir, create=False)
     labelled = scenarios(duration, stiffness, cases, seed)  # validates every input before anything is written
     out_dir.mkdir(parents=True, exist_ok=True)
     results = simulate_many([sc for _, sc in labelled], jobs=jobs, progress=progress, return_exceptions=True)
-    frames, runs = [], {}
+    frames, runs, failed = [], {}, []
     for (label, sc), res in zip(labelled, results):
         if isinstance(res, Exception):
+            failed.append(sc.name)
             frames.append(pd.DataFrame([dict(case=label[0], stiffness=label[1], controller=label[2],
                                              sensing=label[3], joint=j + 1, status=f"failed: {res}")
                                         for j in range(sc.plant.n)]))
@@ -103,20 +102,16 @@ def sensing_study(out_dir, duration=0.5, jobs=None, stiffness=presets.PAPER_STIF
         df["status"] = "ok"
         frames.append(df)
     table = pd.concat(frames, ignore_index=True)
-    metrics_path = out_dir / "sensing_metrics.csv"
-    atomic_write_text(metrics_path, table.to_csv(index=False, float_format="%.6g"))
-
-    figures = []
+    files = {"sensing_metrics.csv": atomic_write_text(out_dir / "sensing_metrics.csv",
+                                                      table.to_csv(index=False, float_format="%.6g"))}
     for k in stiffness:
         for case in cases:
             fig = _figure(runs, case, float(k))
-            path = out_dir / f"sensing_{case}_k{k:g}.png"
-            plotting.savefig_atomic(fig, path)
+            name = f"sensing_{case}_k{k:g}.png"
+            files[name] = plotting.savefig_atomic(fig, out_dir / name)
             plotting.close(fig)
-            figures.append(path)
-    summary_path = out_dir / "sensing_summary.md"
-    atomic_write_text(summary_path, summary(table, duration))
-    return dict(metrics=metrics_path, summary=summary_path, figures=figures)
+    files["sensing_summary.md"] = atomic_write_text(out_dir / "sensing_summary.md", summary(table, duration))
+    return StudyResult(files=files, table=table, failed=failed, settings=dict(duration=duration, seed=seed))
 
 
 def _figure(runs, case, k):

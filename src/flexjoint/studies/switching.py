@@ -20,14 +20,14 @@ from __future__ import annotations
 
 import math
 import os
-from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 import pandas as pd
 
+from .. import _checks
 from ..config import presets
-from ..errors import ConfigError
+from ._common import StudyResult, check_choices, check_settings, out_folder
 
 CASES = tuple(presets.CASES)
 CONTROLLERS = tuple(presets.CONTROLLERS)
@@ -46,17 +46,14 @@ RIPPLE_WINDOW = 1e-3
 def scenarios(duration: float = 0.3, stiffness: float = presets.PAPER_STIFFNESSES[0], cases: Sequence[str] = CASES,
               rates: Sequence[float] = RATES, foc_rates: Sequence[float] = FOC_RATES) -> List:
     """The study's runs: (label dict, scenario) pairs, label = case, controller, rate [Hz], stiffness."""
-    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-        raise ConfigError(f"duration = {duration!r}: must be a finite number > 0 [s]")
-    for name, vals in (("rates", rates), ("foc_rates", foc_rates)):
-        for v in vals:
-            if not (v > 0 and math.isfinite(v)):
-                raise ConfigError(f"{name}: {v!r} must be a finite number > 0 [Hz]")
+    check_settings(duration=duration)
+    stiffness = _checks.positive("stiffness", stiffness, "N m/rad")
+    rates = _checks.positives("rates", rates, "Hz")
+    foc_rates = _checks.positives("foc_rates", foc_rates, "Hz")
+    cases = check_choices("cases", cases, CASES)
     t_steady = min(0.1, duration / 2)
     out = []
     for case in cases:
-        if case not in presets.CASES:
-            raise ConfigError(f"case = {case!r}: unknown; allowed: {', '.join(presets.CASES)}")
         for ctrl in CONTROLLERS:
             for rate in rates:
                 T_s = 1.0 / rate
@@ -113,18 +110,18 @@ def _rows(label: Dict, result) -> List[Dict]:
 
 def switching_study(out_dir, duration: float = 0.3, stiffness: float = presets.PAPER_STIFFNESSES[0],
                     cases: Sequence[str] = CASES, jobs: Optional[int] = None, progress: bool = False,
-                    rates: Sequence[float] = RATES, foc_rates: Sequence[float] = FOC_RATES) -> Dict:
-    """Run the study and write its files into ``out_dir``; returns their paths and the table."""
+                    rates: Sequence[float] = RATES, foc_rates: Sequence[float] = FOC_RATES) -> StudyResult:
+    """Run the study and write its files into ``out_dir``; returns a :class:`~flexjoint.studies._common.
+    StudyResult` (the files, the table, the failed runs)."""
     from .._atomic import atomic_write_text
     from ..analysis import plotting
     from ..sim.runner import simulate_many
 
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"out = {str(out)!r}: exists and is not a directory")
+    check_settings(duration=duration, jobs=jobs)
+    out = out_folder(out_dir, create=False)
+    labelled = scenarios(duration, stiffness, cases, rates, foc_rates)  # every input checked before a file is made
     out.mkdir(parents=True, exist_ok=True)
-    labelled = scenarios(duration, stiffness, cases, rates, foc_rates)
-    rows = []
+    rows, failed = [], []
     # in batches, each result reduced to its rows at once: the records (at 200 kHz for the ripple) of every run
     # would not fit in memory together
     batch = 2 * (jobs or os.cpu_count() or 2)
@@ -137,6 +134,7 @@ def switching_study(out_dir, duration: float = 0.3, stiffness: float = presets.P
         results = simulate_many([sc for _, sc in part], jobs=jobs, return_exceptions=True)
         for (label, sc), res in zip(part, results):
             if isinstance(res, BaseException):
+                failed.append(sc.name)
                 rows += [dict(label, joint=j + 1, status=f"failed: {type(res).__name__}: {res}")
                          for j in range(sc.plant.n)]
             else:
@@ -155,7 +153,7 @@ def switching_study(out_dir, duration: float = 0.3, stiffness: float = presets.P
         files[f"switching_error.{ext}"] = plotting.savefig_atomic(fig, out / f"switching_error.{ext}")
     plotting.close(fig)
     files["switching_summary.md"] = atomic_write_text(out / "switching_summary.md", summary(table, duration))
-    return dict(files=files, table=table)
+    return StudyResult(files=files, table=table, failed=failed, settings=dict(duration=duration, stiffness=stiffness))
 
 
 STYLE = {"pd": dict(color="#0072B2", marker="o"), "dsmc": dict(color="#D55E00", marker="s"),

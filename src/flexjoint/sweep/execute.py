@@ -13,6 +13,7 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from pathlib import Path
 from typing import Callable, List, Optional
 
+from .. import _checks
 from .._atomic import atomic_write_text, check_destination, clean_stale
 from ..config.scenario import Scenario
 from ..errors import ConfigError, FlexjointError
@@ -70,8 +71,7 @@ def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progres
         raise FlexjointError("sweeps write Parquet and need pyarrow: pip install 'flexjoint[sweep]'") from None
     out_dir = Path(out_dir)
     # inputs and destination are checked, and the cluster reached, before anything is created in out_dir
-    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
-        raise ConfigError(f"jobs = {jobs!r}: must be an integer >= 1")
+    _checks.jobs(jobs)
     if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1):
         raise ConfigError(f"batch_size = {batch_size!r}: must be an integer >= 1")
     check_destination(out_dir, kind="folder", what="--out")
@@ -130,9 +130,6 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_s
             raise ConfigError(f"--out {out_dir} holds runs of this sweep recorded without {', '.join(missing)}; "
                               "the metrics list changed since: choose another output folder, or delete its runs/ to "
                               "redo every run with the new metrics")
-    if jobs is not None and jobs < 1:
-        raise ConfigError(f"jobs = {jobs}: must be >= 1")
-
     # left by a killed sweep: never renamed, so unused (no other sweep is writing here: we hold the folder's lock)
     for tmp in glob.glob(str(out_dir / "runs" / ".part-*.tmp")):
         os.unlink(tmp)

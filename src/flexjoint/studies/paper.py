@@ -32,7 +32,7 @@ from .._version import __version__
 from ..analysis import metrics as _metrics
 from ..analysis import plotting as _plot
 from . import report as _report
-from ..errors import ConfigError
+from ._common import StudyResult, check_settings, out_folder
 from ..config import presets
 from ..config.presets import paper_scenario
 
@@ -96,27 +96,21 @@ def study_runs(duration: float = 0.5, sample_time: float = 1e-6) -> List[dict]:
 
 
 def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: Optional[int] = None,
-              progress: bool = True) -> Dict:
+              progress: bool = True) -> StudyResult:
     """Run the study and write metrics, figures and report into ``out_dir``.
 
     ``duration`` [s] and ``sample_time`` T_s [s] of every run (docs/study.md: 0.5 s, 1e-6 s); ``jobs``: parallel
     runs (default: the number of cores); ``progress``: a progress bar on stderr.
 
-    Returns a dict: ``files`` (name -> Path of every file written), ``metrics`` (the DataFrame of metrics.csv),
-    ``verdicts`` (claim number -> 'agrees' / 'differs'), ``failed`` (names of failed runs), ``settings``.
+    Returns a :class:`~flexjoint.studies._common.StudyResult`: ``files`` (name -> Path of every file written),
+    ``table`` (the DataFrame of metrics.csv), ``verdicts`` (claim number -> 'agrees' / 'differs'), ``failed``
+    (names of failed runs), ``settings``.
     """
-    for name, v in (("duration", duration), ("sample_time", sample_time)):
-        if not isinstance(v, (int, float)) or not v > 0:
-            raise ConfigError(f"{name} = {v!r}: must be a number > 0 [s]")
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"out = {str(out)!r}: exists and is not a directory")
-    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
-        raise ConfigError(f"jobs = {jobs!r}: must be an integer >= 1 (or None for the number of cores)")
+    check_settings(duration=duration, sample_time=sample_time, jobs=jobs)
+    out = out_folder(out_dir, create=False)
 
-    from .._atomic import check_destination, clean_stale
+    from .._atomic import clean_stale
 
-    check_destination(out, kind="folder", what="out")
     runs = study_runs(duration, sample_time)
     # the folder is either the old result or the new one: the run writes into a fresh staging folder inside it,
     # which replaces the old files only once complete (_install); a killed run's staging folder is removed here
@@ -126,7 +120,7 @@ def reproduce(out_dir, duration: float = 0.5, sample_time: float = 1e-6, jobs: O
     out = Path(tempfile.mkdtemp(prefix=f".reproduce.{os.getpid()}-", suffix=".tmp", dir=final))
     try:
         res = _reproduce_into(out, runs, duration, sample_time, jobs, progress)
-        res["files"] = _install(out, final, res["files"])
+        res.files = _install(out, final, res.files)
         return res
     finally:
         shutil.rmtree(out, ignore_errors=True)
@@ -154,7 +148,7 @@ def _install(stage: Path, final: Path, files: Dict[str, Path]) -> Dict[str, Path
     return out
 
 
-def _reproduce_into(out: Path, runs, duration, sample_time, jobs, progress) -> Dict:
+def _reproduce_into(out: Path, runs, duration, sample_time, jobs, progress) -> StudyResult:
     from ..sim.runner import simulate_many
 
     t0 = time.perf_counter()
@@ -208,5 +202,5 @@ def _reproduce_into(out: Path, runs, duration, sample_time, jobs, progress) -> D
                     wall_time=f"{wall:.1f}", version=__version__)
     files.update(_report.write_report(df, out, settings, figures))
     cl = _report.claims(df)
-    return dict(files=files, metrics=df, verdicts={c.number: c.verdict for c in cl}, failed=failed,
-                settings=settings)
+    return StudyResult(files=files, table=df, failed=failed, verdicts={c.number: c.verdict for c in cl},
+                       settings=settings)
