@@ -379,10 +379,7 @@ def test_dask_cluster_gives_the_local_numbers(tmp_path):
 
 # ------------------------------------------------------------------------------------------------ outputs
 def test_timeseries_metrics_and_plots(tmp_path):
-    metrics = ["rms_error_steady", "peak_iq", "switching_rate"]
-    have_rm = sweep.metrics._metrics_module() is not None
-    if have_rm:
-        metrics.append("overshoot")
+    metrics = ["rms_error_steady", "peak_iq", "switching_rate", "overshoot"]
     spec = sweep.load_spec(write_spec(tmp_path, f"""
         keep_timeseries = true
         metrics = {metrics!r}
@@ -412,8 +409,7 @@ def test_timeseries_metrics_and_plots(tmp_path):
         # the row's metrics are those of the stored run
         assert float(res.dataset.peak_abs_iq.sel(joint=2)) == r["peak_iq.j2"]
         assert res.scenario.plant.joints[0].k == r["plant.joints.*.k"]
-    if have_rm:
-        assert df["overshoot.j1"].notna().all()
+    assert df["overshoot.j1"].notna().all()
     summary = sweep.summarize(df, spec)
     assert len(summary) == 4 and (summary.n_runs == 2).all()
     frac = summary["tracks_within_50pct"].to_numpy()

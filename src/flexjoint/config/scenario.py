@@ -16,7 +16,7 @@ from pydantic import Field, ValidationError, model_validator
 
 from ._toml import read_toml
 from .controllers import Controller
-from .._atomic import atomic_write_text  # noqa: F401  (re-exported: used by sweep, studies)
+from .._atomic import atomic_write_text
 from ..errors import ConfigError
 from ._base import _Strict
 from .plant import ARM_TAGS, Plant

@@ -28,6 +28,7 @@ from typing import Dict, List, Optional
 
 import pandas as pd
 
+from .._atomic import atomic_write_text
 from .._version import __version__
 from ..analysis import metrics as _metrics
 from ..analysis import plotting as _plot
@@ -168,7 +169,7 @@ def _reproduce_into(out: Path, runs, duration, sample_time, jobs, progress) -> S
         frames.append(m)
     df = pd.concat(frames, ignore_index=True)
     files: Dict[str, Path] = {}
-    files["metrics.csv"] = _report.atomic_write_text(out / "metrics.csv", df.to_csv(index=False))
+    files["metrics.csv"] = atomic_write_text(out / "metrics.csv", df.to_csv(index=False))
 
     def runs_of(case, k):
         return {r["controller"]: r["result"] for r in runs if r["case"] == case and r["stiffness"] == k}

@@ -49,7 +49,6 @@ IN_RECORD = ("tau_meas", "tau_dot_meas", "tau_ddot_meas", "i_d_meas", "i_q_meas"
 #: columns of an output row (fjc_out) and, for a runner's output, the state after the step
 OUT_FIELDS = ("s1", "s2", "s3", "sigma_d", "sigma_q", "i_q_ref", "aux")
 STATE_FIELDS = {"pd": ("i_q_ref",), "dsmc": ("sigma_q",), "sme": ("z", "w")}
-N_STATE = 2  # a runner writes two state columns for every controller (unused ones 0)
 
 CONTROLLERS = tuple(CTRL_CODE)
 CASES = tuple(presets.CASES)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Dict, List, Optional, Sequence
 
-from ..analysis.metrics import emf_ratio
+from ..analysis.metrics import UNITS, emf_ratio, run_metrics
 from ..config.scenario import Scenario
 
 #: metric name -> variable of the Result dataset (per joint) that holds it; computed in the C core at every sample
@@ -32,58 +32,23 @@ _RAW_VARS = set(ACCUMULATOR_METRICS.values())
 _ACC_NAMES = set(ACCUMULATOR_METRICS) | set(DERIVED_METRICS) | _RAW_VARS
 
 
-def _metrics_module():
-    """flexjoint.analysis.metrics if it exists and provides run_metrics, else None (imported lazily)."""
-    try:
-        from ..analysis import metrics as mod
-    except ImportError:
-        return None
-    return mod if hasattr(mod, "run_metrics") else None
+#: labels and scenario parameters among run_metrics' columns: not metrics
+_NOT_METRICS = {"run", "status", "message", "controller", "joint", "reference", "stiffness", "supply_voltage",
+                "duration", "sample_time", "t_steady"}
 
 
-_RM_COLUMNS: Optional[set] = None
-
-
-_NOT_METRICS = {"run", "status", "message", "case", "controller", "joint", "reference", "stiffness",
-                "supply_voltage", "duration", "sample_time", "t_steady"}
-
-
-def _run_metrics_columns(base: Scenario) -> set:
-    """Numeric result columns of flexjoint.analysis.metrics.run_metrics (empty if the module is not there).
-
-    Taken from the module's ``UNITS`` (its numeric columns) or ``COLUMNS``, else by calling run_metrics on a
-    20-sample run of the base scenario; labels and scenario parameters (run, case, stiffness, ...) are not
-    metrics."""
-    global _RM_COLUMNS
-    if _RM_COLUMNS is not None:
-        return _RM_COLUMNS
-    mod = _metrics_module()
-    cols: set = set()
-    if mod is not None:
-        for attr in ("UNITS", "COLUMNS", "METRICS", "METRIC_NAMES"):
-            v = getattr(mod, attr, None)
-            if isinstance(v, (list, tuple, dict, set)) and v:
-                cols = set(v)
-                break
-        else:
-            from ..sim.runner import simulate
-
-            s = base.settings
-            probe = base.with_updates(settings=dict(s.model_dump(), duration=20 * s.sample_time))
-            try:
-                df = mod.run_metrics(simulate(probe))
-                cols = {c for c in df.columns if df[c].dtype.kind in "fiu"}
-            except Exception:  # noqa: BLE001 - a broken metrics module must not stop sweeps on accumulators
-                cols = set()
-    _RM_COLUMNS = cols - _NOT_METRICS
-    return _RM_COLUMNS
+def _run_metrics_columns() -> set:
+    """The numeric result columns of :func:`flexjoint.analysis.metrics.run_metrics` (its ``UNITS``), labels and
+    scenario parameters (run, stiffness, ...) left out."""
+    return set(UNITS) - _NOT_METRICS
 
 
 def available_metrics(base: Optional[Scenario] = None) -> List[str]:
-    """Names accepted in a spec's ``metrics`` list."""
+    """Names accepted in a spec's ``metrics`` list: the accumulator metrics, and with a ``base`` scenario the
+    shape metrics of run_metrics too (they need its recorded time series)."""
     names = set(ACCUMULATOR_METRICS) | set(DERIVED_METRICS) | _RAW_VARS
     if base is not None:
-        names |= _run_metrics_columns(base)
+        names |= _run_metrics_columns()
     return sorted(names)
 
 
@@ -96,11 +61,7 @@ def _extract_metrics(result, names: Sequence[str], use_rm: bool) -> Dict[str, Li
     out: Dict[str, List[float]] = {}
     rm = None
     if use_rm and any(m not in _ACC_NAMES for m in names):
-        mod = _metrics_module()
-        if mod is not None:
-            rm = mod.run_metrics(result)
-            if "joint" in rm.columns:
-                rm = rm.sort_values("joint").reset_index(drop=True)
+        rm = run_metrics(result).sort_values("joint").reset_index(drop=True)
     for name in names:
         if name == "emf_ratio":
             # emf_ratio = peak |lambda0 omega_e| / ((4/3) U0)   [-]  (docs/model.md §2, inverter)

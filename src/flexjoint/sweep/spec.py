@@ -149,7 +149,7 @@ class SweepSpec:
     def use_run_metrics(self) -> bool:
         """Whether some requested metric comes from flexjoint.analysis.metrics.run_metrics (it wins where it has
         one)."""
-        return bool((set(self.metrics) - _ACC_NAMES) & _run_metrics_columns(self.base))
+        return bool((set(self.metrics) - _ACC_NAMES) & _run_metrics_columns())
 
     @property
     def record(self) -> bool:
