@@ -27,7 +27,7 @@ STYLE = {
     "pd": dict(color="#0072B2", ls="-", lw=1.3, label="PD"),
     "dsmc": dict(color="#D55E00", ls="-", lw=1.3, label="DSMC"),
     "sme": dict(color="#009E73", ls="-.", lw=1.3, label="SME"),
-    "foc": dict(color="#CC79A7", ls=":", lw=1.3, label="FOC (20 kHz)"),
+    "foc": dict(color="#CC79A7", ls=":", lw=1.3, label="FOC"),  # the figures add the run's carrier frequency
 }
 REF_STYLE = dict(color="black", ls="--", lw=1.6, label=r"reference $\tau_d$")
 
@@ -87,6 +87,12 @@ def plot_result(result, joints=None, figsize=None) -> Figure:
     return fig
 
 
+def _carrier(result, joint: int) -> str:
+    """' (20 kHz)' for a run whose drive on ``joint`` has a PWM carrier (its f_pwm), else ''."""
+    f_pwm = getattr(result.scenario.controllers[joint - 1], "f_pwm", None)
+    return f" ({f_pwm / 1e3:g} kHz)" if f_pwm is not None else ""
+
+
 def _floor(err: np.ndarray) -> np.ndarray:
     """|error| for a log axis: exact zeros (a reference met exactly, e.g. at t = 0) drawn at the smallest
     positive value of the series, or 1e-12 N m."""
@@ -142,6 +148,7 @@ def fig_case(runs: Mapping[str, object], title: Optional[str] = None, inset: Opt
                 style["label"] += f" (failed{f' at t = {t_fail:.4g} s' if t_fail is not None else ''})"
                 ax.plot([], [], **style)
                 continue
+            style["label"] += _carrier(res, joint)
             tau = res.dataset["tau"].sel(joint=joint).values
             lines.append((res.dataset["time"].values, tau, style))
             lo, hi = min(lo, float(np.min(tau))), max(hi, float(np.max(tau)))
@@ -191,6 +198,7 @@ def fig_error(runs: Mapping[str, object], title: Optional[str] = None, figsize=(
                 style["label"] += " (failed)"
                 ax.plot([], [], **style)
                 continue
+            style["label"] += _carrier(res, joint)
             ds = res.dataset
             err = np.abs(ds["tau_ref"].sel(joint=joint).values - ds["tau"].sel(joint=joint).values)
             ax.semilogy(ds["time"].values, _floor(err), **style)

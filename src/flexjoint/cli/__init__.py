@@ -4,8 +4,10 @@
     flexjoint reproduce --out DIR                   the seed paper's study -> figures, metrics, report
     flexjoint study sensing --out DIR               ideal vs realistic sensing
     flexjoint study embedded --out DIR              double vs single-precision controllers
-    flexjoint vectors --out DIR                     golden vectors of the controllers (tests/vectors)
     flexjoint study bandwidth --out DIR             torque bandwidth of every joint and controller
+    flexjoint study switching --out DIR             the paper's controllers at realistic switching rates, and FOC
+    flexjoint study arm --robot panda --out DIR     torque tracking on every joint of a serial robot
+    flexjoint vectors --out DIR                     golden vectors of the controllers (tests/vectors)
     flexjoint sweep SPEC.toml --out DIR             parameter sweeps / Monte Carlo
 """
 
@@ -24,7 +26,8 @@ _COMMANDS = {
     "reproduce": (reproduce, "reproduce the seed paper's simulation study"),
     "sweep": (sweep, "parameter sweeps and Monte Carlo over scenario fields"),
     "study": (study, "further studies (sensing: ideal vs realistic sensors; embedded: double vs float controllers; "
-                     "bandwidth: torque frequency response)"),
+                     "bandwidth: torque frequency response; switching: realistic switching rates and FOC; arm: a "
+                     "serial robot)"),
     "vectors": (vectors, "write the controllers' golden vectors (inputs and outputs of closed-loop runs)"),
 }
 

@@ -105,7 +105,8 @@ class SME(_Strict):
 
     def c_params(self) -> dict:
         """The values of the C params struct (``fjc_sme_params``) that need no plant data; k_t, a_hat and b_hat,
-        when not given, are derived from the plant by the core (``flexjoint.core.build.sme_params``)."""
+        when not given, come from the plant: k_t as the core derives it, a_hat and b_hat from the paper's nominal
+        model (``flexjoint.config.presets.sme_nominal_planar2``, by ``flexjoint.core.build.sme_params``)."""
         return dict(c0=self.c0, c1=self.c1, M_s=self.M_s, mu=self.mu, i_max=self.i_max)
 
 

@@ -1,5 +1,5 @@
 """The seed paper's numbers, one name each: its robot (Tables 1-3, with the errata of docs/errata.md and
-docs/model.md §7), the settings of its study (docs/study.md), and the values this project assumes where the paper
+docs/model.md §13), the settings of its study (docs/study.md), and the values this project assumes where the paper
 gives none (marked *assumption*).
 
 The general models take some of these as their defaults, and each such field says so in its parameter sheet
@@ -18,7 +18,7 @@ M2 = 2.0
 L1 = 0.5
 L2 = 0.5
 
-# ---------------------------------------------------------------------------------------------- Table 2: motor, inverter
+# ------------------------------------------------------------------------------------- Table 2: motor, inverter
 #: stator resistance [ohm]
 R = 0.68
 #: stator inductance L_d = L_q [H] (erratum: printed 44.5e3)
@@ -43,9 +43,9 @@ GAMMA = 40.0
 K_OMEGA = 1.0
 
 # ---------------------------------------------------------------------------------------------- assumptions
-#: viscous link friction [N m s/rad] (assumption: the paper gives none, docs/model.md §7)
+#: viscous link friction [N m s/rad] (assumption: the paper gives none, docs/model.md §13)
 K_V = 1.0
-#: Coulomb link friction [N m] (assumption, docs/model.md §7)
+#: Coulomb link friction [N m] (assumption, docs/model.md §13)
 K_C = 0.5
 
 # ---------------------------------------------------------------------------------------------- the study

@@ -1,10 +1,10 @@
 """Physical parameters of the plant: arm, elastic joints, motors, inverters (pydantic models).
 
 Each model's docstring is its parameter sheet: symbol, unit, default, allowed range, source. A default marked
-``(paper)`` is the seed paper's robot (Tables 1-3 as corrected in ``docs/model.md`` §7: the inductance erratum), one
-marked ``(assumption)`` a value the paper does not give (friction, ``docs/model.md`` §7); both are named constants
-of :mod:`flexjoint.config.paper`. They describe that one robot: set them for another. Every model rejects unknown
-fields, NaN and Inf.
+``paper`` is the seed paper's robot (Tables 1-3 as corrected in ``docs/model.md`` §6 and §13: the inductance
+erratum), one marked ``assumption`` a value the paper does not give (friction, ``docs/model.md`` §13); both are
+named constants of :mod:`flexjoint.config.paper`. They describe that one robot: set them for another. Every model
+rejects unknown fields, NaN and Inf.
 """
 
 from __future__ import annotations
@@ -160,7 +160,7 @@ class SerialArm(_Strict):
 
 
 class Motor(_Strict):
-    """Non-salient PMSM in the rotor dq frame (docs/model.md §2 "PMSM", paper eq. 9-11, Table 2).
+    """Non-salient PMSM in the rotor dq frame (docs/model.md §4 "PMSM electrical dynamics", paper eq. 9-11, Table 2).
 
     =============  ======  =========  =========  ==================================================
     field          unit    default    allowed    meaning
@@ -184,7 +184,7 @@ class Motor(_Strict):
 
 
 class Inverter(_Strict):
-    """Two-level three-phase inverter (docs/model.md §2 "Inverter and Park transform").
+    """Two-level three-phase inverter (docs/model.md §5 "Inverter and Park transform").
 
     =========  =====  =======  =======  ======================================================
     field      unit   default  allowed  meaning
@@ -210,7 +210,8 @@ class Inverter(_Strict):
 
 
 class Joint(_Strict):
-    """One elastic joint with its motor and inverter (docs/model.md §2 "Elastic joint", paper eq. 1, 3, Table 3).
+    """One elastic joint with its motor and inverter (docs/model.md §3 "Elastic joint and motor side", paper eq. 1,
+    3, Table 3).
 
     =============  =========  ========  =======  ===============================================
     field          unit       default   allowed  meaning
@@ -220,8 +221,8 @@ class Joint(_Strict):
     ``J``          kg m^2     1.5       > 0      motor + gear inertia reflected to the link side (paper)
     ``gamma``      -          40        > 0      gear ratio (paper)
     ``k_omega``    N m s/rad  1.0       >= 0     motor-side disturbance tau_ds = k_omega theta_dot (paper)
-    ``k_v``        N m s/rad  1.0       >= 0     viscous link friction (assumption, docs/model.md §7)
-    ``k_c``        N m        0.5       >= 0     Coulomb link friction (assumption, docs/model.md §7)
+    ``k_v``        N m s/rad  1.0       >= 0     viscous link friction (assumption, docs/model.md §13)
+    ``k_c``        N m        0.5       >= 0     Coulomb link friction (assumption, docs/model.md §13)
     ``motor``      -          Motor()            PMSM parameters
     ``inverter``   -          Inverter()         inverter parameters
     =============  =========  ========  =======  ===============================================

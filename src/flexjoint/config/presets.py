@@ -1,4 +1,4 @@
-"""Built-in presets: the seed paper's plant (Tables 1-3, with the errata of docs/model.md §7; its numbers are named
+"""Built-in presets: the seed paper's plant (Tables 1-3, with the errata of docs/model.md §13; its numbers are named
 in :mod:`flexjoint.config.paper`) and its study scenarios (docs/study.md). These are data, built from the same
 pydantic models a user's TOML file fills.
 

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Mapping, Optional, Sequence, Union
 
 from ..errors import ConfigError
+from . import paper
 from ._toml import read_toml
 from .plant import Arm, Joint, Plant, SerialArm
 
@@ -39,8 +40,9 @@ ROBOTS = {
 GAMMA = 100.0
 I_MAX = 10.0
 POLES = 4.0
-#: the paper's drive, the reference of the sizing rule
-KT_REF, R_REF, L_REF, JR_REF = 1.44, 0.68, 44.5e-3, 1.5 / 40.0 ** 2
+#: the paper's drive, the reference of the sizing rule: its k_t = (3/2) P lambda0 = 1.44 N m/A, R [ohm], L [H] and
+#: rotor inertia J / gamma^2 [kg m^2]
+KT_REF, R_REF, L_REF, JR_REF = 1.5 * paper.P * paper.LAMBDA0, paper.R, paper.L, paper.J / paper.GAMMA ** 2
 
 
 def robot_urdf(name: str) -> Path:

@@ -29,7 +29,8 @@ class Scenario(_Strict):
     """One simulation run.
 
     Fields: ``name``, ``description``, ``plant`` (:class:`~flexjoint.config.plant.Plant`), ``controllers``
-    (one per joint: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``), ``references`` (one per joint:
+    (one drive per joint, a controller or an open-loop drive, chosen by its ``type``: the kinds are the members of
+    :data:`~flexjoint.config.controllers.Controller`), ``references`` (one per joint:
     ``step``, ``sine``, ``samples``), ``settings`` (:class:`~flexjoint.config.settings.Settings`), ``initial``
     (:class:`~flexjoint.config.settings.InitialState`).
     """

@@ -2,7 +2,7 @@
 ``csrc/sense/fj_sensor.c``, the differentiators in ``csrc/ctrl/fjc_diff.c``; see ``docs/sensing.md``).
 
 A scenario's optional ``sensing`` list holds one :class:`Sensing` per joint; without it every joint has ideal
-sensing (docs/model.md §3), exactly as before the sensing layer existed. Two presets: :func:`preset` ``("ideal")`` and
+sensing (docs/model.md §8), exactly as before the sensing layer existed. Two presets: :func:`preset` ``("ideal")`` and
 ``("realistic")``.
 
 Every model rejects unknown fields, NaN and Inf; each field's docstring row gives unit, default and allowed range.
@@ -188,7 +188,7 @@ class Sensing(_Strict):
 def preset(name: str, seed: int = 0) -> Sensing:
     """A built-in sensing configuration.
 
-    - ``"ideal"``: the paper's assumption (docs/model.md §3).
+    - ``"ideal"``: the paper's assumption (docs/model.md §8).
     - ``"realistic"``: two 19-bit encoders give the torque (resolution k 2 pi / 2^19 = 0.12 N m at
       k = 10 000) and the rotor angle; three +/-60 A, 12-bit phase-current ADCs with Gaussian noise of 0.1 % of
       the range (0.06 A standard deviation); a one-sample computation delay; tau_dot and tau_ddot from a

@@ -13,7 +13,7 @@ from ._base import _Strict
 
 
 class Settings(_Strict):
-    """Simulation settings (docs/model.md §3: sample -> compute -> hold).
+    """Simulation settings (docs/model.md §8: sample -> compute -> hold).
 
     ===============  ====  =======  ===========  =======================================================
     field            unit  default  allowed      meaning
@@ -60,9 +60,9 @@ class Settings(_Strict):
 
 
 class InitialState(_Strict):
-    """Initial state (docs/model.md §1). Any field left out takes the default: at rest, q = (-pi/2, 0, ..., 0) (the
-    paper's planar arm hanging straight down; for another arm an arbitrary pose, so give ``q``), theta = q (so
-    tau = 0), all rates and currents zero.
+    """Initial state (docs/model.md §7; the state layout: §1). Any field left out takes the default: at rest,
+    q = (-pi/2, 0, ..., 0) (the paper's planar arm hanging straight down; for another arm an arbitrary pose, so
+    give ``q``), theta = q (so tau = 0), all rates and currents zero.
 
     Fields (one value per joint): ``q`` [rad], ``q_dot`` [rad/s], ``theta`` [rad] (link side), ``theta_dot``
     [rad/s], ``i_d`` [A], ``i_q`` [A].

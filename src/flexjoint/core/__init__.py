@@ -1,3 +1,5 @@
-"""The core layer: the only user of cffi. Loads the compiled C core and its headers (:mod:`._core`), maps the
-config layer's names to the C enums (:mod:`.enums`) and marshals a validated scenario into the C structs
-(:mod:`.build`)."""
+"""The core layer: the only code that touches cffi objects. Loads the compiled C core and its headers
+(:mod:`._core`), maps the config layer's names to the C enums (:mod:`.enums`), marshals a validated scenario into
+the C structs and runs it (:mod:`.build`), reads what a run produced into plain numpy data (:mod:`.records`), and
+evaluates the plant's equations (:mod:`.plant`) and an arm's rigid-body dynamics (:mod:`.dynamics`) for the layers
+above."""

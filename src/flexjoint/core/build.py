@@ -4,7 +4,8 @@
 and one reference per joint, the sensing of each joint), lets ``fj_model_init`` validate and derive it, resets
 ``fj_data`` to the scenario's initial state and runs the engine in chunks. The numpy buffers the structs point into
 (tables, the record buffer) are kept alive with it. Everything that turns configuration into C data is here:
-:func:`sme_params` (the SME's nominal model, computed by the core) and :func:`fill_sensing` (``fj_sensing``).
+:func:`sme_params` (the SME's k_t from the core, its default nominal model from the presets' rule) and
+:func:`fill_sensing` (``fj_sensing``). What a run produced is read back by :mod:`.records`.
 """
 
 from __future__ import annotations

@@ -21,7 +21,8 @@ from .result import Result, _dataset
 
 
 #: simulate() warns (and ``flexjoint run`` asks for --yes) when a run is estimated to take longer than this [s]
-#: (10 min: the paper robot runs about 2.5e6 samples/s here, so 1e10 samples take about 35 min)
+#: (10 min: the paper's robot runs about 2.4e6 samples/s on the development machine, so 10 min are about 1.4e9
+#: samples and 1e10 samples take over an hour)
 LONG_RUN_SECONDS = 600.0
 #: runs of fewer samples are not timed beforehand (at the planar robot's speed they take minutes at most)
 _ESTIMATE_ABOVE = 50_000_000

@@ -1,5 +1,6 @@
 """What every study shares, defined once: the result it returns (:class:`StudyResult`) and the checks of its
-arguments (:func:`check_settings`, :func:`check_choices`, :func:`out_folder`; the number checks themselves are :mod:`flexjoint._checks`)."""
+arguments (:func:`check_settings`, :func:`check_choices`, :func:`out_folder`; the number checks themselves are
+:mod:`flexjoint._checks`)."""
 
 from __future__ import annotations
 

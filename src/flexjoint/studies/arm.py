@@ -29,7 +29,7 @@ from .._atomic import atomic_write_text
 from .._version import __version__
 from ..analysis import metrics as _metrics
 from ..analysis import plotting as _plot
-from ..config import robots
+from ..config import paper, robots
 from ..config.controllers import DSMC, PD
 from ..config.plant import Plant
 from ..config.scenario import Scenario
@@ -48,7 +48,7 @@ def controller(kind: str, plant: Plant, j: int) -> dict:
         return DSMC().model_dump()
     jp = plant.joints[j]
     k_t = plant_constants(plant)["k_t"][j]  # (3/2) P lambda0, as the core derives it
-    scale = (40.0 * 1.44) / (jp.gamma * k_t)
+    scale = (paper.GAMMA * robots.KT_REF) / (jp.gamma * k_t)  # the paper's gamma k_t over this joint's
     pd0 = PD()
     return dict(pd0.model_dump(), k_p=pd0.k_p * scale, k_d=pd0.k_d * scale, i_max=1.5 * robots.I_MAX)
 

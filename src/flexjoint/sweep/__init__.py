@@ -28,8 +28,8 @@ Modules, in dependency order: :mod:`.paths` (dotted scenario paths), :mod:`.metr
 :mod:`.summary`, :mod:`.execute` (:func:`run_sweep`) and :mod:`.plots` (robustness maps).
 
 The physics is not here: every run is :func:`flexjoint.simulate`, the metrics come from the C core's full-rate
-accumulators in the Result's dataset, or from :func:`flexjoint.analysis.metrics.run_metrics` where that module
-provides them.
+accumulators in the Result's dataset, and the shape metrics (overshoot, delay, ...) from
+:func:`flexjoint.analysis.metrics.run_metrics`.
 """
 
 from .execute import run_batch, run_sweep

@@ -64,7 +64,7 @@ def _extract_metrics(result, names: Sequence[str], use_rm: bool) -> Dict[str, Li
         rm = run_metrics(result).sort_values("joint").reset_index(drop=True)
     for name in names:
         if name == "emf_ratio":
-            # emf_ratio = peak |lambda0 omega_e| / ((4/3) U0)   [-]  (docs/model.md §2, inverter)
+            # emf_ratio = peak |lambda0 omega_e| / ((4/3) U0)   [-]  (docs/model.md §5, inverter)
             out[name] = [emf_ratio(float(e), float(u)) for e, u in zip(ds["peak_abs_emf"].values, ds["u_max"].values)]
         elif name in _ACC_NAMES:
             var = ACCUMULATOR_METRICS.get(name, name)
