@@ -92,9 +92,11 @@ clean:
 	rm -rf build $(VENV) $(OUT)
 
 # Developer loop: build the core into build/dev and drop it next to the sources, so that
-# `PYTHONPATH=src .venv/bin/python -m pytest` uses the working tree without reinstalling.
+# `PYTHONPATH=src .venv/bin/python -m pytest` uses the working tree without reinstalling; regenerate the field
+# reference of docs/scenario.md from the config models (a new drive class appears there).
 dev: $(PY)
 	cmake -S . -B build/dev -DCMAKE_BUILD_TYPE=Release > /dev/null
 	cmake --build build/dev -j $(JOBS) > /dev/null
 	rm -rf src/flexjoint/include
 	cmake --install build/dev --prefix src > /dev/null
+	PYTHONPATH=src $(PY) -m flexjoint.config.docgen

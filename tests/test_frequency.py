@@ -107,6 +107,16 @@ def test_bad_input_is_refused():
         linear_model(sc)
 
 
+@pytest.mark.parametrize("drive", [dict(type="open_pwm", u_q=5.0), dict(type="open_dq", u_q=5.0),
+                                   dict(type="open_switch"), dict(type="short")])
+def test_a_torque_reference_excitation_of_a_drive_that_ignores_it_is_refused(drive):
+    """The drive table says which drives track tau_d (not a list kept here): a drive that ignores the torque
+    reference has no response to tau_ref to measure, and the refusal names the drive."""
+    sc = fj.paper_scenario("a", "dsmc").with_updates(controllers=[drive, drive])
+    with pytest.raises(fj.ConfigError, match=rf"controllers\[0\]\.type = '{drive['type']}'.*does not track tau_d"):
+        frequency_response(sc, amplitude=1.0, frequencies=[10.0], excite="tau_ref")
+
+
 def test_fade_in_derivatives():
     T = 0.03
     t = np.linspace(-0.01, 0.04, 5001)

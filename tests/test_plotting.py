@@ -106,8 +106,44 @@ def test_fig_emf_legend_does_not_cover_the_curves(short_runs):
 
 
 def test_study_titles_all_name_u0():
-    from flexjoint.studies import study
+    from flexjoint.studies import paper
 
-    for stem, (case, k, caption) in study.FIGURES.items():
+    for stem, (case, k, caption) in paper.FIGURES.items():
         assert "U0 = " in caption, stem
         assert "stiffer supply" not in caption
+
+
+def test_a_result_of_the_simulation_layer_alone_plots_and_measures(tmp_path):
+    """In a fresh interpreter that imports flexjoint.sim (and the presets) only, a run's Result.plot() and
+    .metrics() work: they import their views when called, no registry has to be filled by importing
+    flexjoint.analysis first (which nothing here does: checked before the calls)."""
+    import subprocess
+    import sys
+
+    code = "\n".join([
+        "import sys",
+        "import flexjoint.sim as sim",
+        "from flexjoint.config.presets import paper_scenario",
+        "res = sim.simulate(paper_scenario('a', 'dsmc', duration=0.002, t_steady=0.001))",
+        "assert 'flexjoint.analysis' not in sys.modules, 'the simulation layer loaded analysis'",
+        "assert 'matplotlib' not in sys.modules, 'the simulation layer loaded matplotlib'",
+        "fig = res.plot()",
+        "m = res.metrics()",
+        "print(type(fig).__name__, len(fig.get_axes()), list(m['joint']), m['rms_error'].notna().all())",
+    ])
+    env = dict(os.environ, MPLBACKEND="Agg")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == ["Figure", "8", "[1,", "2]", "True"]
+
+
+def test_a_pwm_drive_is_labelled_with_its_inverters_carrier():
+    """The study figures name a PWM drive with the carrier frequency of its joint's inverter (which owns it)."""
+    from flexjoint.analysis.plotting import fig_case
+
+    sc = fj.paper_scenario("a", "foc", duration=0.002, t_steady=0.0)
+    joints = [dict(j.model_dump(), inverter=dict(j.inverter.model_dump(), f_pwm=10000.0)) for j in sc.plant.joints]
+    res = fj.simulate(sc.with_updates(plant=dict(joints=joints)))
+    labels = [t.get_text() for ax in fig_case({"foc": res}).axes for t in (ax.get_legend().get_texts()
+                                                                           if ax.get_legend() else [])]
+    assert any("(10 kHz)" in lab for lab in labels), labels

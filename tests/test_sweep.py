@@ -209,6 +209,25 @@ def test_spec_errors_before_anything_runs(tmp_path, body, match):
     assert not out.exists()
 
 
+@pytest.mark.parametrize("base,match", [
+    (dict(case="a", controller="dsmc"), r"base.preset: missing; allowed: 'paper' \(or give base.file\)"),
+    (dict(preset="papr", case="a", controller="dsmc"), r"base.preset = 'papr': unknown; allowed: 'paper'"),
+    (dict(preset="paper", case="a"), r"base: the preset 'paper' needs case, controller; missing: controller"),
+    (dict(preset="paper", controller="dsmc"), r"needs case, controller; missing: case"),
+    (dict(preset="paper", case="z", controller="dsmc"), r"base \(preset 'paper'\): case = 'z': unknown"),
+    (dict(preset="paper", case="a", controller="dsmc", stiffness=True), r"stiffness = True: must be a finite"),
+    (dict(preset="paper", case="a", controller="dsmc", gains=1), r"base.gains: unknown key; allowed: case, "),
+])
+def test_a_sweep_names_its_base(tmp_path, base, match):
+    """No preset, case or controller is taken for granted: a preset base names all three; the preset's optional
+    parameters (stiffness, supply_voltage) default to the preset's own."""
+    data = dict(name="b", metrics=["rms_error"], base=base)
+    with pytest.raises(fj.ConfigError, match=match):
+        sweep.parse_spec(data, tmp_path)
+    ok = sweep.parse_spec(dict(data, base=dict(preset="paper", case="b", controller="sme")), tmp_path)
+    assert ok.base == fj.paper_scenario("b", "sme")
+
+
 def test_cli_spec_error_writes_nothing(tmp_path):
     spec = write_spec(tmp_path, BAD_SPECS[0][0])
     out = tmp_path / "out"
@@ -360,10 +379,7 @@ def test_dask_cluster_gives_the_local_numbers(tmp_path):
 
 # ------------------------------------------------------------------------------------------------ outputs
 def test_timeseries_metrics_and_plots(tmp_path):
-    metrics = ["rms_error_steady", "peak_iq", "switching_rate"]
-    have_rm = sweep.metrics._metrics_module() is not None
-    if have_rm:
-        metrics.append("overshoot")
+    metrics = ["rms_error_steady", "peak_iq", "switching_rate", "overshoot"]
     spec = sweep.load_spec(write_spec(tmp_path, f"""
         keep_timeseries = true
         metrics = {metrics!r}
@@ -393,8 +409,7 @@ def test_timeseries_metrics_and_plots(tmp_path):
         # the row's metrics are those of the stored run
         assert float(res.dataset.peak_abs_iq.sel(joint=2)) == r["peak_iq.j2"]
         assert res.scenario.plant.joints[0].k == r["plant.joints.*.k"]
-    if have_rm:
-        assert df["overshoot.j1"].notna().all()
+    assert df["overshoot.j1"].notna().all()
     summary = sweep.summarize(df, spec)
     assert len(summary) == 4 and (summary.n_runs == 2).all()
     frac = summary["tracks_within_50pct"].to_numpy()

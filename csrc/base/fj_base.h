@@ -5,7 +5,7 @@
 
 #include <stdint.h>
 
-/* most joints a model may have (the state holds FJ_NX_PER_JOINT + FJ_NE_PER_JOINT = 8 entries per joint) */
+/* most joints a model may have (each has 8 state entries: fj_plant.h) */
 #define FJ_MAX_JOINTS 12
 
 /* the storage of one joint's drive slot [8-byte words]: its parameters, derived coefficients and state (fj.h:

@@ -1,4 +1,4 @@
-/* Sensing layer between the plant and the controllers (see fj_sensor.h and docs/sensing.md).
+/* Sensing layer between the plant and the controllers (see fj_sense.h and docs/sensing.md).
  *
  * At every sample t_k the engine calls fj_sense once per joint (and once more at reset for t_0; the reading of
  * a sample is cached, so a second call at the same k returns the same measurement and draws no new noise).

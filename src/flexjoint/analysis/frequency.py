@@ -25,6 +25,7 @@ import xarray as xr
 from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ..sim import simulate_many
+from ..sim.drives import drive_kind
 from ..sim.operating import plant_constants, static_equilibrium
 
 __all__ = ["FrequencyResponse", "frequency_response", "multisine_phases", "fade_in", "bandwidth_metrics",
@@ -250,9 +251,10 @@ def frequency_response(scenario: Scenario, joint=None, amplitude=1.0, bias=0.0, 
         c = scenario.controllers[j]
         peak = max(amps) + abs(biases[j])
         if excite == "tau_ref":
-            if c.type in ("open_dq", "open_switch", "short"):
-                raise ConfigError(f"controllers[{j}].type = {c.type!r}: an open-loop drive ignores tau_ref; excite "
-                                  "'u_q' or 'u_d' of an open_dq drive instead")
+            if not drive_kind(c.type).tracks_tau:
+                raise ConfigError(f"controllers[{j}].type = {c.type!r}: the {c.type} drive does not track tau_d (it "
+                                  "ignores the torque reference), so a tau_ref excitation has no response to measure; "
+                                  "allowed: a drive that tracks tau_d, or excite 'u_q' or 'u_d' of an open_dq drive")
             lim, why = _torque_limit(scenario, j, consts)
             if peak > lim:
                 raise ConfigError(f"amplitude = {max(amps):g} N m with bias {biases[j]:g} N m on joint {jj}: beyond the "

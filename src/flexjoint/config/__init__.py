@@ -6,7 +6,7 @@ outside it numpy, pydantic and the TOML libraries; never cffi, never the C core 
 pyproject.toml).
 """
 
-from .controllers import DSMC, PD, SME, Controller, OpenDQ, OpenSwitch
+from .controllers import DRIVES, Controller, Drive
 from .plant import Arm, Inverter, Joint, Motor, Plant
 from .settings import InitialState, Settings
 from .presets import paper_plant, paper_scenario
@@ -14,9 +14,12 @@ from .references import Reference, Samples, Sine, Step, from_callable
 from .scenario import Scenario
 from .sensing import CurrentSensing, DerivativeSensing, EncoderSensing, Sensing, TorqueSensing
 
+#: every drive configuration class by its name (PD, DSMC, ..., FOC, PDF32, ...): generated from the drive classes
+DRIVE_CLASSES = {c.__name__: c for c in DRIVES}
+globals().update(DRIVE_CLASSES)
+
 __all__ = [
-    "Arm", "InitialState", "Inverter", "Joint", "Motor", "Plant", "Settings", "DSMC", "PD", "SME", "OpenDQ",
-    "OpenSwitch", "Controller", "Samples", "Sine", "Step", "Reference", "from_callable", "Scenario",
-    "TorqueSensing", "EncoderSensing", "CurrentSensing", "DerivativeSensing", "Sensing", "paper_plant",
-    "paper_scenario",
+    "Arm", "InitialState", "Inverter", "Joint", "Motor", "Plant", "Settings", "Controller", "Drive", "Samples",
+    "Sine", "Step", "Reference", "from_callable", "Scenario", "TorqueSensing", "EncoderSensing", "CurrentSensing",
+    "DerivativeSensing", "Sensing", "paper_plant", "paper_scenario", *DRIVE_CLASSES,
 ]

@@ -1,15 +1,19 @@
-"""Built-in presets: the seed paper's plant (Tables 1-3, with the errata of docs/model.md §7) and its study
-scenarios (docs/study.md). These are data, built from the same pydantic models a user's TOML file fills.
+"""Built-in presets: the seed paper's plant (Tables 1-3, with the errata of docs/model.md §13; its numbers are named
+in :mod:`flexjoint.config.paper`) and its study scenarios (docs/study.md). These are data, built from the same
+pydantic models a user's TOML file fills.
 
 This module is the one definition of the paper's cases (:data:`CASES`, their text :data:`CASE_TEXT`), its
-controllers, stiffnesses and supply voltage; the studies, the sweeps and the metrics' case labels use these.
+controllers, stiffnesses and supply voltage, and its tuning rule for the SME's nominal model
+(:func:`sme_nominal_planar2`); the studies and the sweeps' ``case`` axis use these.
 """
 
 from __future__ import annotations
 
 import math
-from typing import List, Optional
+from typing import List, Optional, Tuple
 
+from .._checks import positive
+from . import paper
 from .controllers import DSMC, PD, SME
 from ..errors import ConfigError
 from .plant import Plant
@@ -40,9 +44,36 @@ BASELINES = {"foc": FOC_BASELINE}
 #: the inverter fields each baseline needs (the carrier of a PWM drive)
 BASELINE_INVERTERS = {"foc": FOC_INVERTER}
 #: the joint stiffnesses of the paper's study [N m/rad]: the nominal one and the very compliant one
-PAPER_STIFFNESSES = (10000.0, 1000.0)
+PAPER_STIFFNESSES = (paper.STIFFNESS, paper.STIFFNESS_COMPLIANT)
 #: the paper's supply voltage U0 [V] (Table 2); a paper case at another U0 is labelled e.g. ``c600``
-PAPER_U0 = 120.0
+PAPER_U0 = paper.U0
+
+
+def sme_nominal_planar2(k_n: float, J: float, gamma: float, L1: float, L2: float, M1: float, M2: float,
+                        j: int) -> Tuple[float, float]:
+    """The SME's nominal design model (a_hat, b_hat) [1/s^2] for joint ``j`` (0 or 1) of a planar two-link arm with
+    point masses M1, M2 [kg] at the ends of links L1, L2 [m], from the nominal stiffness ``k_n`` [N m/rad], the
+    reflected motor inertia ``J`` [kg m^2] and the gear ratio ``gamma`` (paper eq. 39-40 with erratum E7 of
+    docs/errata.md; docs/controllers.md §4):
+
+        gamma^2 J_m,n = 1.3 J,   J_l1,n = 1.5 (L1^2 M1 + (L1 + L2)^2 M2),   J_l2,n = 1.5 L2^2 M2
+        a_hat = k_n / (gamma^2 J_m,n) + k_n / J_l,n,     b_hat = k_n gamma / (gamma^2 J_m,n)
+
+    A tuning rule of the paper for its arm (nominal inertias 1.3 and 1.5 times the true ones, the arm stretched
+    out), not a control law: the SME takes a_hat and b_hat as parameters, and this is where their default comes
+    from. The operations are in the order of the C function it replaced, so the values are the same to the bit.
+    Raises ConfigError for a joint other than 0 or 1 or a non-positive inertia."""
+    if j not in (0, 1):
+        raise ConfigError(f"joint = {j!r}: the paper's nominal model (a_hat, b_hat) exists for joints 0 and 1 of the "
+                          "planar arm only; give a_hat and b_hat explicitly")
+    # nominal motor inertia gamma^2 J_m,n and link inertia J_l,n of joint j [kg m^2]
+    jm = 1.3 * J
+    jl = 1.5 * (L1 * L1 * M1 + (L1 + L2) * (L1 + L2) * M2) if j == 0 else 1.5 * L2 * L2 * M2
+    for name, v in (("k_n", k_n), ("J", J), ("gamma", gamma), ("J_l,n", jl)):
+        if not v > 0:
+            raise ConfigError(f"{name} = {v!r}: the nominal model needs it > 0")
+    # eq. 39 and eq. 40 with the erratum (b_hat carries gamma) [1/s^2]
+    return k_n / jm + k_n / jl, k_n * gamma / jm
 
 
 def pwm_sample_time(f_pwm: float, sample_time: float) -> float:
@@ -52,24 +83,18 @@ def pwm_sample_time(f_pwm: float, sample_time: float) -> float:
     return half / max(1, round(half / sample_time))
 
 
-def _positive(name: str, value, unit: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ConfigError(f"{name} = {value!r}: must be a finite number > 0 [{unit}]")
-    return float(value)
-
-
 def paper_plant(stiffness: float = PAPER_STIFFNESSES[0], supply_voltage: float = PAPER_U0,
                 inverter: Optional[dict] = None) -> Plant:
     """The two-link robot of the paper with both joints at ``stiffness`` [N m/rad] and inverter ``U0`` [V] (other
     inverter fields from ``inverter``, e.g. the carrier of a PWM drive)."""
-    joint = dict(k=_positive("stiffness", stiffness, "N m/rad"),
-                 inverter=dict(inverter or {}, U0=_positive("supply_voltage", supply_voltage, "V")))
+    joint = dict(k=positive("stiffness", stiffness, "N m/rad"),
+                 inverter=dict(inverter or {}, U0=positive("supply_voltage", supply_voltage, "V")))
     return validate(Plant, dict(joints=[joint, dict(joint)]), source="paper_plant()")
 
 
 def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNESSES[0],
                    supply_voltage: float = PAPER_U0,
-                   duration: float = 0.5, sample_time: float = 1e-6, **settings) -> Scenario:
+                   duration: float = paper.DURATION, sample_time: float = paper.SAMPLE_TIME, **settings) -> Scenario:
     """One run of the paper's study: ``case`` in 'a', 'b', 'c' (step 10 N m, 10 sin(8 pi t), 100 sin(8 pi t)),
     ``controller`` in 'pd', 'dsmc', 'sme' with the paper's gains (not retuned for other stiffnesses), or the baseline
     'foc' (:data:`FOC_BASELINE`)."""
@@ -78,8 +103,8 @@ def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNES
     if controller not in CONTROLLERS and controller not in BASELINES:
         raise ConfigError(f"controller = {controller!r}: unknown; allowed: "
                           f"{', '.join(repr(c) for c in (*CONTROLLERS, *BASELINES))}")
-    stiffness = _positive("stiffness", stiffness, "N m/rad")
-    supply_voltage = _positive("supply_voltage", supply_voltage, "V")
+    stiffness = positive("stiffness", stiffness, "N m/rad")
+    supply_voltage = positive("supply_voltage", supply_voltage, "V")
     ref = CASES[case]
     data = dict(
         name=f"paper-{case}-{controller}-k{stiffness:g}-U{supply_voltage:g}",
@@ -93,38 +118,13 @@ def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNES
     return Scenario.build(data)
 
 
-# ---------------------------------------------------------------------------------------------- case labels
-def classify_reference(ref) -> str:
-    """The paper's case of a reference: 'a' (step of 10 N m at t = 0), 'b' (10 sin(2 pi 4 t) N m), 'c'
-    (100 sin(2 pi 4 t) N m), matched exactly against :data:`flexjoint.config.presets.CASES`; otherwise the reference
-    type ('step', 'sine', 'samples')."""
-    for case, spec in CASES.items():
-        if ref.type != spec["type"]:
-            continue
-        if ref.type == "step" and ref.amplitude == spec["amplitude"] and ref.t_step == 0.0:
-            return case
-        if (ref.type == "sine" and ref.amplitude == spec["amplitude"] and ref.frequency == spec["frequency"]
-                and ref.phase == 0.0 and ref.offset == 0.0):
-            return case
-    return ref.type
+#: the scenario presets a sweep's base names (``[base] preset = "paper"``): name -> the function that builds it.
+#: Its parameters without a default must be given (for "paper": ``case`` and ``controller``); the others default to
+#: the function's own (the paper's stiffness and supply voltage), and its settings come from ``base.settings``.
+SCENARIO_PRESETS = {"paper": paper_scenario}
 
 
-def scenario_case(scenario) -> str:
-    """Case label of a scenario: the paper's case when every joint has the same preset reference (see
-    :func:`classify_reference`), with the supply voltage appended when U0 != 120 V (e.g. 'c600' for case c at
-    600 V);
-    otherwise the reference type of joint 1 (or 'mixed' when joints differ)."""
-    cases = {classify_reference(r) for r in scenario.references}
-    if len(cases) != 1:
-        return "mixed"
-    case = cases.pop()
-    if case in CASES:
-        u0 = {j.inverter.U0 for j in scenario.plant.joints}
-        if len(u0) == 1 and (v := u0.pop()) != PAPER_U0:
-            case = f"c{v:g}"
-    return case
-
-
+# ------------------------------------------------------------------------------------ the cases as a sweep axis
 def apply_case(data: dict, case) -> None:
     """Set every joint's reference of the scenario dict ``data`` to the paper's ``case`` ('a', 'b', 'c')."""
     if case not in CASES:

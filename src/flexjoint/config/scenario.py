@@ -16,7 +16,7 @@ from pydantic import Field, ValidationError, model_validator
 
 from ._toml import read_toml
 from .controllers import Controller
-from .._atomic import atomic_write_text  # noqa: F401  (re-exported: used by sweep, studies)
+from .._atomic import atomic_write_text
 from ..errors import ConfigError
 from ._base import _Strict
 from .plant import ARM_TAGS, Plant
@@ -29,7 +29,8 @@ class Scenario(_Strict):
     """One simulation run.
 
     Fields: ``name``, ``description``, ``plant`` (:class:`~flexjoint.config.plant.Plant`), ``controllers``
-    (one per joint: ``pd``, ``dsmc``, ``sme``, ``open_switch``, ``open_dq``), ``references`` (one per joint:
+    (one drive per joint, a controller or an open-loop drive, chosen by its ``type``: the kinds are the members of
+    :data:`~flexjoint.config.controllers.Controller`), ``references`` (one per joint:
     ``step``, ``sine``, ``samples``), ``settings`` (:class:`~flexjoint.config.settings.Settings`), ``initial``
     (:class:`~flexjoint.config.settings.InitialState`).
     """

@@ -13,15 +13,16 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 from typing import Callable, List, Optional, Sequence
 
+from .. import _checks
 from ..config.scenario import Scenario
-from ..core.build import CHUNK as _CHUNK  # noqa: F401  (samples per C call: the unit of progress and cancellation)
 from ..core.build import _Built
-from ..errors import ConfigError
+from ..core.records import run_outputs
 from .result import Result, _dataset
 
 
 #: simulate() warns (and ``flexjoint run`` asks for --yes) when a run is estimated to take longer than this [s]
-#: (10 min: the paper robot runs about 2.5e6 samples/s here, so 1e10 samples take about 35 min)
+#: (10 min: the paper's robot runs about 2.4e6 samples/s on the development machine, so 10 min are about 1.4e9
+#: samples and 1e10 samples take over an hour)
 LONG_RUN_SECONDS = 600.0
 #: runs of fewer samples are not timed beforehand (at the planar robot's speed they take minutes at most)
 _ESTIMATE_ABOVE = 50_000_000
@@ -93,7 +94,7 @@ def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False,
             b.run(bar.update)
     else:
         b.run(progress if callable(progress) else None)
-    return Result(_dataset(b), scenario)
+    return Result(_dataset(run_outputs(b), scenario), scenario)
 
 
 def simulate_many(scenarios: Sequence[Scenario], jobs: Optional[int] = None, progress: bool = False,
@@ -104,10 +105,7 @@ def simulate_many(scenarios: Sequence[Scenario], jobs: Optional[int] = None, pro
     ``return_exceptions``: put a run's exception in its slot instead of raising it.
     """
     scenarios = list(scenarios)
-    if jobs is None:
-        jobs = os.cpu_count() or 1
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise ConfigError(f"jobs = {jobs!r}: must be an integer >= 1 (or None for the number of cores)")
+    jobs = _checks.jobs(jobs) or os.cpu_count() or 1
     for i, sc in enumerate(scenarios):
         if not isinstance(sc, Scenario):
             raise TypeError(f"simulate_many(): scenarios[{i}] is a {type(sc).__name__}, not a flexjoint.Scenario")
