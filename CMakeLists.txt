@@ -27,6 +27,7 @@ set(FJ_COPTS -O3 -fno-math-errno -Wall -Wextra)
 #   dyn/    rigid-body dynamics                          may use: base
 #   plant/  elastic joints, PMSM, inverters              may use: base, dyn, ctrl
 #   sense/  sensor models                                may use: base, plant, ctrl
+#   task/   robot-level outer loops (docs/task.md)       may use: base, dyn
 #   engine/ validation, references, drives (engine/drives/: one adapter file per kind), records, integrator,
 #           stepping, ABI; include/ its public header
 file(GLOB FJ_BASE_SOURCES CONFIGURE_DEPENDS csrc/base/*.c)
@@ -70,6 +71,12 @@ target_include_directories(fj_sense PUBLIC csrc/sense)
 target_link_libraries(fj_sense PUBLIC fj_base fj_plant fj_ctrl)
 target_compile_options(fj_sense PRIVATE ${FJ_COPTS})
 
+file(GLOB FJ_TASK_SOURCES CONFIGURE_DEPENDS csrc/task/*.c)
+add_library(fj_task OBJECT ${FJ_TASK_SOURCES})
+target_include_directories(fj_task PUBLIC csrc/task)
+target_link_libraries(fj_task PUBLIC fj_base fj_dyn)
+target_compile_options(fj_task PRIVATE ${FJ_COPTS})
+
 # The drive table: every `FJ_DRIVE(name)` and `FJ_DRIVE_F32(name, ...)` line of csrc/engine/drives/*.c is a kind
 # (docs/developing.md, "Adding a drive"), collected here into a generated fj_drive_table.c, in file-name order. A
 # change of any adapter re-runs this step.
@@ -103,7 +110,7 @@ configure_file(${FJ_GENERATED}/fj_drive_table.c.new ${FJ_GENERATED}/fj_drive_tab
 file(GLOB FJ_ENGINE_SOURCES CONFIGURE_DEPENDS csrc/engine/*.c)
 add_library(fj_engine OBJECT ${FJ_ENGINE_SOURCES} ${FJ_DRIVE_SOURCES} ${FJ_GENERATED}/fj_drive_table.c)
 target_include_directories(fj_engine PUBLIC csrc/include csrc/engine/drives PRIVATE csrc/engine)
-target_link_libraries(fj_engine PUBLIC fj_base fj_sense fj_plant fj_dyn fj_ctrl)
+target_link_libraries(fj_engine PUBLIC fj_base fj_sense fj_plant fj_dyn fj_ctrl fj_task)
 target_compile_options(fj_engine PRIVATE ${FJ_COPTS})
 target_compile_definitions(fj_engine PRIVATE FJ_VERSION_STRING="${FJ_VERSION}")
 
@@ -115,7 +122,8 @@ target_link_libraries(fj_engine_f32 PUBLIC fj_ctrl_f32)
 target_compile_options(fj_engine_f32 PRIVATE ${FJ_COPTS} ${FJ_F32_WARN})
 
 add_library(flexjoint SHARED $<TARGET_OBJECTS:fj_base> $<TARGET_OBJECTS:fj_ctrl> $<TARGET_OBJECTS:fj_dyn>
-  $<TARGET_OBJECTS:fj_plant> $<TARGET_OBJECTS:fj_sense> $<TARGET_OBJECTS:fj_engine> $<TARGET_OBJECTS:fj_ctrl_f32>
+  $<TARGET_OBJECTS:fj_plant> $<TARGET_OBJECTS:fj_sense> $<TARGET_OBJECTS:fj_task> $<TARGET_OBJECTS:fj_engine>
+  $<TARGET_OBJECTS:fj_ctrl_f32>
   $<TARGET_OBJECTS:fj_engine_f32>)
 target_link_libraries(flexjoint PUBLIC fj_engine)
 # calls between the library's own functions bind inside it (no PLT indirection for the drive table's calls into
@@ -128,7 +136,7 @@ endif()
 # The public headers: every header of the layers but the internal ones (named *_impl.h), installed next to the
 # library; the Python loader reads them all, fj.h first (docs/developing.md).
 file(GLOB FJ_PUBLIC_HEADERS CONFIGURE_DEPENDS csrc/base/*.h csrc/ctrl/*.h csrc/dyn/*.h csrc/plant/*.h
-  csrc/sense/*.h csrc/engine/drives/*.h csrc/include/*.h)
+  csrc/sense/*.h csrc/task/*.h csrc/engine/drives/*.h csrc/include/*.h)
 list(FILTER FJ_PUBLIC_HEADERS EXCLUDE REGEX "_impl\\.h$")
 
 option(FJ_BUILD_TESTS "Build the standalone C tests" OFF)

@@ -39,7 +39,8 @@ LAYERS = {
     "dyn": ["dyn", "base"],
     "plant": ["plant", "dyn", "base", "ctrl"],
     "sense": ["sense", "plant", "dyn", "base", "ctrl"],
-    "engine": ["engine", "engine/drives", "include", "sense", "plant", "dyn", "base", "ctrl"],
+    "task": ["task", "dyn", "base"],
+    "engine": ["engine", "engine/drives", "include", "sense", "task", "plant", "dyn", "base", "ctrl"],
 }
 #: the folders of a layer's sources (the engine's drive adapters are its sub-folder)
 SOURCES = {"engine": ["engine", "engine/drives"]}

@@ -70,3 +70,12 @@ fj_status fj_arm_forward(const fj_arm *a, const double *q, const double *qd, con
     def->forward(a, q, qd, tau, F, qdd);
     return FJ_OK;
 }
+
+fj_status fj_arm_inverse(const fj_arm *a, const double *q, const double *qd, const double *qdd, int grav,
+                         double *tau) {
+    const fj_arm_def *def = usable(a);
+    if (!def) return fj_arm_def_of(a->kind) ? FJ_EINIT : FJ_EKIND;
+    static const double zero[FJ_MAX_JOINTS] = {0};
+    def->inverse(a, q, qd ? qd : zero, qdd ? qdd : zero, grav, tau);
+    return FJ_OK;
+}

@@ -78,5 +78,11 @@ fj_status fj_arm_terms(const fj_arm *a, const double *q, const double *qd, doubl
 double fj_arm_potential(const fj_arm *a, const double *q);
 /* q_ddot = M(q)^-1 (tau - C(q, q_dot) q_dot - G(q) - F(q_dot)). FJ_EINIT for a serial arm not through fj_arm_init. */
 fj_status fj_arm_forward(const fj_arm *a, const double *q, const double *qd, const double *tau, double *qdd);
+/* Inverse dynamics of the rigid arm, no friction: tau = M(q) q_ddot + C(q, q_dot) q_dot + G(q), the G term only if
+ * grav != 0 (grav = 1, q_dot = q_ddot = 0: the gravity torque g(q); grav = 0: the computed-torque feed-forward
+ * without gravity). q_dot or q_ddot NULL: zero. The serial arm's is the RNEA (fj_serial_rnea.c), the planar arm's
+ * its M, C, G. FJ_EINIT for a serial arm not through fj_arm_init. */
+fj_status fj_arm_inverse(const fj_arm *a, const double *q, const double *qd, const double *qdd, int grav,
+                         double *tau);
 
 #endif

@@ -41,4 +41,12 @@ static double potential(const fj_arm *a, const double *q) {
     return a->g * ((a->M1 + a->M2) * a->L1 * sin(q[0]) + a->M2 * a->L2 * sin(q[0] + q[1]));
 }
 
-const fj_arm_def fj_arm_planar2 = {"planar2", check, terms, forward, potential, NULL};
+/* tau = M q_ddot + C q_dot + (grav ? G : 0) from the terms of fj_planar2_impl.h */
+static void inverse(const fj_arm *a, const double *q, const double *qd, const double *qdd, int grav, double *tau) {
+    double M[4], Cqd[2], G[2];
+    terms(a, q, qd, M, Cqd, G);
+    tau[0] = (M[0] * qdd[0] + M[1] * qdd[1]) + Cqd[0] + (grav ? G[0] : 0.0);
+    tau[1] = (M[2] * qdd[0] + M[3] * qdd[1]) + Cqd[1] + (grav ? G[1] : 0.0);
+}
+
+const fj_arm_def fj_arm_planar2 = {"planar2", check, terms, forward, potential, NULL, inverse};

@@ -127,7 +127,12 @@ static double potential(const fj_arm *a, const double *q) {
     return V;
 }
 
-const fj_arm_def fj_arm_serial = {"serial", check, terms, forward, potential, prepare};
+/* the RNEA (fj_serial_rnea.c) */
+static void inverse(const fj_arm *a, const double *q, const double *qd, const double *qdd, int grav, double *tau) {
+    fj_serial_rnea(a, q, qd, qdd, grav, tau);
+}
+
+const fj_arm_def fj_arm_serial = {"serial", check, terms, forward, potential, prepare, inverse};
 
 /* Bench hook (bench/bench_serial.py declares it): n_calls forward dynamics by algorithm algo (2: the general ABA
  * even if every axis is z), cycling through n_states states (q, qd, tau rows of n values each, in qs), the results summed into *sink (so nothing is optimised away). One C call for many

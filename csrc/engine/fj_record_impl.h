@@ -13,6 +13,7 @@ static FJ_COLD void fj_record_voltages(const fj_model *m, const fj_data *d, int 
     r[FJ_REC_V_A * n + j] = v[0];
     r[FJ_REC_V_B * n + j] = v[1];
     r[FJ_REC_V_C * n + j] = v[2];
+    r[FJ_REC_Q_REF * n + j] = 0.0; /* the task instance writes the motion over it (fj_step.c: record_motion) */
 }
 
 /* Accumulators of joint j at t_k (true signals `truth`, the drive's output `out`, the reference tau_d), and the

@@ -29,6 +29,25 @@ fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0
         }
         d->x[i] = x0[i];
     }
+    /* the outer loop's first output (its update of t = 0), the references of t = 0 the drives reset with, and the
+     * motor side of ideal torque sources (theta = q + tau_d / k) */
+    fjc_ref ref0[FJ_MAX_JOINTS];
+    double tau0[FJ_MAX_JOINTS];
+    if (m->outer.kind != FJ_OUTER_NONE) {
+        fj_outer_update(&m->outer, &m->plant.arm, n, 0.0, d->x, d->x + n, &d->outer);
+        d->outer.n_updates = 0; /* fj_step makes the update of t = 0 again, from the same state */
+    }
+    for (int j = 0; j < n; ++j) {
+        if (m->outer.kind != FJ_OUTER_NONE) {
+            ref0[j].tau_d = d->outer.tau_d[j];
+            ref0[j].tau_d_dot = ref0[j].tau_d_ddot = ref0[j].tau_d_dddot = 0.0;
+            d->ref_ext[j] = ref0[j];
+        } else {
+            fj_ref_eval_impl(&m->ref[j], 0.0, &d->ref_ext[j], &ref0[j]);
+        }
+        tau0[j] = ref0[j].tau_d;
+    }
+    if (m->plant.c.ideal_any) fj_plant_ideal_hold(&m->plant.c, n, d->x, tau0);
     double dx[FJ_MAX_STATE];
     fj_mech_at(&m->plant, d->x, dx);
     for (int j = 0; j < n; ++j) fj_sensing_reset(&m->sensing[j], j, m->T_s, &d->sens[j]);
@@ -36,6 +55,7 @@ fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0
         fjc_meas truth, meas;
         fj_measure_ideal_impl(&m->plant, d->x, dx, j, &truth, 1);
         fj_sense(&m->sensing[j], &m->plant, j, &d->sens[j], 0, d->x, &truth, &meas);
+        meas.ref = ref0[j];
         fj_inverter_reset(&m->inv_c[j], &d->inv[j]);
         const fj_drive_def *def = fj_drive_def_of(m->drive[j].kind);
         fj_cmd *cmd = &d->cmd[j];

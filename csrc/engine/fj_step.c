@@ -1,9 +1,15 @@
 /* fj_step: the sample loop as named stages, sample -> compute -> hold (docs/model.md §8), RK4 with n_sub substeps.
  *
- * At t_k = k T_s, per joint j:
+ * At t_k = k T_s:
+ *   task       at the outer loop's update instants (every `outer.every` samples), the robot-level law of fj_task.h
+ *              from the link's q, q_dot at t_k: every joint's tau_d, held until the next update (run_outer, between
+ *              pieces of the loop; without an outer loop each joint's own reference gives its tau_d); an ideal
+ *              torque source's motor side is set to its tau_d;
+ * then per joint j:
  *   sense      the true signals at t_k (tau and its rates from the mechanical derivative, i_dq, theta_e) and what
  *              the drive sees of them through the sensing layer, with its reference;
- *   drive      the drive's table entry at every sample (a PWM inverter's drive at its carrier's update instants);
+ *   drive      the drive's table entry at every sample (a PWM inverter's drive at its carrier's update instants),
+ *              unless the inverter's over-current protection blocks the sample (then the zero vector);
  *   inverter   the drive's command into the dq voltages held over the sample (or, for a PWM bridge with exact
  *              switching instants, its breakpoints inside the sample), the switch transitions and losses;
  *   account    the accumulators and (every record_every samples) the record row;
@@ -12,7 +18,7 @@
  *              of every exact PWM inverter, each with its leg states.
  * The loop is one always-inlined template, compiled for the planar two-link arm's fast path (n = 2, trig and
  * friction shared between the RK4 stages) and for any arm through the arm table, each with and without split
- * samples; fj_step picks one instance per call. */
+ * samples; fj_step picks one instance per call (per piece between the outer loop's updates). */
 #include "fj_engine_impl.h"
 #include "fj_integrator_impl.h"
 #include "fj_record_impl.h"
@@ -30,17 +36,55 @@ static inline FJ_ALWAYS_INLINE void stage_sense(const fj_model *m, fj_data *d, i
     meas->ref = *ref;
 }
 
+/* The inverter's over-current protection at t_k (fj_inverter_guard). A blocked sample: the drive does not run, the
+ * inverter applies the zero vector (all lower switches on) in its own kind: switch states -1, dq voltages 0, or leg
+ * duties 0, with its transitions and losses accounted. Returns 1 if blocked. Off the hot path. */
+static FJ_COLD int stage_guard(const fj_model *m, fj_data *d, int j, const fjc_meas *truth) {
+    const fj_inverter *ip = &m->plant.inverter[j];
+    const fj_inverter_coeffs *ic = &m->inv_c[j];
+    fj_inverter_state *is = &d->inv[j];
+    if (!fj_inverter_guard(ip, is, d->k, truth->cos_e, truth->sin_e, truth->i_d, truth->i_q)) return 0;
+    static const int8_t low[3] = {-1, -1, -1};
+    const double zero[3] = {0.0, 0.0, 0.0};
+    fj_inverter_out o;
+    switch (ic->kind) {
+    case FJ_INV_SWITCHED:
+        fj_inverter_switched(ip, ic, is, d->k, low, truth->cos_e, truth->sin_e, truth->i_d, truth->i_q, m->T_s,
+                             &d->u_d[j], &d->u_q[j], &o);
+        break;
+    case FJ_INV_AVERAGED:
+        fj_inverter_averaged(ip, ic, is, 0.0, 0.0, truth->cos_e, truth->sin_e, truth->i_d, truth->i_q, m->T_s,
+                             &d->u_d[j], &d->u_q[j], &o);
+        break;
+    default: /* FJ_INV_PWM, FJ_INV_PWM_AVERAGED: the duty registers at 0 from this sample's start */
+        fj_inverter_begin(ic, is, d->k);
+        fj_inverter_block_pwm(is);
+        fj_inverter_pwm(ip, ic, is, d->k, 0, zero, truth->cos_e, truth->sin_e, truth->i_d, truth->i_q, m->T_s,
+                        &d->u_d[j], &d->u_q[j], &o);
+        break;
+    }
+    fj_accum *a = &d->acc[j];
+    a->n_transitions += o.n_tr;
+    if (ic->loss_on) {
+        a->e_inv += o.e_loss;
+        a->e_inv_sw += o.e_sw;
+    }
+    return 1;
+}
+
 /* drive and inverter: the drive's update (every sample; a PWM inverter's at its update instants, where its duties
  * are taken), then the inverter's sample: the held (or mean) dq voltages, transitions, clipping and losses */
 static inline FJ_ALWAYS_INLINE void stage_drive_inverter(const fj_model *m, fj_data *d, const fj_drive_def *def,
                                                          int j, double t, const fjc_meas *truth,
-                                                         const fjc_meas *meas) {
+                                                         const fjc_meas *meas, const int guard) {
     const fj_inverter *ip = &m->plant.inverter[j];
     const fj_inverter_coeffs *ic = &m->inv_c[j];
     fj_inverter_state *is = &d->inv[j];
     fj_accum *a = &d->acc[j];
     fj_cmd *cmd = &d->cmd[j];
     fj_inverter_out o;
+    /* the inverter's over-current protection, on the true phase currents at t_k (only with a rated peak current) */
+    if (guard && ic->guard && stage_guard(m, d, j, truth)) return;
     switch (ic->kind) {
     case FJ_INV_SWITCHED:
         def->step(&m->drive[j].p, &m->drive_c[j], &d->drive[j], t, meas, &d->out[j], cmd);
@@ -121,6 +165,38 @@ static FJ_COLD fj_status diverged_inputs(const fj_model *m, fj_data *d, const do
     return FJ_ENONFINITE;
 }
 
+/* the references of joints j at t (ref_src: the joint whose reference each joint shares) */
+static inline FJ_ALWAYS_INLINE void eval_refs(const fj_model *m, fj_data *d, double t, const int *ref_src, fjc_ref *ref,
+                                              const fjc_ref **rp, const int n) {
+    for (int j = 0; j < n; ++j) {
+        if (ref_src[j] == j) fj_ref_eval_impl(&m->ref[j], t, &d->ref_ext[j], &ref[j]);
+        rp[j] = &ref[ref_src[j]];
+    }
+}
+
+/* the motor side of every ideal torque source set to its joint's tau_d of the sample (fj_plant_ideal_hold) */
+static FJ_COLD void ideal_hold(const fj_plant_coeffs *p, int n, double *x, const fjc_ref *const *rp) {
+    double tau_d[FJ_MAX_JOINTS];
+    for (int j = 0; j < n; ++j) tau_d[j] = rp[j]->tau_d;
+    fj_plant_ideal_hold(p, n, x, tau_d);
+}
+
+/* The record rows row0 .. rec_count - 1, written by a piece of the loop that started at sample k0: each row's
+ * q_ref is the outer loop's motion q_d at the row's t_k (the first record instant at or after k0, then every
+ * record_every samples). */
+static void record_motion(const fj_model *m, fj_data *d, int64_t k0, int64_t row0) {
+    const int n = m->n;
+    if (!d->rec) return;
+    const int64_t e = m->record_every;
+    int64_t k = k0 + (e - k0 % e) % e;
+    for (int64_t r = row0; r < d->rec_count; ++r, k += e) {
+        double q_d[FJ_MAX_JOINTS], qd_d[FJ_MAX_JOINTS], qdd_d[FJ_MAX_JOINTS];
+        fj_outer_motion(&m->outer, n, (double)k * m->T_s, q_d, qd_d, qdd_d);
+        double *row = d->rec + r * FJ_NREC * n;
+        for (int j = 0; j < n; ++j) row[FJ_REC_Q_REF * n + j] = q_d[j];
+    }
+}
+
 /* ------------------------------------------------------------------ the sample loop */
 static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d, int64_t n_samples, const int n,
                                                   const int planar2, const int split) {
@@ -151,6 +227,8 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
             }
         }
     }
+    int guard = 0; /* some inverter has a rated peak current: its protection runs (fj_inverter_guard) */
+    for (int j = 0; j < n; ++j) guard |= m->inv_c[j].guard;
     const int64_t rec_every = m->record_every;
     int64_t rec_phase = d->k % rec_every; /* samples since the last record instant */
     if (!fj_all_finite(x, nx)) {
@@ -164,15 +242,18 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
     for (int64_t step = 0; step < n_samples; ++step) {
         const double t = (double)d->k * T_s;
         d->t = t;
-        /* sense: the mechanics at t_k (k1's mechanical part, q_ddot for tau_ddot) and the references */
-        double sq[FJ_MAX_JOINTS], cq[FJ_MAX_JOINTS], th[FJ_MAX_JOINTS];
-        fj_start_deriv(p, arm, x, sq, cq, th, k1, n, planar2);
+        /* the references of t_k (under an outer loop: its held output, fj_step's task stage); on the n-joint path
+         * before the mechanics, for the motor side of ideal torque sources, which is set to the sample's tau_d */
         fjc_ref ref[FJ_MAX_JOINTS];
         const fjc_ref *rp[FJ_MAX_JOINTS]; /* joint j's reference: its own, or that of the joint it shares */
-        for (int j = 0; j < n; ++j) {
-            if (ref_src[j] == j) fj_ref_eval_impl(&m->ref[j], t, &d->ref_ext[j], &ref[j]);
-            rp[j] = &ref[ref_src[j]];
+        if (!planar2) {
+            eval_refs(m, d, t, ref_src, ref, rp, n);
+            if (p->ideal_any) ideal_hold(p, n, x, rp);
         }
+        /* sense: the mechanics at t_k (k1's mechanical part, q_ddot for tau_ddot) */
+        double sq[FJ_MAX_JOINTS], cq[FJ_MAX_JOINTS], th[FJ_MAX_JOINTS];
+        fj_start_deriv(p, arm, x, sq, cq, th, k1, n, planar2);
+        if (planar2) eval_refs(m, d, t, ref_src, ref, rp, n);
         double *rec_row = NULL;
         if (rec_phase == 0 && d->rec && d->rec_count < d->rec_capacity)
             rec_row = d->rec + d->rec_count * FJ_NREC * n;
@@ -180,7 +261,7 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
         for (int j = 0; j < n; ++j) {
             fjc_meas truth, meas;
             stage_sense(m, d, j, k1, rp[j], planar2, &truth, &meas);
-            stage_drive_inverter(m, d, def[j], j, t, &truth, &meas);
+            stage_drive_inverter(m, d, def[j], j, t, &truth, &meas, guard);
             /* account */
             fj_account(m, d, j, t, &truth, &meas, &d->out[j], rec_row, n);
             fj_finite_terms(&meas, &d->out[j], &fin);
@@ -258,13 +339,45 @@ static fj_status run_split_generic(const fj_model *m, fj_data *d, int64_t n_samp
     return run_loop(m, d, n_samples, m->n, 0, 1);
 }
 
+/* task: the outer loop's updates, between pieces of the n-joint loop. At each update instant (every outer.every
+ * samples, from t = 0) the law of fj_task.h from the link's q, q_dot at that t_k gives every joint's tau_d, held as
+ * its external reference (fj_model_init set every reference to FJ_REF_EXTERNAL) until the next update; the record
+ * rows written in the piece get the motion q_d of their t_k. */
+static fj_status run_outer(const fj_model *m, fj_data *d, int64_t n_samples) {
+    const int n = m->n;
+    const int64_t every = m->outer.every;
+    while (n_samples > 0) {
+        const int64_t phase = d->k % every;
+        if (phase == 0) {
+            fj_outer_update(&m->outer, &m->plant.arm, n, (double)d->k * m->T_s, d->x, d->x + n, &d->outer);
+            for (int j = 0; j < n; ++j) {
+                fjc_ref *r = &d->ref_ext[j];
+                r->tau_d = d->outer.tau_d[j];
+                r->tau_d_dot = r->tau_d_ddot = r->tau_d_dddot = 0.0;
+            }
+        }
+        int64_t piece = every - phase;
+        if (piece > n_samples) piece = n_samples;
+        const int64_t k0 = d->k, row0 = d->rec_count;
+        const fj_status st = m->split ? run_split_generic(m, d, piece) : run_generic(m, d, piece);
+        record_motion(m, d, k0, row0);
+        if (st != FJ_OK) return st;
+        n_samples -= piece;
+    }
+    return FJ_OK;
+}
+
 fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
     if (!m || !d) return FJ_EARG;
     if (m->magic != FJ_MAGIC || d->magic != FJ_MAGIC) return FJ_EINIT;
     if (n_samples < 0) return fj_err_set(&d->err, "n_samples", ">= 0", (double)n_samples);
     if (!fj_model_sane(m, &d->err)) return FJ_EARG;
-    /* the planar fast path: the planar two-link arm with undamped joints, unless the n-joint path is asked for */
-    const int fast = m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO && !m->plant.c.damped;
+    /* an outer loop: its updates between pieces of the n-joint path */
+    if (m->outer.kind != FJ_OUTER_NONE) return run_outer(m, d, n_samples);
+    /* the planar fast path: the planar two-link arm with undamped joints and no ideal torque source, unless the
+     * n-joint path is asked for */
+    const int fast = m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO && !m->plant.c.damped &&
+                     !m->plant.c.ideal_any;
     if (m->split) return fast ? run_split_planar2(m, d, n_samples) : run_split_generic(m, d, n_samples);
     return fast ? run_planar2(m, d, n_samples) : run_generic(m, d, n_samples);
 }

@@ -1,9 +1,12 @@
 /* fj_model_init: validate the whole model and derive what the run needs, layer by layer (the plant, then per joint
- * its sensing, reference, inverter and drive). Every rejection names the field, its value and the allowed range in
- * d->err. */
+ * its sensing, reference, inverter and drive, then the outer loop). Every rejection names the field, its value and
+ * the allowed range in d->err. */
 #include "fj_engine_impl.h"
 #include <stdio.h>
 #include <string.h>
+
+/* the ideal joint-torque source (drives/fj_drive_ideal.c): its joint becomes one in the plant */
+extern const fj_drive_def fj_drive_ideal;
 
 fj_status fj_model_init(fj_model *m, fj_data *d) {
     if (!m || !d) return FJ_EARG;
@@ -49,7 +52,13 @@ fj_status fj_model_init(fj_model *m, fj_data *d) {
         fj_drive_env_of(m, j, &env);
         if ((st = def->init(&m->drive[j].p, &m->drive_c[j], &env, &m->band_d[j], &m->band_q[j], err)) != FJ_OK)
             return st;
+        if (def == &fj_drive_ideal) fj_plant_set_ideal(&m->plant, j);
     }
+    /* the task layer's outer loop (fj_task.h), on the initialised arm; its output is every joint's external
+     * reference (fj_step.c: run_outer) */
+    if ((st = fj_outer_check(&m->outer, &m->plant.arm, n, err)) != FJ_OK) return st;
+    if (m->outer.kind != FJ_OUTER_NONE)
+        for (int j = 0; j < n; ++j) m->ref[j].kind = FJ_REF_EXTERNAL;
     /* what the entry points check again (model_sane) */
     fj_model_seen *s = &m->seen;
     memset(s, 0, sizeof *s);
@@ -62,6 +71,10 @@ fj_status fj_model_init(fj_model *m, fj_data *d) {
         s->ref_table[j] = m->ref[j].table;
         s->ref_n_table[j] = m->ref[j].n_table;
     }
+    s->outer_kind = m->outer.kind;
+    s->outer_every = m->outer.every;
+    s->outer_motion = m->outer.motion;
+    s->outer_n_motion = m->outer.n_motion;
     m->magic = FJ_MAGIC;
     return FJ_OK;
 }
@@ -86,6 +99,10 @@ int fj_model_sane(const fj_model *m, fj_error *err) {
         f = "T_s (must be a finite number > 0)", v = m->T_s;
     } else if (m->plant.arm.kind != s->arm_kind) {
         f = "arm.kind (changed after fj_model_init: call it again)", v = m->plant.arm.kind;
+    } else if (m->outer.kind != s->outer_kind || (m->outer.kind != FJ_OUTER_NONE &&
+               (m->outer.every != s->outer_every || m->outer.motion != s->outer_motion ||
+                m->outer.n_motion != s->outer_n_motion))) {
+        f = "outer (kind, every or motion changed after fj_model_init: call it again)", v = m->outer.kind;
     }
     for (int j = 0; !f && j < m->n; ++j) {
         const fj_ref *r = &m->ref[j];

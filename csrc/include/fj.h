@@ -18,8 +18,9 @@
 #include "fj_plant.h"
 #include "fj_inverter.h"
 #include "fj_sense.h"
+#include "fj_task.h"
 
-#define FJ_NREC 36
+#define FJ_NREC 37
 #define FJ_MAGIC 1718249524
 /* bound of reference magnitudes checked by fj_model_init: |amplitude|, |offset|, |table values| [N m], sine
  * frequency [Hz], |phase| [rad] */
@@ -80,12 +81,17 @@ typedef struct {
     int arm_kind, drive_kind[FJ_MAX_JOINTS], inverter_kind[FJ_MAX_JOINTS], ref_kind[FJ_MAX_JOINTS];
     const double *ref_table[FJ_MAX_JOINTS];
     int64_t ref_n_table[FJ_MAX_JOINTS];
+    int outer_kind;
+    int64_t outer_every, outer_n_motion;
+    const double *outer_motion;
 } fj_model_seen;
 
 typedef struct {
     fj_plant plant;                       /* arm, joints, motors, inverters */
     fj_drive drive[FJ_MAX_JOINTS];        /* one drive slot per joint */
-    fj_ref ref[FJ_MAX_JOINTS];            /* one torque reference per joint */
+    fj_ref ref[FJ_MAX_JOINTS];            /* one torque reference per joint (unused under an outer loop) */
+    fj_outer outer;                       /* the robot-level outer loop (fj_task.h): it gives every joint's tau_d;
+                                           * FJ_OUTER_NONE when zeroed (then ref[] does) */
     fj_sensing sensing[FJ_MAX_JOINTS];    /* per-joint sensing layer (fj_sense.h); FJ_SENSE_IDEAL when zeroed */
     double T_s;                           /* sample period of the engine and the drives [s] */
     int n_sub;                            /* RK4 substeps per sample (per piece of a split sample), 1 .. 1000 */
@@ -120,7 +126,8 @@ typedef enum {
      * switching controller reads): the golden vectors of tests/vectors/ (docs/embedded.md) */
     FJ_REC_TAU_REF_DDOT, FJ_REC_I_D_MEAS, FJ_REC_I_Q_MEAS, FJ_REC_COS_E_MEAS, FJ_REC_SIN_E_MEAS,
     FJ_REC_P_INV,                                               /* inverter loss power over the sample [W] */
-    FJ_REC_V_A, FJ_REC_V_B, FJ_REC_V_C  /* phase terminal voltages, mean over the sample (PWM: with dead time) [V] */
+    FJ_REC_V_A, FJ_REC_V_B, FJ_REC_V_C, /* phase terminal voltages, mean over the sample (PWM: with dead time) [V] */
+    FJ_REC_Q_REF                        /* the outer loop's motion q_d at t_k [rad]; 0 without an outer loop */
 } fj_rec_var;
 
 /* Full-rate online accumulators per joint. */
@@ -150,7 +157,7 @@ typedef enum {
     FJ_FAIL_OUT = 3
 } fj_fail_src;
 
-/* The run's data, grouped by the stage of fj_step that writes it (sense -> drive -> inverter -> account ->
+/* The run's data, grouped by the stage of fj_step that writes it (sense -> task -> drive -> inverter -> account ->
  * integrate). */
 typedef struct {
     /* integrate */
@@ -160,6 +167,8 @@ typedef struct {
     /* sense */
     fj_sensor_state sens[FJ_MAX_JOINTS]; /* sensing state */
     fjc_ref ref_ext[FJ_MAX_JOINTS];    /* FJ_REF_EXTERNAL references: set between fj_step calls */
+    /* task */
+    fj_outer_state outer;              /* the outer loop's held output (every joint's tau_d) */
     /* drive */
     fjc_out out[FJ_MAX_JOINTS];        /* each drive's last output (switch states, surfaces, i_q*, aux) */
     fj_cmd cmd[FJ_MAX_JOINTS];         /* each drive's last command (dq voltages, duties) */
@@ -190,7 +199,7 @@ fj_status fj_model_init(fj_model *m, fj_data *d);
 /* Zero the data (keeping its record buffer), set the initial state x0 (6 n entries), reset inverters, drives,
  * sensing and accumulators. @pre fj_model_init(m) succeeded (else FJ_EINIT). */
 fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0);
-/* Advance n_samples samples (sense -> drive -> inverter -> account -> integrate, RK4); callable repeatedly, with
+/* Advance n_samples samples (sense -> task -> drive -> inverter -> account -> integrate, RK4); callable repeatedly, with
  * d->ref_ext (and the record buffer) changed between calls. Stops early with FJ_ENONFINITE (d->fail_*).
  * @pre fj_data_reset(m, d) succeeded. */
 fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples);

@@ -42,7 +42,12 @@ fj_status fj_inverter_init(const fj_inverter *p, int j, int output, double T_s, 
         for (int i = 0; i < 2; ++i)
             if (!(isfinite(rs[i].v) && rs[i].v > 0.0)) return fj_bad_param(err, f, rs, 2);
     }
+    if (!(isfinite(p->i_peak) && p->i_peak >= 0.0))
+        return bad(err, j, "i_peak", "a finite number >= 0 [A] (0: no rating)", p->i_peak);
+    if (p->protection < FJ_PROTECT_TRIP || p->protection > FJ_PROTECT_OFF)
+        return bad(err, j, "protection", "0 trip, 1 clamp, 2 off", p->protection);
     c->kind = kind;
+    c->guard = p->i_peak > 0.0;
     c->loss_on = l->V0 != 0.0 || l->r_on != 0.0 || l->E_sw != 0.0;
     c->U_dc = 2.0 * p->U0;
     c->T_u = T_s;
@@ -91,6 +96,7 @@ void fj_inverter_reset(const fj_inverter_coeffs *c, fj_inverter_state *s) {
     s->s[0] = s->s[1] = s->s[2] = s0;
     const double half[3] = {0.5, 0.5, 0.5};
     fj_inverter_set_duties(s, half);
+    s->trip_k = -1;
 }
 
 void fj_inverter_terminal(const fj_inverter *p, const fj_inverter_coeffs *c, const fj_inverter_state *s,

@@ -33,6 +33,17 @@ typedef enum {
     FJ_INV_PWM_AVERAGED = 4   /* the same carrier, each leg's mean voltage over the sample held */
 } fj_inverter_kind;
 
+/* What the inverter's over-current protection does when a phase current passes its rated peak i_peak
+ * (docs/task.md §4). The decision is the inverter's own, on the true phase currents at each sample t_k:
+ * max_k |i_k(t_k)| > i_peak. A blocked sample applies the zero vector (all three lower switches on, u_dq = 0:
+ * zero-voltage braking, the motor's back-EMF drives its current through R and L only) in every inverter kind. */
+typedef enum {
+    FJ_PROTECT_TRIP = 0,   /* latch: from the first sample over i_peak on, the zero vector for the rest of the run */
+    FJ_PROTECT_CLAMP = 1,  /* cycle by cycle: each sample over i_peak applies the zero vector, the drive resumes
+                            * below it */
+    FJ_PROTECT_OFF = 2     /* monitor only: the samples over i_peak are counted, nothing is blocked */
+} fj_protection;
+
 /* Device loss model (see above). */
 typedef struct {
     double V0;     /* device threshold voltage [V], >= 0 */
@@ -50,6 +61,8 @@ typedef struct {
     int updates;           /* PWM kinds: duty loads per carrier period, 1 (at its start) or 2 (start and middle) */
     double dead_time;      /* PWM kinds: dead time per leg [s], 0 <= t_d < 1/(2 f_pwm); 0 for the others */
     fj_inverter_loss loss; /* device losses */
+    double i_peak;         /* rated peak phase current [A] (amplitude), >= 0; 0: no rating, no protection */
+    int protection;        /* fj_protection, used when i_peak > 0 */
 } fj_inverter;
 
 /* Derived by fj_inverter_init. */
@@ -65,6 +78,7 @@ typedef struct {
                             * else the engine's sample period [s] */
     double half;           /* PWM kinds: T_c / 2 [s] */
     double dt_fpwm;        /* PWM kinds: dead time x f_pwm, the mean duty a dead time removes [-] */
+    int guard;             /* i_peak > 0: the phase currents are checked against it every sample */
 } fj_inverter_coeffs;
 
 /* The state of one joint's inverter (set by fj_inverter_reset, advanced by the engine every sample). */
@@ -81,6 +95,13 @@ typedef struct {
     double bp[16];
     double v[3];           /* PWM: mean terminal voltages over the last sample [V] */
     double p_loss;         /* loss power of the last sample (conduction + switching) [W] */
+    /* over-current protection (i_peak > 0) */
+    double peak_i;         /* max over the samples of max_k |i_k| [A] */
+    int64_t n_over;        /* samples with max_k |i_k| > i_peak */
+    int64_t n_blocked;     /* samples at the zero vector by the protection (trip or clamp) */
+    int tripped;           /* FJ_PROTECT_TRIP: the inverter tripped (latched) */
+    int64_t trip_k;        /* the sample it tripped at (t = trip_k T_s), -1 if not */
+    double trip_i;         /* max_k |i_k| at that sample [A] */
 } fj_inverter_state;
 
 /* What one sample of the inverter did (fj_inverter_sample), for the engine's accumulators. */

@@ -255,6 +255,36 @@ static inline void fj_inverter_pwm(const fj_inverter *p, const fj_inverter_coeff
     fj_inverter_losses(p, c, s, ip, n_tr, T_s, o);
 }
 
+/* ------------------------------------------------------------------ over-current protection (docs/task.md §4)
+ * At t_k, before the drive's command is applied: the true phase currents i_k(t_k) against the rated peak i_peak.
+ * Returns 1 when this sample's command is replaced by the zero vector (tripped, or clamped this sample); it keeps
+ * the peak phase current, the samples over the rating and the trip's sample and current. Only when c->guard. */
+static inline int fj_inverter_guard(const fj_inverter *p, fj_inverter_state *s, int64_t k, double c_e, double s_e,
+                                    double i_d, double i_q) {
+    double ip[3];
+    fj_phase_currents(c_e, s_e, i_d, i_q, ip);
+    double m = fabs(ip[0]);
+    m = fabs(ip[1]) > m ? fabs(ip[1]) : m;
+    m = fabs(ip[2]) > m ? fabs(ip[2]) : m;
+    s->peak_i = m > s->peak_i ? m : s->peak_i;
+    const int over = m > p->i_peak;
+    s->n_over += over;
+    if (p->protection == FJ_PROTECT_TRIP && over && !s->tripped) {
+        s->tripped = 1;
+        s->trip_k = k;
+        s->trip_i = m;
+    }
+    const int block = s->tripped || (p->protection == FJ_PROTECT_CLAMP && over);
+    s->n_blocked += block;
+    return block;
+}
+
+/* PWM kinds, a blocked sample: every duty register at 0 from its start (all legs on the low rail: the zero vector;
+ * no edge, so no dead-time effect); the drive's next update loads its duties again at the carrier's next load. */
+static inline void fj_inverter_block_pwm(fj_inverter_state *s) {
+    for (int i = 0; i < 3; ++i) s->duty[i] = s->duty_prev[i] = s->duty_next[i] = 0.0;
+}
+
 /* PWM exact: the dq voltage of the piece of the sample that contains tau (the leg states there, Park-transformed at
  * the angle of t_k like the switched inverter's). */
 static inline void fj_inverter_voltage_at(const fj_inverter *p, const fj_inverter_coeffs *c,

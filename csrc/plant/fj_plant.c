@@ -69,6 +69,13 @@ fj_status fj_plant_init(fj_plant *p, fj_error *err) {
     return FJ_OK;
 }
 
+void fj_plant_set_ideal(fj_plant *p, int j) {
+    fj_plant_coeffs *c = &p->c;
+    c->ideal[j] = 1;
+    c->ideal_any = 1;
+    c->gkt[j] = c->lamL[j] = c->Pg[j] = 0.0;
+}
+
 void fj_deriv(const fj_plant *pl, const double *x, const double *u_d, const double *u_q, double *dx) {
     fj_mech_at(pl, x, dx);
     fj_elec_in u;

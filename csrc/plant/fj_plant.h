@@ -50,6 +50,8 @@ typedef struct {
     double Pg[FJ_MAX_JOINTS];      /* P gamma: omega_e = P gamma theta_dot [-] */
     double RL[FJ_MAX_JOINTS];      /* R / L [1/s] */
     double lamL[FJ_MAX_JOINTS];    /* lambda0 / L [Wb/H = A] */
+    int ideal_any;                 /* some joint is an ideal torque source (fj_plant_set_ideal) */
+    int ideal[FJ_MAX_JOINTS];      /* joint i is one: the motor side follows the link, tau = tau_d (docs/task.md §5) */
 } fj_plant_coeffs;
 
 /* The robot: an arm and one joint + motor + inverter per link. */
@@ -67,6 +69,11 @@ typedef struct {
 /* Validates the arm, the joints and each inverter's U0 (FJ_EARG / FJ_EKIND with err naming the field) and derives
  * k_t, u_max and the coefficients c. The inverters' other fields are checked against their drives by the engine. */
 fj_status fj_plant_init(fj_plant *p, fj_error *err);
+/* Make joint j an ideal joint-torque source (the rigid-limit reference of docs/task.md §5, not a drive one can
+ * build): its motor and electrics take no part (their coefficients zeroed), its motor side moves with the link
+ * (theta_dot = q_dot, theta_ddot = q_ddot), and the caller sets theta = q + tau_d / k at every sample
+ * (fj_plant_ideal_hold), so that the joint torque is tau_d throughout the sample. @pre fj_plant_init(p). */
+void fj_plant_set_ideal(fj_plant *p, int j);
 /* Full derivative dx = f(x, u_dq) of the 8 n states, with dq voltages held. @pre fj_plant_init(p). */
 void fj_deriv(const fj_plant *p, const double *x, const double *u_d, const double *u_q, double *dx);
 /* Energies of the conservative part: kinetic (links + motors), spring, gravity, magnetic [J]. @pre fj_plant_init. */

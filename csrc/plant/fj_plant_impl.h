@@ -25,6 +25,28 @@ static inline void fj_motor_rows(const fj_plant_coeffs *p, int n, const double *
     }
 }
 
+/* An ideal joint-torque source's motor rows (fj_plant_set_ideal): the motor side moves with the link,
+ *   theta_dot' = q_ddot, theta' = theta_dot,   dE_loss/dt = F q_dot (no motor losses),
+ * so theta - q and theta_dot - q_dot keep the values fj_plant_ideal_hold gave them at the sample's start. */
+static inline void fj_ideal_rows(const fj_plant_coeffs *p, int n, const double *x, const double *F, double *dx) {
+    for (int i = 0; i < n; ++i)
+        if (p->ideal[i]) {
+            dx[2 * n + i] = x[3 * n + i];
+            dx[3 * n + i] = dx[n + i];
+            dx[7 * n + i] = F[i] * x[n + i];
+        }
+}
+
+/* At a sample's start, each ideal joint's motor side set so that its joint torque is tau_d[i] (the damping term is
+ * zero: theta_dot = q_dot): theta = q + tau_d / k. */
+static inline void fj_plant_ideal_hold(const fj_plant_coeffs *p, int n, double *x, const double *tau_d) {
+    for (int i = 0; i < n; ++i)
+        if (p->ideal[i]) {
+            x[2 * n + i] = x[i] + tau_d[i] / p->k[i];
+            x[3 * n + i] = x[n + i];
+        }
+}
+
 /* Mechanical part of dx (rows q, q_dot, theta, theta_dot, and the friction + motor-viscous losses in row E_loss)
  * for the planar two-link arm (n = 2), with sin/cos of q1, q2 and tnh_i = tanh(q_dot_i / eps_c) given:
  *   tau = k (theta - q)
@@ -61,6 +83,7 @@ static inline void fj_mech_generic_cs(const fj_plant_coeffs *p, const fj_arm *ar
     else fj_arm_def_of(arm->kind)->forward(arm, q, qd, tau, F, dx + n);
     fj_motor_rows(p, n, x, tau, F, dx);
     for (int i = 0; i < n; ++i) dx[7 * n + i] += p->d[i] * dv[i] * dv[i];
+    if (p->ideal_any) fj_ideal_rows(p, n, x, F, dx);
 }
 
 /* tanh(q_dot / eps_c) and (if p->cs) sin/cos of q at a state with nothing precomputed */

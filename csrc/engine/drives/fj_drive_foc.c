@@ -33,6 +33,8 @@ static fj_status init(void *params, void *coeffs, const fj_drive_env *env, doubl
     if (p->modulation != FJC_MOD_SINE && p->modulation != FJC_MOD_SVPWM)
         return fj_drive_range(err, j, "foc", "modulation", "0 sine, 1 svpwm", p->modulation);
     if (p->dt_comp != 0 && p->dt_comp != 1) return fj_drive_range(err, j, "foc", "dt_comp", "0 or 1", p->dt_comp);
+    if (p->torque_ff != 0 && p->torque_ff != (p->outer == FJ_FOC_OUTER_PD))
+        return fj_drive_range(err, j, "foc", "torque_ff", "0, or 1 with outer = 0 (pd)", p->torque_ff);
     if (p->outer == FJ_FOC_OUTER_PD) {
         p->pd.T_s = T_u;
         if (fjc_pd_init(&p->pd, &c->pd) != FJC_OK) {
@@ -73,6 +75,10 @@ static void reset(const void *params, const void *c, void *state, const fjc_meas
     fjc_pd_reset(&s->pd);
     if (p->outer == FJ_FOC_OUTER_SME) fjc_sme_reset(&s->sme, in0);
     fjc_foc_reset(&s->foc);
+    /* the current loops' integrators at the voltage that holds the measured currents at rest, R i (0 when the run
+     * starts without current): a drive started in equilibrium stays there, as one that has been running would */
+    s->foc.I_d = p->foc.R * in0->i_d;
+    s->foc.I_q = p->foc.R * in0->i_q;
 }
 static void step(const void *params, const void *coeffs, void *state, double t, const fjc_meas *in, fjc_out *o,
                  fj_cmd *cmd) {
@@ -86,6 +92,11 @@ static void step(const void *params, const void *coeffs, void *state, double t, 
     if (p->outer == FJ_FOC_OUTER_PD) {
         fjc_pd_step(&p->pd, &c->pd, &s->pd, in, &outer);
         iq_ref = outer.i_q_ref;
+        if (p->torque_ff) {
+            /* i_q* = tau_d / (gamma k_t) + the PD law's, within +-i_max */
+            iq_ref += in->ref.tau_d / c->gkt;
+            iq_ref = iq_ref > p->pd.i_max ? p->pd.i_max : iq_ref < -p->pd.i_max ? -p->pd.i_max : iq_ref;
+        }
     } else if (p->outer == FJ_FOC_OUTER_SME) {
         fjc_sme_step(&p->sme, &c->sme, &s->sme, in, &outer);
         iq_ref = outer.i_q_ref;

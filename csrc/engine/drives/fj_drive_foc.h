@@ -18,6 +18,8 @@ typedef struct {
     int outer;               /* fj_foc_outer */
     int modulation;          /* fjc_modulation: 0 sine, 1 svpwm */
     int dt_comp;             /* 1: dead-time compensation of the duties (fjc_deadtime_comp) */
+    int torque_ff;           /* 1 (outer = PD only): i_q* = tau_d / (gamma k_t) + the PD law's, clipped to +-pd.i_max:
+                              * the torque feed-forward a PD torque loop needs to hold a torque without error */
     fjc_pd_params pd;        /* outer = PD (T_s set to the update period) */
     fjc_sme_params sme;      /* outer = SME (T_s set to the update period) */
     fjc_foc_params foc;      /* the current loop (T_s set to the update period; u_lim <= 0: the linear range) */
