@@ -10,7 +10,7 @@ import typing
 import pytest
 
 from flexjoint.config import references, sensing
-from flexjoint.config import controllers
+from flexjoint.config import controllers, task
 from flexjoint.config.plant import Arm, Inverter, SerialArm
 from flexjoint.core._core import ffi, lib
 from flexjoint.core.enums import ALIASES, DRIVE_KINDS, ENUMS, STATUS, code, constants
@@ -34,9 +34,14 @@ CONFIG_NAMES = {
     "arm": (Arm().kind,) + _literal(SerialArm, "kind"),  # Arm.kind: a validated str, 'planar2' only
     "sensing": ("ideal", "model"),  # chosen by Sensing.is_ideal, not a config field
     "inverter": _literal(Inverter, "kind"),
+    "protection": _literal(Inverter, "protection"),
+    "outer": tuple(_literal(m, "type")[0] for m in typing.get_args(typing.get_args(task.Outer)[0])) if
+    typing.get_origin(typing.get_args(task.Outer)[0]) is typing.Union else _literal(typing.get_args(task.Outer)[0],
+                                                                                  "type"),
 }
-#: constants no config field selects: the reference value set between steps by flexjoint.Simulator
-NOT_FROM_CONFIG = {"FJ_REF_EXTERNAL"}
+#: constants no config field selects: the reference value set between steps by flexjoint.Simulator, and no outer
+#: loop (a scenario without ``outer``)
+NOT_FROM_CONFIG = {"FJ_REF_EXTERNAL", "FJ_OUTER_NONE"}
 
 
 def test_every_enum_choice_is_covered():

@@ -175,6 +175,7 @@ def panda_scenario(joint=None, controllers=None, duration=1.0, sample_time=1e-5)
     plant = presets.arm("panda").model_dump()
     if joint:
         for j in plant["joints"]:
+            j.pop("sheet")  # the sized data sheet no longer describes a joint changed by hand
             for k, v in joint.items():
                 j[k] = dict(j[k], **v) if isinstance(v, dict) else v
     return fj.Scenario.build(dict(
@@ -297,23 +298,6 @@ def test_the_c_core_refuses_a_bad_serial_arm():
         dyn.mass_matrix(fj.config.plant.SerialArm(**arm), np.zeros(6))
 
 
-def test_arm_study_writes_table_figures_report(tmp_path):
-    """A short `flexjoint study arm` on the UR5: one row per controller and joint, finite margins, the files."""
-    from flexjoint.cli import main
-
-    assert main(["study", "arm", "--robot", "ur5", "--out", str(tmp_path), "--duration", "0.02",
-                 "--sample-time", "1e-5", "--no-progress"]) == 0
-    import pandas as pd
-
-    df = pd.read_csv(tmp_path / "metrics.csv")
-    assert sorted(df["controller"].unique()) == ["dsmc", "pd"]
-    assert len(df) == 2 * 6 and (df["status"] == "ok").all()
-    assert np.isfinite(df["current_margin"]).all() and (df["voltage_margin"] > 0).all()
-    for f in ("fig_pd.png", "fig_dsmc.png", "fig_margins.png", "report.md"):
-        assert (tmp_path / f).stat().st_size > 0
-    assert "| dsmc | 6 | wrist_3_joint |" in (tmp_path / "report.md").read_text()
-
-
 def test_per_joint_parameters_from_toml(tmp_path):
     p = tmp_path / "joints.toml"
     p.write_text('[joints.panda_joint2]\nk = 5000.0\nd = 1.5\n[joints.panda_joint2.motor]\nR = 0.5\n')
@@ -322,13 +306,8 @@ def test_per_joint_parameters_from_toml(tmp_path):
     j2, j2s = plant.joints[1], sized.joints[1]
     assert (j2.k, j2.d, j2.motor.R) == (5000.0, 1.5, 0.5)
     assert j2.motor.L == j2s.motor.L and plant.joints[0] == sized.joints[0]
-    # the sizing rule of docs/serial.md §2, by hand for joint 1 (effort 87 N m, 2.175 rad/s)
-    j1 = sized.joints[0]
-    k_t = 87.0 / (100 * 10.0)
-    assert j1.motor.lambda0 * 1.5 * 4 == pytest.approx(k_t) and j1.k == pytest.approx(8700.0)
-    w_e = 4 * 100 * 2.175
-    u = math.hypot(j1.motor.R * 10 + j1.motor.lambda0 * w_e, j1.motor.L * w_e * 10)
-    assert (4 / 3) * j1.inverter.U0 * math.cos(math.pi / 6) == pytest.approx(1.2 * u)
+    # an override of a field the sized sheet sets replaces the sheet; the other joints keep theirs
+    assert j2.sheet is None and j2s.sheet is not None and plant.joints[0].sheet == j2s.sheet
     with pytest.raises(fj.ConfigError, match="no such movable joint"):
         presets.arm("panda", joints={"elbow": {"k": 1.0}})
 

@@ -343,13 +343,13 @@ def run_metrics(result, run: Optional[str] = None) -> pd.DataFrame:
     for j, joint in enumerate(ds["joint"].values):
         joint = int(joint)
         jp = sc.plant.joints[j]
-        ref = sc.references[j]
+        ref = sc.references[j] if sc.references is not None else None  # None: an outer loop's tau_d
         U0 = jp.inverter.U0
         tau = ds["tau"].sel(joint=joint).values
         tau_ref = ds["tau_ref"].sel(joint=joint).values
         row = dict(
             run=run or sc.name, status="ok", message="", controller=sc.controllers[j].type,
-            stiffness=jp.k, supply_voltage=U0, joint=joint, reference=ref.type,
+            stiffness=jp.k, supply_voltage=U0, joint=joint, reference=ref.type if ref is not None else "outer",
             rms_error=_acc(ds, "rms_error_full", joint, lambda: rms_error(t, tau, tau_ref)),
             rms_error_steady=_acc(ds, "rms_error_steady_full", joint,
                                   lambda: rms_error(t, tau, tau_ref, t_steady)),
@@ -358,7 +358,9 @@ def run_metrics(result, run: Optional[str] = None) -> pd.DataFrame:
             rise_time=math.nan, overshoot=math.nan, settling_time=math.nan, rise_roughness=math.nan,
             delay=math.nan,
         )
-        if ref.type == "step":
+        if ref is None:
+            pass
+        elif ref.type == "step":
             args = (t, tau, 0.0, ref.amplitude, ref.t_step)
             row.update(rise_time=rise_time(*args), overshoot=overshoot(*args), settling_time=settling_time(*args),
                        rise_roughness=rise_roughness(*args))
@@ -386,8 +388,60 @@ def failed_metrics(scenario, error: BaseException, run: Optional[str] = None) ->
     for j, jp in enumerate(scenario.plant.joints):
         row = {c: math.nan for c in COLUMNS}
         row.update(run=run or scenario.name, status="failed", message=f"{type(error).__name__}: {error}",
-                   controller=scenario.controllers[j].type, stiffness=jp.k,
-                   supply_voltage=jp.inverter.U0, joint=j + 1, reference=scenario.references[j].type,
+                   controller=scenario.controllers[j].type if scenario.controllers else "", stiffness=jp.k,
+                   supply_voltage=jp.inverter.U0, joint=j + 1,
+                   reference=scenario.references[j].type if scenario.references is not None else "outer",
                    duration=st.duration, sample_time=st.sample_time, t_steady=st.t_steady)
         rows.append(row)
     return pd.DataFrame(rows, columns=COLUMNS)
+
+
+# ---------------------------------------------------------------------------------------------- a robot task
+#: columns of :func:`task_metrics`, in order, and their units
+TASK_COLUMNS = ["joint", "joint_name", "rms_error", "max_error", "peak_tau_d", "rms_error_pct", "peak_iq",
+                "peak_i_phase", "rated_peak_current", "over_rating_samples", "voltage_margin", "dq_clipped_fraction",
+                "position_error_max", "faults", "fault_time"]
+TASK_UNITS = {"rms_error": "N m", "max_error": "N m", "peak_tau_d": "N m", "rms_error_pct": "%", "peak_iq": "A",
+              "peak_i_phase": "A", "rated_peak_current": "A", "over_rating_samples": "-", "voltage_margin": "-",
+              "dq_clipped_fraction": "-", "position_error_max": "rad", "faults": "-", "fault_time": "s"}
+
+
+def task_metrics(result) -> pd.DataFrame:
+    """Per joint, how a run under an outer loop went (docs/task.md §6), one row per joint (:data:`TASK_COLUMNS`):
+
+    * ``rms_error``, ``max_error`` [N m]: RMS and largest |tau_d - tau| over every sample (the full-rate
+      accumulators; the largest from ``max_error_steady_full``, which covers the whole run when t_steady = 0,
+      otherwise from the records);
+    * ``peak_tau_d`` [N m]: max |tau_d| over the records; ``rms_error_pct`` = 100 rms_error / peak_tau_d;
+    * ``peak_iq`` [A]: max |i_q| over every sample; ``peak_i_phase`` [A]: max phase current (with a rating);
+      ``rated_peak_current`` [A]: the inverter's i_peak (NaN: none); ``over_rating_samples``: samples above it;
+    * ``voltage_margin`` [-] = (4/3) U0 / peak |lambda0 omega_e| (> 1: the back-EMF never reached the voltage of an
+      active switching vector); ``dq_clipped_fraction``: the drive's updates its voltage limit clipped;
+    * ``position_error_max`` [rad]: max |q_d - q| over the records (NaN without an outer loop);
+    * ``faults``: 1 if the joint's inverter tripped, ``fault_time`` [s] when (NaN: no trip).
+    """
+    sc, ds = result.scenario, result.dataset
+    names = getattr(sc.plant.arm, "joint_names", None) or [f"joint{j + 1}" for j in range(sc.plant.n)]
+    rows = []
+    for j, joint in enumerate(ds["joint"].values):
+        jj = int(joint)
+        jp = sc.plant.joints[j]
+        tau_ref = ds["tau_ref"].sel(joint=jj).values
+        if "max_error_steady_full" in ds and sc.settings.t_steady <= 0.0:
+            emax = float(ds["max_error_steady_full"].sel(joint=jj))
+        else:
+            emax = max_error(ds["time"].values, ds["tau"].sel(joint=jj).values, tau_ref)
+        rms = float(ds["rms_error_full"].sel(joint=jj))
+        peak = float(np.max(np.abs(tau_ref))) if tau_ref.size else math.nan
+        pe = peak_abs_emf(ds, jj)
+        get = (lambda v: float(ds[v].sel(joint=jj)) if v in ds else math.nan)
+        pos = float(np.max(np.abs(ds["q_ref"].sel(joint=jj).values - ds["q"].sel(joint=jj).values))) \
+            if "q_ref" in ds else math.nan
+        rows.append(dict(joint=jj, joint_name=names[j], rms_error=rms, max_error=emax, peak_tau_d=peak,
+                         rms_error_pct=100.0 * rms / peak if peak > 0 else math.nan, peak_iq=peak_iq(ds, jj),
+                         peak_i_phase=get("peak_i_phase"), rated_peak_current=get("rated_peak_current"),
+                         over_rating_samples=get("over_rating_samples"),
+                         voltage_margin=(4.0 / 3.0) * jp.inverter.U0 / pe if pe > 0 else math.inf,
+                         dq_clipped_fraction=get("dq_clipped_fraction"), position_error_max=pos,
+                         faults=get("fault"), fault_time=get("fault_time")))
+    return pd.DataFrame(rows, columns=TASK_COLUMNS)

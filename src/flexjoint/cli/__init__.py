@@ -6,7 +6,9 @@
     flexjoint study embedded --out DIR              double vs single-precision controllers
     flexjoint study bandwidth --out DIR             torque bandwidth of every joint and controller
     flexjoint study switching --out DIR             the paper's controllers at realistic switching rates, and FOC
-    flexjoint study arm --robot panda --out DIR     torque tracking on every joint of a serial robot
+    flexjoint study arm --robot panda --out DIR     a serial robot doing a pick-and-place task (or --urdf PATH)
+    flexjoint drives --robot panda                  the drives sized from a URDF's limits, as data sheets
+    flexjoint urdfs                                 the URDFs the robots extra installs
     flexjoint vectors --out DIR                     golden vectors of the controllers (tests/vectors)
     flexjoint sweep SPEC.toml --out DIR             parameter sweeps / Monte Carlo
 """
@@ -18,7 +20,7 @@ import sys
 
 from .._version import __version__
 from ..errors import FlexjointError
-from . import reproduce, run, study, sweep, vectors
+from . import drives, reproduce, run, study, sweep, urdfs, vectors
 
 # command -> (module providing add_arguments(parser) and main(args) -> int, help)
 _COMMANDS = {
@@ -27,7 +29,9 @@ _COMMANDS = {
     "sweep": (sweep, "parameter sweeps and Monte Carlo over scenario fields"),
     "study": (study, "further studies (sensing: ideal vs realistic sensors; embedded: double vs float controllers; "
                      "bandwidth: torque frequency response; switching: realistic switching rates and FOC; arm: a "
-                     "serial robot)"),
+                     "serial robot doing a task)"),
+    "drives": (drives, "the drive of every joint sized from a URDF's limits, printed as data sheets"),
+    "urdfs": (urdfs, "list the URDFs the robots extra installs (for study arm --urdf)"),
     "vectors": (vectors, "write the controllers' golden vectors (inputs and outputs of closed-loop runs)"),
 }
 

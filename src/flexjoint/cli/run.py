@@ -39,9 +39,13 @@ def main(args) -> int:
         raise FlexjointError(f"{long}; pass --yes to run it anyway")
     import warnings
 
-    with warnings.catch_warnings():  # the notes above were printed already
+    with warnings.catch_warnings():  # the notes above were printed already; the rating's below
         warnings.simplefilter("ignore", UserWarning)
         res = simulate(sc, progress=not args.no_progress)
+    from ..sim.result import rating_notes
+
+    for note in rating_notes(res.dataset, res.scenario):  # a run past its current rating never passes silently
+        print(f"flexjoint run: warning: {note}", file=sys.stderr)
     from pathlib import Path
 
     parent = Path(args.out).parent

@@ -2,8 +2,9 @@
 realistic sensors, :func:`flexjoint.studies.sensing.sensing_study`; embedded: double vs single-precision
 controllers, :func:`flexjoint.studies.embedded.embedded_study`; bandwidth: the torque bandwidth of every joint,
 :func:`flexjoint.studies.bandwidth.bandwidth_study`; switching: the paper's controllers at realistic switching
-rates and the FOC baseline, :func:`flexjoint.studies.switching.switching_study`; arm: joint-torque tracking on
-every joint of a serial robot, :func:`flexjoint.studies.arm.arm_study`)."""
+rates and the FOC baseline, :func:`flexjoint.studies.switching.switching_study`; arm: a serial robot doing a
+pick-and-place task under impedance control, every torque controller tuned by its rule,
+:func:`flexjoint.studies.arm.arm_study`)."""
 
 from __future__ import annotations
 
@@ -62,11 +63,26 @@ def _add_bandwidth(sub):
 
 def _add_arm(sub):
     from ..config.robots import ROBOTS
+    from ..studies import arm
 
-    a = sub.add_parser("arm", help="joint-torque tracking on every joint of a serial robot under gravity",
-                       description="joint-torque tracking on every joint of a preset robot (docs/serial.md)")
-    add_common(a, duration=0.3, sample_time=True)
-    a.add_argument("--robot", default="panda", choices=sorted(ROBOTS), help="preset robot (default panda)")
+    a = sub.add_parser("arm", help="a serial robot doing a pick-and-place task, every torque controller",
+                       description="a preset robot or any URDF arm doing a pick-and-place task under impedance "
+                                   "control with gravity compensation and feed-forward, each torque controller tuned "
+                                   "by its rule, drives sized from the URDF (docs/task.md §6)")
+    add_common(a)
+    which = a.add_mutually_exclusive_group()
+    which.add_argument("--robot", default=None, choices=sorted(ROBOTS), help="preset robot (default panda)")
+    which.add_argument("--urdf", default=None, help="any serial arm's URDF file (its drives sized from its limits; "
+                                                   "`flexjoint urdfs` lists those the robots extra installs)")
+    a.add_argument("--lock", nargs="+", default=[], help="joints of --urdf to freeze at 0 (grippers, fingers)")
+    a.add_argument("--controllers", nargs="+", default=list(arm.CONTROLLERS), choices=arm.CONTROLLERS,
+                   help="torque controllers to run (default foc pd dsmc sme)")
+    a.add_argument("--duration", type=float, default=None, help="simulated time per run [s] (default: the whole "
+                                                                "motion, 2.5 s)")
+    a.add_argument("--sample-time", type=float, default=arm.SWITCHED_SAMPLE_TIME,
+                   help="sample time of the switched controllers (pd, dsmc, sme) [s] (default 1e-6)")
+    a.add_argument("--foc-sample-time", type=float, default=None,
+                   help="FOC's sample time [s] (default: its carrier's update period, 25 us)")
 
 
 def main(args) -> int:
@@ -83,7 +99,9 @@ def _run(args):
     if args.study == "arm":
         from ..studies.arm import arm_study
 
-        return arm_study(args.out, robot=args.robot, duration=args.duration, sample_time=args.sample_time,
+        robot = args.robot if args.robot or args.urdf else "panda"
+        return arm_study(args.out, robot=robot, urdf=args.urdf, lock=args.lock, controllers=args.controllers,
+                         duration=args.duration, sample_time=args.sample_time, foc_sample_time=args.foc_sample_time,
                          jobs=args.jobs, progress=not args.no_progress)
     if args.study == "embedded":
         from ..studies.embedded import embedded_study

@@ -270,7 +270,13 @@ class FOC(_Modulated):
     ``lambda0``     Wb     plant's  >= 0                          back-EMF feed-forward flux (default: motor's)
     ``pd``          -      PD()                                   gains of the PD outer loop
     ``sme``         -      SME()                                  parameters of the SME outer loop
+    ``torque_ff``   -      false    true with outer = pd          add tau_d / (gamma k_t) to the PD law's i_q*
+                                                                  (the sum clipped to +-pd.i_max): the torque
+                                                                  feed-forward that holds a torque without error
     ==============  =====  =======  ============================  ============================================
+
+    The drive starts with its current loops' integrators at R i (the measured currents at rest): a joint started
+    in equilibrium stays there.
     """
 
     type: Literal["foc"] = "foc"
@@ -282,14 +288,31 @@ class FOC(_Modulated):
     lambda0: Optional[float] = Field(None, ge=0)
     pd: PD = Field(default_factory=PD)
     sme: SME = Field(default_factory=SME)
+    torque_ff: bool = Field(False, description="torque feed-forward tau_d / (gamma k_t) added to the PD law's i_q*")
+
+    @model_validator(mode="after")
+    def _ff(self):
+        if self.torque_ff and self.outer != "pd":
+            raise ValueError(f"torque_ff = true with outer = {self.outer!r}: allowed with outer = 'pd' only (the SME "
+                             "law has its own feed-forward, 'ff' is the feed-forward alone)")
+        return self
 
     def c_params(self) -> dict:
         """``fj_foc_drive_params`` without the plant data (R, L, lambda0 and the SME's model: the core's resolver,
         ``flexjoint.core.build.foc_params``)."""
         return dict(outer=("pd", "sme", "ff").index(self.outer), modulation=MODULATIONS.index(self.modulation),
-                    dt_comp=int(self.dt_comp), pd=self.pd.c_params(),
+                    dt_comp=int(self.dt_comp), torque_ff=int(self.torque_ff), pd=self.pd.c_params(),
                     foc=dict(R=self.R, L=self.L, lambda0=self.lambda0, bandwidth=self.bandwidth,
                              u_lim=self.u_lim or 0.0))
+
+
+class Ideal(Drive):
+    """Ideal joint-torque tracking: the joint torque is tau_d exactly (docs/task.md §5). Not a drive one can build:
+    the rigid-limit reference against which the task layer is checked. The joint becomes an ideal torque source
+    (its motor side moves with the link at theta = q + tau_d / k; motor and electrics take no part: zero currents,
+    no motor losses; the energy balance of docs/model.md does not hold for it). No parameters."""
+
+    type: Literal["ideal"] = "ideal"
 
 
 def _check_table(rows, width, name, shape):

@@ -13,11 +13,12 @@ from typing import List, Literal, Optional, Union
 
 import numpy as np
 
-from pydantic import Discriminator, Field, Tag, model_validator
+from pydantic import Discriminator, Field, Tag, ValidationInfo, model_validator
 from typing_extensions import Annotated
 
 from . import paper
 from ._base import _Strict
+from .drives import DriveSheet
 
 
 class Arm(_Strict):
@@ -188,9 +189,20 @@ class Inverter(_Strict):
     docs/drives.md §1-3): one home for the physical object, its bus voltage, the carrier of a PWM bridge, the dead
     time of its legs and the loss model of its devices.
 
-    =============  =====  =======  ======================  ===============================================
     An active switching vector has |u_dq| = (4/3) U0; the averaged model clips commands to that hexagon. The loss
     model's defaults are an assumption (a 600 V, 50 A IGBT module class); they do not act on the dynamics.
+
+    ==============  ====  =======  ======================  ===============================================
+    field           unit  default  allowed                 meaning
+    ==============  ====  =======  ======================  ===============================================
+    ``i_peak``      A     0        >= 0                    rated peak phase current (amplitude); 0: no rating
+    ``protection``  -     trip     trip, clamp, off        what the inverter does above i_peak (docs/task.md
+                                                           §4): trip (latched zero vector), clamp (the zero
+                                                           vector for each sample above it), off (counted only)
+    ==============  ====  =======  ======================  ===============================================
+
+    A run whose phase currents pass ``i_peak`` is never silent: the result has ``fault``, ``fault_time`` and
+    ``over_rating_samples`` per joint, ``simulate`` warns and ``flexjoint run`` prints a line.
     """
 
     U0: float = Field(paper.U0, gt=0, description="phase voltage amplitude [V]")
@@ -205,6 +217,9 @@ class Inverter(_Strict):
     E_sw: float = Field(1e-3, ge=0, description="switching energy per transition at U_ref, I_ref [J]")
     U_ref: float = Field(300.0, gt=0, description="DC-link voltage of E_sw [V]")
     I_ref: float = Field(50.0, gt=0, description="current of E_sw [A]")
+    i_peak: float = Field(0.0, ge=0, description="rated peak phase current, the over-current limit [A] (0: none)")
+    #: what the protection does above i_peak, by the name of its C constant (FJ_PROTECT_<NAME>, fj_inverter.h)
+    protection: Literal["trip", "clamp", "off"] = Field("trip", description="over-current reaction")
 
     @model_validator(mode="after")
     def _check_dead_time(self):
@@ -233,6 +248,9 @@ class Joint(_Strict):
     ``k_c``        N m        0.5       >= 0     Coulomb link friction (assumption, docs/model.md §13)
     ``motor``      -          Motor()            PMSM parameters
     ``inverter``   -          Inverter()         inverter parameters
+    ``sheet``      -          none               the motor and drive as data sheets give them
+                                                 (:class:`~flexjoint.config.drives.DriveSheet`): sets J, gamma,
+                                                 the motor and the inverter's U0 and i_peak (docs/task.md §2)
     =============  =========  ========  =======  ===============================================
     """
 
@@ -245,6 +263,35 @@ class Joint(_Strict):
     d: float = Field(0.0, ge=0, description="joint damping, tau = k (theta - q) + d (theta_dot - q_dot) [N m s/rad]")
     motor: Motor = Field(default_factory=Motor)
     inverter: Inverter = Field(default_factory=Inverter)
+    sheet: Optional[DriveSheet] = Field(None, description="the motor and drive as data sheets give them: sets J, gamma, "
+                                                          "the motor and the inverter's U0 and i_peak")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_sheet(cls, data):
+        """A joint given by its data sheet (``sheet``): the fields the sheet sets are filled in from it
+        (:meth:`~flexjoint.config.drives.DriveSheet.joint_fields`); one given as well must equal the sheet's."""
+        if not isinstance(data, dict) or data.get("sheet") is None:
+            return data
+        sheet = data["sheet"]
+        sheet = sheet if isinstance(sheet, DriveSheet) else DriveSheet.model_validate(sheet)
+        out = dict(data)
+        for key, val in sheet.joint_fields().items():
+            if isinstance(val, dict):
+                given = out.get(key)
+                given = given.model_dump() if hasattr(given, "model_dump") else dict(given or {})
+                for k, v in val.items():
+                    if k in given and given[k] != v:
+                        raise ValueError(f"{key}.{k} = {given[k]!r} and the joint's sheet gives {v!r}: set it in one "
+                                         "place (change the sheet, or remove `sheet` to set the field yourself)")
+                    given[k] = v
+                out[key] = given
+            else:
+                if key in out and out[key] != val:
+                    raise ValueError(f"{key} = {out[key]!r} and the joint's sheet gives {val!r}: set it in one place "
+                                     "(change the sheet, or remove `sheet` to set the field yourself)")
+                out[key] = val
+        return out
 
 
 def _arm_tag(v) -> str:
@@ -261,10 +308,41 @@ ARM_TAGS = {"planar2": Arm, "serial": SerialArm}
 
 class Plant(_Strict):
     """The robot: an arm and one elastic joint + PMSM + inverter per link (two for the planar arm). Default: the
-    seed paper's robot (``Arm()`` and two ``Joint()``, every default of theirs the paper's)."""
+    seed paper's robot (``Arm()`` and two ``Joint()``, every default of theirs the paper's).
+
+    A serial arm may be given by its URDF: ``[plant.arm]`` with ``urdf = "robot.urdf"`` (relative to the scenario
+    file's folder), ``lock = [...]`` (joints frozen at 0, or a table name -> position) and any other
+    :class:`SerialArm` field (``gravity``, ``base_xyz``, ...); the chain is read from the file
+    (:meth:`Arm.from_urdf`) and, without ``joints``, every joint's drive is sized from the URDF's limits
+    (:func:`~flexjoint.config.drives.sized_joint`, docs/task.md §2).
+    """
 
     arm: AnyArm = Field(default_factory=Arm)
     joints: List[Joint] = Field(default_factory=lambda: [Joint(), Joint()])
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_urdf(cls, data, info: ValidationInfo):
+        if not isinstance(data, dict) or not isinstance(data.get("arm"), dict):
+            return data
+        arm = dict(data["arm"])
+        if "urdf" not in arm or "joint_names" in arm:
+            if "lock" in arm:
+                raise ValueError("arm.lock is read with arm.urdf only (the joints to freeze when the chain is read "
+                                 "from a URDF); a chain given in full has no locked joints")
+            return data
+        from .urdf import resolve_urdf
+
+        path = resolve_urdf(arm.pop("urdf"), (info.context or {}).get("base_dir"), "plant.arm.urdf")
+        lock = arm.pop("lock", None)
+        serial = Arm.from_urdf(path, lock=lock, **arm)
+        out = dict(data, arm=serial.model_dump())
+        if "joints" not in data:
+            from .drives import sized_joint
+
+            out["joints"] = [sized_joint(serial.effort[i], serial.velocity[i], name)
+                             for i, name in enumerate(serial.joint_names)]
+        return out
 
     @model_validator(mode="after")
     def _two_joints(self):

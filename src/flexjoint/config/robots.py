@@ -1,22 +1,17 @@
 """Robot presets: serial arms from the URDFs the ``example-robot-data`` package installs (loaded from the installed
-package, never copied), with elastic joints and PMSM drives sized from the URDF's limits (docs/serial.md §2).
+package, never copied), with elastic joints and PMSM drives sized from the URDF's limits (docs/task.md §2,
+docs/serial.md §2).
 
-Sizing rule of one joint from its URDF effort limit tau_max [N m] and velocity limit w_max [rad/s], starting from
-the paper's drive (k_t = 1.44 N m/A, R = 0.68 ohm, L = 44.5 mH, J = 1.5 kg m^2 at gamma = 40, P = 4):
-
-* gear ratio gamma = 100 (a harmonic drive), current at the effort limit I_max = 10 A, so the motor's torque
-  constant k_t = tau_max / (gamma I_max) and lambda0 = k_t / (1.5 P);
-* the paper's motor rewound for that k_t (turns in proportion to k_t): R and L scale with (k_t / 1.44)^2;
-* rotor inertia in proportion to the motor's torque rating, J_r = (1.5 / 40^2) (k_t / 1.44) kg m^2, reflected to the
-  link side J = gamma^2 J_r;
-* stiffness k = tau_max / 0.01 rad (1 % of a radian of deflection at the effort limit), no joint damping;
-* losses: k_omega = k_v = 0.01 tau_max / w_max, k_c = 0.005 tau_max;
-* bus voltage from the speed limit: at w_max and I_max the motor needs |u_dq| = |(R I_max + lambda0 w_e,
-  -L w_e I_max)| with w_e = P gamma w_max; U0 gives 20 % margin over it on the hexagon's inscribed circle,
-  (4/3) U0 cos(30 deg) = 1.2 |u_dq|.
+The sizing rule is :func:`flexjoint.config.drives.size_drive`: a real motor family (maxon's EC 45 flat 70 W) scaled
+in stack length to the joint's torque (effort limit = 3 x the continuous torque) and rewound so that a standard
+48 V bus reaches the velocity limit at the effort limit with 15 % of the modulator's linear range to spare, behind a
+strain-wave gear of ratio 100; the stiffness and losses by :func:`flexjoint.config.drives.joint_mechanics`; the
+sized data sheet is kept on each joint (``sheet``). :func:`size_joint` gives one joint, :func:`drive_sheets` the
+sheets of a preset or URDF.
 
 Per-joint parameters may be overridden from a TOML file (``[joints.<joint name>]`` tables of
-:class:`~flexjoint.config.plant.Joint` fields) or a dict of the same shape.
+:class:`~flexjoint.config.plant.Joint` fields, a ``sheet`` table among them) or a dict of the same shape.
+:func:`shipped_urdfs` lists the URDFs the robots extra installs.
 """
 
 from __future__ import annotations
@@ -24,11 +19,11 @@ from __future__ import annotations
 import math
 from importlib import metadata
 from pathlib import Path
-from typing import Mapping, Optional, Sequence, Union
+from typing import Dict, Mapping, Optional, Sequence, Union
 
 from ..errors import ConfigError
-from . import paper
 from ._toml import read_toml
+from .drives import BUS, DriveSheet, sized_joint
 from .plant import Arm, Joint, Plant, SerialArm
 
 #: preset name -> (URDF path inside the example-robot-data package's data folder, joints to lock)
@@ -37,12 +32,8 @@ ROBOTS = {
     "ur5": ("ur_description/urdf/ur5_robot.urdf", ()),
 }
 
-GAMMA = 100.0
-I_MAX = 10.0
-POLES = 4.0
-#: the paper's drive, the reference of the sizing rule: its k_t = (3/2) P lambda0 = 1.44 N m/A, R [ohm], L [H] and
-#: rotor inertia J / gamma^2 [kg m^2]
-KT_REF, R_REF, L_REF, JR_REF = 1.5 * paper.P * paper.LAMBDA0, paper.R, paper.L, paper.J / paper.GAMMA ** 2
+#: the URDFs of the robots extra (example-robot-data), under this folder of the installed package
+_ERD_ROBOTS = "cmeel.prefix/share/example-robot-data/robots"
 
 
 def robot_urdf(name: str) -> Path:
@@ -54,28 +45,38 @@ def robot_urdf(name: str) -> Path:
     except metadata.PackageNotFoundError as e:
         raise ConfigError("the robot presets need the 'robots' extra: pip install 'flexjoint[robots]' "
                           "(example-robot-data is missing)") from e
-    p = Path(dist.locate_file(f"cmeel.prefix/share/example-robot-data/robots/{ROBOTS[name][0]}"))
+    p = Path(dist.locate_file(f"{_ERD_ROBOTS}/{ROBOTS[name][0]}"))
     if not p.is_file():  # pragma: no cover - a broken installation
         raise ConfigError(f"robot {name!r}: {p} is not installed")
     return p
 
 
-def size_joint(effort: Optional[float], velocity: Optional[float], name: str = "joint") -> Joint:
-    """A :class:`Joint` sized from the joint's effort [N m] and velocity [rad/s] limits (the rule above)."""
+def size_joint(effort: Optional[float], velocity: Optional[float], name: str = "joint", bus: float = BUS) -> Joint:
+    """A :class:`Joint` sized from the joint's effort [N m] and velocity [rad/s] limits
+    (:func:`~flexjoint.config.drives.sized_joint`: the rule of docs/task.md §2), its data sheet in ``sheet``."""
     for what, v in (("effort", effort), ("velocity", velocity)):
         if v is None or not (math.isfinite(v) and v > 0):
             raise ConfigError(f"joint {name!r}: URDF {what} limit = {v!r}; sizing its drive needs a finite limit > 0 "
                               "(give the joint's parameters explicitly)")
-    k_t = effort / (GAMMA * I_MAX)
-    s = (k_t / KT_REF) ** 2
-    R, L = R_REF * s, L_REF * s
-    lam = k_t / (1.5 * POLES)
-    w_e = POLES * GAMMA * velocity
-    u = math.hypot(R * I_MAX + lam * w_e, L * w_e * I_MAX)
-    U0 = 1.2 * u / ((4.0 / 3.0) * math.cos(math.pi / 6))
-    loss = 0.01 * effort / velocity
-    return Joint(k=effort / 0.01, J=GAMMA ** 2 * JR_REF * k_t / KT_REF, gamma=GAMMA, k_omega=loss, k_v=loss,
-                 k_c=0.005 * effort, motor=dict(R=R, L=L, lambda0=lam, P=POLES), inverter=dict(U0=U0))
+    return Joint(**sized_joint(effort, velocity, name, bus=bus))
+
+
+def drive_sheets(plant: Plant) -> Dict[str, DriveSheet]:
+    """The data sheet of every joint of ``plant`` that has one (a sized or sheet-given joint), by joint name."""
+    names = plant.arm.joint_names if isinstance(plant.arm, SerialArm) else [f"joint{j + 1}" for j in range(plant.n)]
+    return {nm: jp.sheet for nm, jp in zip(names, plant.joints) if jp.sheet is not None}
+
+
+def shipped_urdfs() -> Dict[str, Path]:
+    """Every URDF the robots extra installs (example-robot-data), by its path inside the package's robots folder
+    (e.g. ``xarm_description/urdf/xarm7.urdf``); the presets of :data:`ROBOTS` are among them."""
+    try:
+        dist = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError as e:
+        raise ConfigError("the robot URDFs need the 'robots' extra: pip install 'flexjoint[robots]' "
+                          "(example-robot-data is missing)") from e
+    root = Path(dist.locate_file(_ERD_ROBOTS))
+    return {str(p.relative_to(root)): p for p in sorted(root.rglob("*.urdf"))}
 
 
 def _overrides(joints: Union[None, str, Path, Mapping]) -> dict:
@@ -91,7 +92,9 @@ def plant_from_urdf(path, lock: Union[None, Sequence[str], Mapping[str, float]] 
                     joints: Union[None, str, Path, Mapping] = None, **arm_fields) -> Plant:
     """A plant of the URDF's serial arm with one elastic joint and PMSM drive per joint: sized from the URDF
     (:func:`size_joint`), then the fields of ``joints`` (a TOML file with ``[joints.<name>]`` tables, or a dict
-    name -> fields) laid over them."""
+    name -> fields) laid over them. An override of a field the sized data sheet sets (J, gamma, the motor, the
+    inverter's U0 or i_peak) replaces the sheet: the joint then has the fields given and no ``sheet``; an override
+    with a ``sheet`` gives the joint that sheet."""
     arm = Arm.from_urdf(path, lock=lock, **arm_fields)
     over = _overrides(joints)
     unknown = set(over) - set(arm.joint_names)
@@ -99,11 +102,25 @@ def plant_from_urdf(path, lock: Union[None, Sequence[str], Mapping[str, float]] 
         raise ConfigError(f"joint parameters for {sorted(unknown)}: no such movable joint; joints: {arm.joint_names}")
     js = []
     for i, name in enumerate(arm.joint_names):
-        base = size_joint(arm.effort[i], arm.velocity[i], name).model_dump()
-        for k, v in over.get(name, {}).items():
+        base = size_joint(arm.effort[i], arm.velocity[i], name).model_dump(exclude_none=True)
+        ov = dict(over.get(name, {}))
+        if "sheet" in ov:  # a drive set: the sheet replaces the sized one and what it sets
+            base.pop("sheet", None)
+            for key in ("J", "gamma", "motor"):
+                base.pop(key, None)
+            base["inverter"] = {k: v for k, v in base["inverter"].items() if k not in ("U0", "i_peak")}
+        elif any(k in ov for k in _SHEET_SETS) or any(k in ov.get(g, {}) for g, ks in _SHEET_SETS_IN.items()
+                                                    for k in ks):
+            base.pop("sheet", None)
+        for k, v in ov.items():
             base[k] = dict(base[k], **v) if isinstance(v, dict) and isinstance(base.get(k), dict) else v
         js.append(Joint(**base))
     return Plant(arm=arm, joints=js)
+
+
+#: the Joint fields a data sheet sets (DriveSheet.joint_fields), at the top and inside motor and inverter
+_SHEET_SETS = ("J", "gamma")
+_SHEET_SETS_IN = {"motor": ("R", "L", "lambda0", "P"), "inverter": ("U0", "i_peak")}
 
 
 def arm(name: str, joints: Union[None, str, Path, Mapping] = None, **arm_fields) -> Plant:

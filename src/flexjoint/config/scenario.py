@@ -19,10 +19,12 @@ from .controllers import Controller
 from .._atomic import atomic_write_text
 from ..errors import ConfigError
 from ._base import _Strict
-from .plant import ARM_TAGS, Plant
+from .motions import Motion, TableMotion, check_limits, order_columns
+from .plant import ARM_TAGS, Plant, SerialArm
 from .settings import InitialState, Settings
 from .references import Reference
 from .sensing import Sensing, check_controllers
+from .task import Outer
 
 
 class Scenario(_Strict):
@@ -31,15 +33,25 @@ class Scenario(_Strict):
     Fields: ``name``, ``description``, ``plant`` (:class:`~flexjoint.config.plant.Plant`), ``controllers``
     (one drive per joint, a controller or an open-loop drive, chosen by its ``type``: the kinds are the members of
     :data:`~flexjoint.config.controllers.Controller`), ``references`` (one per joint:
-    ``step``, ``sine``, ``samples``), ``settings`` (:class:`~flexjoint.config.settings.Settings`), ``initial``
-    (:class:`~flexjoint.config.settings.InitialState`).
+    ``step``, ``sine``, ``samples``), or an ``outer`` loop (:data:`~flexjoint.config.task.Outer`) that computes
+    every joint's reference around a ``motion`` (:data:`~flexjoint.config.motions.Motion`), ``settings``
+    (:class:`~flexjoint.config.settings.Settings`), ``initial`` (:class:`~flexjoint.config.settings.InitialState`).
+
+    A serial arm's scenario may leave out ``controllers`` (each joint gets the FOC tuned by the rules of
+    docs/task.md §3), ``references`` (an outer loop holds the arm) and the initial state (at rest in static
+    equilibrium at the motion's first point): :func:`flexjoint.complete` fills them in before a run, and the
+    result carries the completed scenario.
     """
 
     name: str = "scenario"
     description: str = ""
     plant: Plant = Field(default_factory=Plant)
-    controllers: List[Controller]
-    references: List[Reference]
+    controllers: Optional[List[Controller]] = None
+    references: Optional[List[Reference]] = None
+    #: the robot-level outer loop (docs/task.md): it gives every joint's tau_d (then no references)
+    outer: Optional[Outer] = None
+    #: the motion the outer loop follows (none: it holds the initial pose)
+    motion: Optional[Motion] = None
     settings: Settings = Field(default_factory=Settings)
     initial: InitialState = Field(default_factory=InitialState)
     #: optional, one per joint (flexjoint.config.sensing.Sensing); None = ideal sensing on every joint
@@ -48,15 +60,44 @@ class Scenario(_Strict):
     @model_validator(mode="after")
     def _per_joint(self):
         n = self.plant.n
+        serial = isinstance(self.plant.arm, SerialArm)
         for name in ("controllers", "references"):
-            got = len(getattr(self, name))
-            if got != n:
-                raise ValueError(f"{name} has {got} entries; the plant has {n} joints (give one per joint)")
+            v = getattr(self, name)
+            if v is not None and len(v) != n:
+                raise ValueError(f"{name} has {len(v)} entries; the plant has {n} joints (give one per joint)")
+        if self.controllers is None and not serial:
+            raise ValueError("controllers: missing; give one per joint (a serial arm's may be left out: the tuned "
+                             "FOC of docs/task.md §3)")
+        if self.outer is not None and self.references is not None:
+            raise ValueError("references: not used under an outer loop (it computes every joint's tau_d); remove "
+                             "them, or the outer loop")
+        if self.outer is None and self.references is None and not serial:
+            raise ValueError("references: missing; give one per joint, or an outer loop (outer = {type = "
+                             "'impedance', ...})")
+        if self.motion is not None and self.references is not None:
+            raise ValueError("motion: followed by an outer loop, which replaces the references; remove the "
+                             "references (an outer loop is added if none is given)")
+        if self.outer is not None:
+            for name in ("K", "D"):
+                v = getattr(self.outer, name)
+                if v is not None and len(v) != n:
+                    raise ValueError(f"outer.{name} has {len(v)} entries; the plant has {n} joints (give one per "
+                                     "joint)")
+            self.outer.every(self.settings.sample_time)
+        if self.motion is not None:
+            if isinstance(self.motion, TableMotion) and serial:
+                object.__setattr__(self, "motion", order_columns(self.motion, self.plant.arm.joint_names))
+            if self.motion.n != n:
+                raise ValueError(f"motion has {self.motion.n} joint values per point; the plant has {n} joints")
+            if serial:
+                a = self.plant.arm
+                check_limits(self.motion, a.joint_names, a.lower, a.upper, a.velocity)
         self.initial.vector(n)
         if self.sensing is not None:
             if len(self.sensing) != n:
                 raise ValueError(f"sensing has {len(self.sensing)} entries; the plant has {n} joints (give one per joint)")
-            check_controllers(self.sensing, self.controllers)
+            if self.controllers is not None:
+                check_controllers(self.sensing, self.controllers)
         return self
 
     # ------------------------------------------------------------------ construction with readable errors
@@ -70,7 +111,7 @@ class Scenario(_Strict):
         """Read a scenario from a TOML file."""
         p = Path(path)
         data, _ = read_toml(p, "scenario file")
-        return validate(cls, data, source=str(p))
+        return validate(cls, data, source=str(p), base_dir=p.resolve().parent)
 
     @classmethod
     def from_toml(cls, text: str) -> "Scenario":
@@ -177,7 +218,8 @@ def _tags(union) -> tuple:
 
 
 #: the allowed ``type`` tags of each list, from the unions themselves
-_TAGS_OF = {"controllers": _tags(Controller), "references": _tags(Reference)}
+_TAGS_OF = {"controllers": _tags(Controller), "references": _tags(Reference), "outer": ("impedance",),
+            "motion": _tags(Motion)}
 _TAGS = {t for tags in _TAGS_OF.values() for t in tags}
 _BOUND_TYPES = {"greater_than", "greater_than_equal", "less_than", "less_than_equal"}
 _OPS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
@@ -252,8 +294,10 @@ def _lookup(model, loc):
         return None, None
 
 
-def validate(cls, data: dict, source: Optional[str] = None):
+def validate(cls, data: dict, source: Optional[str] = None, base_dir=None):
+    """``data`` validated into ``cls``; ``base_dir``: the folder relative file names (a URDF, a motion file) are
+    taken from (the scenario file's)."""
     try:
-        return cls.model_validate(data)
+        return cls.model_validate(data, context={"base_dir": base_dir} if base_dir is not None else None)
     except ValidationError as e:
         raise ConfigError(format_validation_error(e, source, model=cls)) from None

@@ -66,6 +66,11 @@ class InitialState(_Strict):
 
     Fields (one value per joint): ``q`` [rad], ``q_dot`` [rad/s], ``theta`` [rad] (link side), ``theta_dot``
     [rad/s], ``i_d`` [A], ``i_q`` [A].
+
+    A serial arm whose ``theta`` and ``i_q`` are not given starts at rest in static equilibrium (docs/task.md §1):
+    at ``q`` (default: the motion's first point, else a pose inside the joint limits), theta = q + g(q)/k, i_q =
+    g(q)/(gamma k_t), with g(q) the arm's gravity torque (the scenario is completed so before a run);
+    ``equilibrium = false`` keeps the rule above instead.
     """
 
     q: Optional[List[float]] = None
@@ -74,6 +79,8 @@ class InitialState(_Strict):
     theta_dot: Optional[List[float]] = None
     i_d: Optional[List[float]] = None
     i_q: Optional[List[float]] = None
+    #: a serial arm's start at rest in static equilibrium (None: when theta and i_q are not given; planar arm: no)
+    equilibrium: Optional[bool] = None
 
     def vector(self, n: int) -> list:
         q = self.q if self.q is not None else [paper.Q1_HANGING] + [0.0] * (n - 1)

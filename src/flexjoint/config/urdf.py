@@ -54,6 +54,18 @@ def _load(path: Path):
         raise ConfigError(f"URDF {str(path)!r} could not be parsed: {e}") from e
 
 
+def resolve_urdf(path, base_dir=None, field: str = "urdf") -> Path:
+    """The URDF file ``path`` names: relative to ``base_dir`` (the scenario file's folder) when given and not
+    absolute. ConfigError naming ``field`` when there is no such file."""
+    p = Path(str(path)).expanduser()
+    if not p.is_absolute() and base_dir is not None:
+        p = Path(base_dir) / p
+    if not p.is_file():
+        where = f" (relative paths are taken from the scenario file's folder {str(base_dir)!r})" if base_dir else ""
+        raise ConfigError(f"{field} = {str(path)!r}: no such file {str(p)!r}{where}; give the path of a URDF file")
+    return p
+
+
 def parse_urdf(path: Union[str, Path], lock: Union[None, Sequence[str], Mapping[str, float]] = None) -> dict:
     """The serial chain of the URDF at ``path`` as flat per-joint arrays (the fields of
     :class:`~flexjoint.config.plant.SerialArm`), with the joints in ``lock`` frozen and merged."""

@@ -132,11 +132,40 @@ def fill_plant(cp, plant: Plant) -> None:
 
 
 def fill_inverter(ci, inv) -> None:
-    """Write the inverter config ``inv`` into the C struct ``fj_inverter`` ``ci`` (docs/drives.md §1-3)."""
+    """Write the inverter config ``inv`` into the C struct ``fj_inverter`` ``ci`` (docs/drives.md §1-3; its
+    over-current protection: docs/task.md §4)."""
     ci.kind = code("inverter", inv.kind)
     ci.U0, ci.f_pwm, ci.updates, ci.dead_time = inv.U0, inv.f_pwm, inv.updates, inv.dead_time
     lo = ci.loss
     lo.V0, lo.r_on, lo.E_sw, lo.U_ref, lo.I_ref = inv.V0, inv.r_on, inv.E_sw, inv.U_ref, inv.I_ref
+    ci.i_peak = inv.i_peak
+    ci.protection = code("protection", inv.protection)
+
+
+def fill_outer(co, outer, motion, q0, n: int, sample_time: float, duration: float, keep: list) -> None:
+    """Write the outer loop ``outer`` (config.task) and its ``motion`` (None: hold ``q0``) into the C struct
+    ``fj_outer`` ``co``: the motion sampled at the loop's update period (config.motions.motion_table), the table
+    kept alive in ``keep``. K and D must be given (a completed scenario: flexjoint.complete)."""
+    from ..config.motions import hold_table, motion_table
+
+    if outer.K is None or outer.D is None:
+        raise ConfigError("outer.K and outer.D: not set; complete the scenario first (flexjoint.complete, which "
+                          "simulate() calls) or give them")
+    every = outer.every(sample_time)
+    co.kind = code("outer", outer.type)
+    co.every = every
+    co.gravity, co.feedforward = int(outer.gravity), int(outer.feedforward)
+    for j in range(n):
+        co.K[j], co.D[j] = outer.K[j], outer.D[j]
+    dt = every * sample_time
+    if motion is None:
+        tab, t0 = hold_table(q0), 0.0
+    else:
+        tab, t0 = motion_table(motion, n, dt, end=duration)
+    keep.append(tab)
+    co.motion = ffi.cast("double *", ffi.from_buffer(tab))
+    co.n_motion = tab.shape[0]
+    co.t0, co.dt = t0, dt
 
 
 def _raise_rejected(err, st, what="scenario") -> None:
@@ -205,6 +234,11 @@ class _Built:
     """The C model and data for one scenario, with the numpy buffers they point into kept alive."""
 
     def __init__(self, sc: Scenario, record: bool = True):
+        if sc.controllers is None or (sc.outer is None and sc.references is None) or \
+                (sc.outer is not None and (sc.outer.K is None or sc.outer.D is None)):
+            from .complete import complete  # the defaults a serial arm's scenario may leave out
+
+            sc = complete(sc)
         self.sc = sc
         n = sc.plant.n
         self.n = n
@@ -222,9 +256,12 @@ class _Built:
         m.t_steady = s.t_steady
         for j in range(n):
             self._set_drive(m.drive[j], sc.controllers[j], j, m.plant.k_t[j])
-            self._set_ref(m.ref[j], sc.references[j])
+            self._set_ref(m.ref[j], sc.references[j] if sc.references is not None else None)
             if sc.sensing is not None:
                 fill_sensing(m.sensing[j], sc.sensing[j], sc.plant, j)
+        if sc.outer is not None:
+            fill_outer(m.outer, sc.outer, sc.motion, sc.initial.vector(n)[:n], n, s.sample_time, s.duration,
+                       self.keep)
         self.n_samples = s.n_samples
         self.n_rec = (self.n_samples + s.record_every - 1) // s.record_every if record else 0
         nbytes = max(self.n_rec, 1) * NREC * n * 8
@@ -287,6 +324,10 @@ class _Built:
                 setattr(target, k, v)
 
     def _set_ref(self, r, ref):
+        if ref is None:  # under an outer loop (fj_model_init makes it the loop's external reference)
+            r.kind = code("reference", "step")
+            r.a = r.b = 0.0
+            return
         r.kind = code("reference", ref.type)
         if ref.type == "step":
             r.a, r.b = ref.amplitude, ref.t_step
@@ -307,7 +348,9 @@ class _Built:
         e.tau_d, e.tau_d_dot, e.tau_d_ddot, e.tau_d_dddot = tau_d, tau_d_dot, tau_d_ddot, tau_d_dddot
 
     def restore_references(self) -> None:
-        """The scenario's references again on every joint."""
+        """The scenario's references again on every joint (under an outer loop: its output)."""
+        if self.sc.outer is not None:
+            return
         for j in range(self.n):
             self._set_ref(self.m.ref[j], self.sc.references[j])
 

@@ -84,6 +84,25 @@ def forward(arm, q, v, tau) -> np.ndarray:
     return qdd
 
 
+def inverse(arm, q, v=None, a=None, gravity: bool = True) -> np.ndarray:
+    """tau = M(q) a + C(q, v) v + g(q) [N m] (without g(q) when ``gravity`` is false; v, a None: zero), the arm's
+    inverse dynamics in C (``fj_arm_inverse``: the RNEA of a serial arm), no friction."""
+    c = _arm(arm)
+    q = c.vec(q, "q")
+    v = c.vec(np.zeros(c.n) if v is None else v, "v")
+    a = c.vec(np.zeros(c.n) if a is None else a, "a")
+    tau = np.zeros(c.n)
+    st = lib.fj_arm_inverse(c.a, _p(q), _p(v), _p(a), int(bool(gravity)), _p(tau))
+    if st != lib.FJ_OK:  # pragma: no cover - the arm was initialised
+        raise ConfigError(f"arm: the core refused it (status {st})")
+    return tau
+
+
+def gravity(arm, q) -> np.ndarray:
+    """The gravity torque g(q) [N m]: the torque that holds the arm at rest at q."""
+    return inverse(arm, q)
+
+
 def potential(arm, q) -> float:
     """Gravity potential V(q) [J]."""
     c = _arm(arm)

@@ -25,6 +25,8 @@ ENUMS = {
     "deriv": ("fj_deriv_source", "FJ_DERIV_"),        # DerivativeSensing.source
     "scheme": ("fjc_levant_scheme", "FJC_LEVANT_"),   # DerivativeSensing.scheme
     "inverter": ("fj_inverter_kind", "FJ_INV_"),      # Inverter.kind
+    "protection": ("fj_protection", "FJ_PROTECT_"),   # Inverter.protection
+    "outer": ("fj_outer_kind", "FJ_OUTER_"),          # Scenario.outer.type
 }
 
 #: config names whose C constant is named otherwise: (choice, name) -> constant name without the prefix

@@ -33,7 +33,10 @@ class RunOutputs:
     [J] (delivered by the inverter) and ``energy_loss`` [J] (copper and friction) -> n values; ``derived``:
     ``k_t`` [N m/A], ``u_max`` [V], ``band_d``, ``band_q`` (the quasi-sliding bands), ``update_every`` (samples
     per drive update: a PWM inverter's update period, else 1) -> n values, as
-    ``fj_model_init`` derived them; ``n_samples``: samples done."""
+    ``fj_model_init`` derived them; ``n_samples``: samples done; ``protection``: each inverter's over-current
+    record (``fj_inverter_state``, docs/task.md §4) -> n values: ``peak_i`` [A] (max phase current, NaN without a
+    rating), ``n_over`` (samples above the rating), ``n_blocked`` (samples at the zero vector), ``tripped``,
+    ``trip_k`` (-1: none), ``trip_i`` [A]."""
 
     n_samples: int
     records: np.ndarray
@@ -41,6 +44,7 @@ class RunOutputs:
     state: Dict[str, np.ndarray]
     energy: Dict[str, np.ndarray]
     derived: Dict[str, np.ndarray]
+    protection: Dict[str, np.ndarray] = None
 
     @property
     def record_names(self):
@@ -82,7 +86,17 @@ def run_outputs(b: _Built, records: Optional[np.ndarray] = None, n_samples: Opti
     derived = dict(k_t=_per_joint(m.plant.k_t, n), u_max=_per_joint(m.plant.u_max, n),
                    band_d=_per_joint(m.band_d, n), band_q=_per_joint(m.band_q, n),
                    update_every=np.array([max(1, m.inv_c[j].n_u) for j in range(n)], dtype=np.int64))
+    guard = np.array([bool(m.inv_c[j].guard) for j in range(n)])
+    inv = [d.inv[j] for j in range(n)]
+    protection = dict(
+        peak_i=np.where(guard, [s.peak_i for s in inv], np.nan),
+        n_over=np.array([s.n_over for s in inv], dtype=np.int64),
+        n_blocked=np.array([s.n_blocked for s in inv], dtype=np.int64),
+        tripped=np.array([s.tripped for s in inv], dtype=np.int64),
+        trip_k=np.array([s.trip_k for s in inv], dtype=np.int64),
+        trip_i=np.array([s.trip_i if s.tripped else np.nan for s in inv], dtype=float))
     return RunOutputs(
+        protection=protection,
         n_samples=b.n_samples if n_samples is None else int(n_samples),
         records=b.rec[: b.n_rec] if records is None else records,
         accumulators=_accumulators(d.acc, n),

@@ -1,8 +1,10 @@
 """The simulation layer: running validated scenarios in the C core (:func:`simulate`, :func:`simulate_many`) and
-stepping a run by hand (:class:`Simulator`), and their outcome as labelled data (:class:`Result`, netCDF)."""
+stepping a run by hand (:class:`Simulator`), and their outcome as labelled data (:class:`Result`, netCDF); what a
+serial arm's scenario may leave out, filled in (:func:`complete`), and the tuning rules applied (:func:`tune`)."""
 
+from ..core.complete import complete, tune
 from .result import Result, write_netcdf
-from .runner import simulate, simulate_many
+from .runner import RatingWarning, simulate, simulate_many
 from .stepper import Simulator
 
-__all__ = ["Result", "Simulator", "simulate", "simulate_many", "write_netcdf"]
+__all__ = ["RatingWarning", "Result", "Simulator", "complete", "simulate", "simulate_many", "tune", "write_netcdf"]

@@ -47,6 +47,7 @@ VAR_INFO = {
     "sin_e_meas": ("", "sin theta_e as the controller saw it"),
     "switch": ("", "phase switch state s_k (u_k = s_k U0); 0 under the averaged inverter"),
     "i_phase": ("A", "phase current i_k = i_d cos theta_k - i_q sin theta_k"),
+    "q_ref": ("rad", "the outer loop's motion q_d at the record's time"),
 }
 
 class Result:
@@ -95,6 +96,28 @@ class Result:
         return run_metrics(self)
 
 
+def rating_notes(ds: xr.Dataset, sc: Scenario) -> list:
+    """One sentence per joint whose phase current passed its inverter's rated peak (docs/task.md §4): how far, how
+    often, and what the protection did; empty when none did (or the dataset has no protection record)."""
+    if "over_rating_samples" not in ds:
+        return []
+    notes = []
+    for j, joint in enumerate(ds["joint"].values):
+        n_over = int(ds["over_rating_samples"].values[j])
+        if n_over == 0:
+            continue
+        inv = sc.plant.joints[j].inverter
+        peak, rated = float(ds["peak_i_phase"].values[j]), inv.i_peak
+        what = {"trip": "", "clamp": f"; clamped to the zero vector in {int(ds['blocked_samples'].values[j])} "
+                "samples", "off": "; its protection is off"}[inv.protection]
+        if int(ds["fault"].values[j]):
+            what = (f"; the inverter tripped at t = {float(ds['fault_time'].values[j]):.9g} s "
+                    f"({float(ds['fault_current'].values[j]):.4g} A) and applied the zero vector from then on")
+        notes.append(f"joint {int(joint)}: phase current {peak:.4g} A above its rated peak {rated:.4g} A in "
+                     f"{n_over} samples{what}")
+    return notes
+
+
 def write_netcdf(ds: xr.Dataset, path) -> Path:
     """Write ``ds`` to netCDF-4 atomically (temporary file, then rename)."""
     try:
@@ -125,6 +148,8 @@ def _dataset(out: RunOutputs, sc: Scenario) -> xr.Dataset:
     idx = {v: i for i, v in enumerate(out.record_names)}
     for v in out.record_names:
         if v in ("s1", "s2", "s3", "i_a", "i_b", "i_c", "v_a", "v_b", "v_c"):
+            continue
+        if v == "q_ref" and sc.outer is None:  # recorded as 0 without an outer loop
             continue
         data[v] = (("time", "joint"), rec[:, idx[v], :])
     data["switch"] = (("time", "joint", "phase"),
@@ -174,6 +199,19 @@ def _dataset(out: RunOutputs, sc: Scenario) -> xr.Dataset:
             "energy_in": (out.energy["energy_in"], "J", "electrical energy delivered by the inverter"),
             "energy_loss": (out.energy["energy_loss"], "J", "energy dissipated (copper, friction)"),
         }
+    if out.protection is not None:
+        pr = out.protection
+        rated = np.array([jp.inverter.i_peak if jp.inverter.i_peak > 0 else np.nan for jp in sc.plant.joints])
+        per_joint.update({
+            "rated_peak_current": (rated, "A", "the inverter's rated peak phase current (NaN: no rating)"),
+            "peak_i_phase": (pr["peak_i"], "A", "max over all samples of max_k |i_k| (with a rating)"),
+            "over_rating_samples": (pr["n_over"], "", "samples whose phase current passed the rated peak"),
+            "blocked_samples": (pr["n_blocked"], "", "samples at the zero vector by the over-current protection"),
+            "fault": (pr["tripped"], "", "1: the inverter tripped on over-current (docs/task.md §4)"),
+            "fault_time": (np.where(pr["tripped"] > 0, pr["trip_k"] * T_s, nan), "s",
+                           "time of the trip (its sample k T_s); NaN: no trip"),
+            "fault_current": (pr["trip_i"], "A", "max_k |i_k| at the trip"),
+        })
     for name, (vals, unit, long) in per_joint.items():
         data[name] = ("joint", np.asarray(vals, dtype=float), {"units": unit, "long_name": long})
     for name in STATE_NAMES:

@@ -16,8 +16,14 @@ from typing import Callable, List, Optional, Sequence
 from .. import _checks
 from ..config.scenario import Scenario
 from ..core.build import _Built
+from ..core.complete import complete
 from ..core.records import run_outputs
-from .result import Result, _dataset
+from .result import Result, _dataset, rating_notes
+
+
+class RatingWarning(UserWarning):
+    """A run whose phase currents passed an inverter's rated peak (docs/task.md §4); the result has the details
+    (``fault``, ``fault_time``, ``over_rating_samples`` per joint)."""
 
 
 #: simulate() warns (and ``flexjoint run`` asks for --yes) when a run is estimated to take longer than this [s]
@@ -80,7 +86,9 @@ def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False,
     samples just done. Raises :class:`~flexjoint.errors.SimulationDiverged` if the state goes non-finite."""
     if not isinstance(scenario, Scenario):
         raise TypeError(f"simulate() takes a flexjoint.Scenario, not {type(scenario).__name__}")
-    scenario = scenario.validated()  # lists changed in place since construction are checked here
+    # lists changed in place since construction are checked here; what a serial arm's scenario left out is filled in
+    # (flexjoint.complete), and the result carries the completed scenario
+    scenario = complete(scenario.validated())
     import warnings
 
     for note in (_steady_note(scenario), long_run_warning(scenario)):
@@ -94,7 +102,10 @@ def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False,
             b.run(bar.update)
     else:
         b.run(progress if callable(progress) else None)
-    return Result(_dataset(run_outputs(b), scenario), scenario)
+    res = Result(_dataset(run_outputs(b), scenario), scenario)
+    for note in rating_notes(res.dataset, scenario):  # a run past its current rating never passes silently
+        warnings.warn(f"scenario {scenario.name!r}: {note}", RatingWarning, stacklevel=2)
+    return res
 
 
 def simulate_many(scenarios: Sequence[Scenario], jobs: Optional[int] = None, progress: bool = False,

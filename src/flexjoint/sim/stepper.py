@@ -10,6 +10,7 @@ import numpy as np
 
 from ..config.scenario import Scenario
 from ..core.build import _Built
+from ..core.complete import complete
 from ..core.records import recorded_rows, run_outputs, samples_done
 from ..errors import ConfigError
 from .result import Result, _dataset
@@ -45,7 +46,8 @@ class Simulator:
     def __init__(self, scenario: Scenario, record: bool = True):
         if not isinstance(scenario, Scenario):
             raise TypeError(f"Simulator() takes a flexjoint.Scenario, not {type(scenario).__name__}")
-        self.scenario = scenario = scenario.validated()  # lists changed in place are checked here
+        # lists changed in place are checked here; what a serial arm's scenario left out is filled in
+        self.scenario = scenario = complete(scenario.validated())
         self._b = _Built(scenario, record=record)
         self._chunks = []
 
@@ -94,6 +96,9 @@ class Simulator:
                       tau_d_dddot: float = 0.0) -> None:
         """From the next sample on, joint ``joint`` (1-based, as in the results) tracks ``tau_d`` [N m] with the
         given derivatives [N m/s, N m/s^2, N m/s^3], held until set again (or until :meth:`reset`)."""
+        if self.scenario.outer is not None:
+            raise ConfigError("Simulator.set_reference: the scenario's outer loop sets every joint's tau_d; a "
+                              "reference cannot be set under it")
         if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)) or not 1 <= joint <= self.n_joints:
             raise ConfigError(f"Simulator.set_reference: joint = {joint!r}; allowed: 1 .. {self.n_joints}")
         vals = dict(tau_d=tau_d, tau_d_dot=tau_d_dot, tau_d_ddot=tau_d_ddot, tau_d_dddot=tau_d_dddot)
