@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TOP = ("csrc", "src", "docs", "tests", "examples", "bench", "embedded")
 #: package-relative paths: layer folder -> where the layer lives
 LAYER_DIRS = {**{d: "src/flexjoint" for d in ("config", "core", "sim", "analysis", "sweep", "studies", "cli")},
-              **{d: "csrc" for d in ("base", "ctrl", "dyn", "plant", "sense", "engine", "include")}}
+              **{d: "csrc" for d in ("base", "ctrl", "dyn", "plant", "sense", "task", "engine", "include")}}
 FILE_EXT = ("py", "c", "h", "md", "toml", "cpp", "json", "npz", "bin", "txt", "ld")
 
 #: Findings in csrc/ (the C sources are the lead's; the C file names are changing there): cleared after the merge.

@@ -91,7 +91,7 @@ def test_the_pd_rule_gives_its_bandwidth_and_damping():
     assert a * j.gamma * j.k_t * g["k_d"] == pytest.approx(2 * 0.7 * 2000.0)
     assert tuning.pd_gains(j, 10.0)["k_p"] == 0.0  # slower than the passive joint: no proportional gain
     d = tuning.dsmc(j, 1e-6)
-    assert d["c0"] == pytest.approx(tuning.switched_bandwidth(1e-6) ** 2) and d["kappa"] == pytest.approx(
+    assert d["c0"] == pytest.approx(tuning.SLIDING_BANDWIDTH ** 2) and d["kappa"] == pytest.approx(
         j.k * j.gamma * j.k_t / j.J)
     s = tuning.sme(j, 1e-6)
     assert s["b_hat"] == pytest.approx(j.k * j.gamma / (1.3 * j.J))

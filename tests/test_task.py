@@ -270,3 +270,18 @@ def test_impedance_gains_of_the_wrong_length_or_negative_are_refused():
         _panda_sc(outer=dict(type="impedance", rate=3000.0))
     with pytest.raises(fj.ConfigError, match="references: not used under an outer loop"):
         _panda_sc(references=[dict(type="step", amplitude=0.0)] * 7)
+
+
+@pytest.mark.parametrize("name", ["hold", "pick_and_place", "from_csv"])
+def test_the_task_examples_run(name):
+    """examples/task/*.toml load (their URDF and CSV relative to the file) and run (shortened here)."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "examples"
+    sc = fj.Scenario.load(root / "task" / f"{name}.toml")
+    res = fj.simulate(sc.with_updates(settings=dict(duration=0.05)))
+    assert res.dataset.sizes["joint"] == 3 and not res.dataset.fault.values.any()
+    plant = presets.plant_from_urdf(root / "task" / "three_link.urdf",
+                                    joints=root / "drives" / "three_link_ec45flat.toml")
+    assert [j.gamma for j in plant.joints] == [160.0, 160.0, 100.0]
+    assert plant.joints[2].sheet.source.startswith("maxon catalogue")

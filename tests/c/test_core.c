@@ -31,6 +31,7 @@ static void paper_model(fj_model *m, const char *ctrl) {
 
 static void test_protection(const double *x0);
 static void test_finite_inputs(const double *x0);
+static void test_task(const double *x0);
 
 /* M(q) of fj_arm_terms is symmetric and positive definite and matches model.md §2 stretched out (q2 = 0);
  * C satisfies the Christoffel identity; G vanishes hanging straight down; an unknown arm kind is refused. */
@@ -302,6 +303,92 @@ int main(void) {
     test_park();
     test_protection(x0);
     test_finite_inputs(x0);
+    test_task(x0);
     printf("%d failed\n", failures);
     return failures ? 1 : 0;
+}
+
+/* max_k |i_k| of joint j in state x (n = 2): i_k = i_d cos theta_k - i_q sin theta_k */
+static double phase_peak(const fj_model *m, const double *x, int j) {
+    const fj_joint *jp = &m->plant.joint[j];
+    const double th = jp->P * jp->gamma * x[4 + j] + jp->theta_e0, id = x[8 + j], iq = x[10 + j];
+    double mx = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        const double a = th - k * 2.0 * M_PI / 3.0;
+        const double i = fabs(id * cos(a) - iq * sin(a));
+        mx = i > mx ? i : mx;
+    }
+    return mx;
+}
+
+/* docs/task.md: the arm's inverse dynamics against its terms; the outer loop holding the planar arm at a pose with
+ * ideal drives; an inverter's trip at exactly the first sample whose phase current passes its rating. */
+static void test_task(const double *x0) {
+    static fj_model m;
+    static fj_data d;
+    /* tau = M qdd + C qd + G, and without G */
+    paper_model(&m, "dsmc");
+    CHECK(fj_model_init(&m, &d) == FJ_OK, "init");
+    {
+        const double q[2] = {0.4, -1.1}, qd[2] = {0.7, -0.3}, qdd[2] = {2.0, -5.0};
+        double M[4], Cqd[2], G[2], F[2], tau[2], tau0[2];
+        fj_arm_terms(&m.plant.arm, q, qd, M, Cqd, G, F);
+        CHECK(fj_arm_inverse(&m.plant.arm, q, qd, qdd, 1, tau) == FJ_OK, "inverse");
+        CHECK(fj_arm_inverse(&m.plant.arm, q, qd, qdd, 0, tau0) == FJ_OK, "inverse without gravity");
+        for (int i = 0; i < 2; ++i) {
+            const double want = M[2 * i] * qdd[0] + M[2 * i + 1] * qdd[1] + Cqd[i];
+            CHECK(fabs(tau0[i] - want) < 1e-12 && fabs(tau[i] - want - G[i]) < 1e-12, "inverse row %d", i);
+        }
+    }
+    /* the outer loop holds the arm at q = (0.3, 0.5) with gravity compensation and ideal drives: tau_d = g(q) */
+    {
+        static double row[6] = {0.3, 0.5, 0.0, 0.0, 0.0, 0.0};
+        paper_model(&m, "dsmc");
+        for (int j = 0; j < 2; ++j) {
+            m.drive[j].kind = fj_drive_find("ideal");
+            m.outer.K[j] = 200.0;
+            m.outer.D[j] = 20.0;
+        }
+        m.outer.kind = FJ_OUTER_IMPEDANCE;
+        m.outer.every = 100;
+        m.outer.gravity = 1;
+        m.outer.motion = row;
+        m.outer.n_motion = 1;
+        m.outer.dt = 1e-3;
+        CHECK(fj_model_init(&m, &d) == FJ_OK, "init outer: %s", d.err.field);
+        double xs[12] = {0.3, 0.5, 0, 0, 0.3, 0.5, 0, 0, 0, 0, 0, 0};
+        CHECK(fj_data_reset(&m, &d, xs, 12) == FJ_OK, "reset outer");
+        CHECK(fj_step(&m, &d, 20000) == FJ_OK, "step outer");
+        double G[2], z[2] = {0, 0}, M[4], C[2], F[2];
+        fj_arm_terms(&m.plant.arm, d.x, z, M, C, G, F);
+        for (int j = 0; j < 2; ++j) {
+            CHECK(fabs(d.x[j] - row[j]) < 1e-12, "outer: q[%d] = %.17g", j, d.x[j]);
+            CHECK(fabs(d.outer.tau_d[j] - G[j]) < 1e-9, "outer: tau_d[%d] = %g, g = %g", j, d.outer.tau_d[j], G[j]);
+        }
+        CHECK(d.outer.n_updates == 200, "outer: %lld updates", (long long)d.outer.n_updates);
+        m.outer.K[0] = -1.0;
+        CHECK(fj_model_init(&m, &d) == FJ_EARG && strncmp(d.err.field, "outer.K[0]", 10) == 0, "K < 0: %s",
+              d.err.field);
+    }
+    /* the trip: at the first sample k with max |i_k(t_k)| > i_peak, and the zero vector from then on */
+    paper_model(&m, "dsmc");
+    for (int j = 0; j < 2; ++j) {
+        m.plant.inverter[j].i_peak = 0.4;
+        m.plant.inverter[j].protection = FJ_PROTECT_TRIP;
+    }
+    CHECK(fj_model_init(&m, &d) == FJ_OK, "init trip");
+    CHECK(fj_data_reset(&m, &d, x0, 12) == FJ_OK, "reset trip");
+    int64_t first[2] = {-1, -1};
+    for (int64_t k = 0; k < 5000; ++k) {
+        for (int j = 0; j < 2; ++j)
+            if (first[j] < 0 && phase_peak(&m, d.x, j) > 0.4) first[j] = k;
+        fj_step(&m, &d, 1);
+        for (int j = 0; j < 2; ++j)
+            if (first[j] >= 0) CHECK(d.u_d[j] * d.u_d[j] + d.u_q[j] * d.u_q[j] < 1e-18, "joint %d: u after the trip", j);
+    }
+    for (int j = 0; j < 2; ++j) {
+        CHECK(first[j] > 0 && d.inv[j].tripped && d.inv[j].trip_k == first[j], "joint %d tripped at %lld, first over "
+              "at %lld", j, (long long)d.inv[j].trip_k, (long long)first[j]);
+        CHECK(d.inv[j].n_blocked == 5000 - first[j], "joint %d blocked %lld", j, (long long)d.inv[j].n_blocked);
+    }
 }

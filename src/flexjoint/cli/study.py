@@ -77,8 +77,8 @@ def _add_arm(sub):
     a.add_argument("--lock", nargs="+", default=[], help="joints of --urdf to freeze at 0 (grippers, fingers)")
     a.add_argument("--controllers", nargs="+", default=list(arm.CONTROLLERS), choices=arm.CONTROLLERS,
                    help="torque controllers to run (default foc pd dsmc sme)")
-    a.add_argument("--duration", type=float, default=None, help="simulated time per run [s] (default: the whole "
-                                                                "motion, 2.5 s)")
+    a.add_argument("--duration", type=float, default=arm.DURATION,
+                   help=f"simulated time per run [s] (default: the whole motion, {arm.DURATION:g} s)")
     a.add_argument("--sample-time", type=float, default=arm.SWITCHED_SAMPLE_TIME,
                    help="sample time of the switched controllers (pd, dsmc, sme) [s] (default 1e-6)")
     a.add_argument("--foc-sample-time", type=float, default=None,

@@ -65,10 +65,12 @@ def equilibrium(plant: Plant, q0: Sequence[float]) -> dict:
 
 def joint_data(plant: Plant, q0: Sequence[float]) -> List[tuning.JointData]:
     """The numbers the tuning rules use, per joint (:class:`~flexjoint.config.tuning.JointData`): k_t as the core
-    derives it, the link inertia M_jj(q0) from the core's mass matrix, the current at the effort limit (the URDF's
-    effort / (gamma k_t); without an effort limit: the inverter's i_peak / 1.25, else the PD's default 60 A)."""
+    derives it, the link inertia joint j sees with the other joints free, 1 / (M(q0)^-1)_jj, from the core's mass
+    matrix (at most M_jj: the coupling to the other links makes it lighter), the current at the effort limit (the
+    URDF's effort / (gamma k_t); without an effort limit: the inverter's i_peak / 1.25, else the PD's default 60 A)."""
     k_t = derived_plant(plant)["k_t"]
-    M = dynamics.mass_matrix(plant.arm, np.asarray(q0, float))
+    M = np.linalg.inv(dynamics.mass_matrix(plant.arm, np.asarray(q0, float)))
+    M = np.diag(1.0 / np.diag(M))
     out = []
     for j, jp in enumerate(plant.joints):
         effort = plant.arm.effort[j] if isinstance(plant.arm, SerialArm) else None
@@ -131,7 +133,7 @@ def complete(sc: Scenario) -> Scenario:
         outer_d = outer.model_dump() if outer is not None else None
     if outer_d is not None and (outer_d.get("K") is None or outer_d.get("D") is None):
         m_link = [j.m_link for j in joint_data(plant, q0)]
-        rule = tuning.impedance(m_link)
+        rule = tuning.impedance(m_link, [jp.k_c for jp in plant.joints])
         for name in ("K", "D"):
             if outer_d.get(name) is None:
                 outer_d[name] = rule[name]

@@ -49,6 +49,8 @@ PICK = (0.30, 0.25, 0.30, 0.30, 0.30, 0.30, 0.40)
 PLACE = (-0.30, 0.10, -0.30, 0.20, -0.30, -0.20, -0.40)
 LIFT = 0.10
 DURATIONS = (0.5, 0.3, 0.8, 0.3, 0.6)
+#: the run length: the whole motion [s]
+DURATION = float(sum(DURATIONS))
 #: the switched controllers' sample time [s]; FOC runs at its carrier's update period
 SWITCHED_SAMPLE_TIME = 1e-6
 #: the outer loop's rate [Hz] and the records' rate [Hz]
@@ -125,19 +127,19 @@ def task_scenarios(name: str, plant: Plant, home, controllers=CONTROLLERS, durat
 
 
 def arm_study(out_dir, robot: Optional[str] = "panda", urdf=None, lock: Optional[Sequence[str]] = None,
-              controllers: Sequence[str] = CONTROLLERS, duration: Optional[float] = None,
+              controllers: Sequence[str] = CONTROLLERS, duration: float = DURATION,
               sample_time: float = SWITCHED_SAMPLE_TIME, foc_sample_time: Optional[float] = None,
               jobs: Optional[int] = None, progress: bool = True) -> StudyResult:
     """Run the study of a preset ``robot`` or of ``urdf`` and write metrics, figures and report into ``out_dir``;
     returns a :class:`~flexjoint.studies._common.StudyResult` (files, the table of metrics.csv, failed runs,
-    verdicts). ``duration`` None: the whole motion (2.5 s); ``sample_time``: the switched controllers' [s];
-    ``foc_sample_time`` None: FOC's carrier update period."""
+    verdicts). ``duration``: the run [s] (default the whole motion, 2.5 s); ``sample_time``: the switched
+    controllers' [s]; ``foc_sample_time`` None: FOC's carrier update period."""
     from ..sim.runner import simulate_many
 
     if urdf is not None:
         robot = None
     controllers = check_choices("controllers", controllers, CONTROLLERS)
-    check_settings(jobs=jobs, sample_time=sample_time, **({} if duration is None else dict(duration=duration)),
+    check_settings(jobs=jobs, duration=duration, sample_time=sample_time,
                    **({} if foc_sample_time is None else dict(foc_sample_time=foc_sample_time)))
     out = out_folder(out_dir, create=False)
     name, plant, home = plant_of(robot, urdf, lock)
