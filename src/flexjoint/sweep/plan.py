@@ -183,6 +183,8 @@ def _run_case(sc: Scenario, params: dict) -> str:
     """The ``case`` column of a run: its case axis value, else the preset case all its references match, else ''."""
     if _CASE_PATH in params:
         return str(params[_CASE_PATH])
+    if sc.references is None:  # under an outer loop
+        return ""
     return match_case([r.model_dump(exclude_none=True) for r in sc.references]) or ""
 
 
@@ -198,7 +200,7 @@ def _ref_amplitude(ref) -> float:
 def _task(run: Run, spec: SweepSpec) -> dict:
     """What a worker needs for one run (plain data: it crosses process boundaries under dask)."""
     row = dict(run_id=run.run_id, index=run.index, grid_index=run.grid_index, mc_index=run.mc_index, seed=run.seed,
-               controller=",".join(sorted({c.type for c in run.scenario.controllers})),
+               controller=",".join(sorted({c.type for c in run.scenario.controllers or ()})),
                case=_run_case(run.scenario, run.params))
     for a in spec.axes:
         v = run.params[a.path]
@@ -208,6 +210,6 @@ def _task(run: Run, spec: SweepSpec) -> dict:
             row[a.path] = float(v)
     for p in spec.mc_params:
         row[p.column] = run.params[p.column]
-    for j, ref in enumerate(run.scenario.references, start=1):
+    for j, ref in enumerate(run.scenario.references or (), start=1):  # none under an outer loop
         row[f"ref_amplitude.j{j}"] = _ref_amplitude(ref)
     return dict(row=row, scenario=run.scenario.to_dict())
