@@ -75,6 +75,7 @@ fj_status fj_arm_inverse(const fj_arm *a, const double *q, const double *qd, con
                          double *tau) {
     const fj_arm_def *def = usable(a);
     if (!def) return fj_arm_def_of(a->kind) ? FJ_EINIT : FJ_EKIND;
+    if (!def->inverse) return FJ_EKIND; /* an arm kind without inverse dynamics */
     static const double zero[FJ_MAX_JOINTS] = {0};
     def->inverse(a, q, qd ? qd : zero, qdd ? qdd : zero, grav, tau);
     return FJ_OK;

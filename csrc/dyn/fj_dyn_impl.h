@@ -19,7 +19,8 @@ typedef struct {
     double (*potential)(const fj_arm *a, const double *q);
     /* derive the kind's internal fields after a successful check (NULL: none) */
     void (*prepare)(fj_arm *a);
-    /* inverse dynamics tau = M qdd + C qd + (grav ? G : 0), no friction; qd, qdd given (zeros allowed) */
+    /* inverse dynamics tau = M qdd + C qd + (grav ? G : 0), no friction; qd, qdd given (zeros allowed); NULL: the
+     * kind has none (fj_arm_inverse answers FJ_EKIND, an outer loop is refused on it) */
     void (*inverse)(const fj_arm *a, const double *q, const double *qd, const double *qdd, int grav, double *tau);
 } fj_arm_def;
 

@@ -31,7 +31,8 @@ fj_status fj_outer_check(const fj_outer *o, const fj_arm *a, int n, fj_error *er
     double q[FJ_MAX_JOINTS] = {0}, tau[FJ_MAX_JOINTS];
     const fj_status st = fj_arm_inverse(a, q, NULL, NULL, 1, tau);
     if (st != FJ_OK) {
-        fj_err_set(err, "outer (the arm has no inverse dynamics: initialise it first)", NULL, st);
+        fj_err_set(err, st == FJ_EKIND ? "outer (the arm's kind has no inverse dynamics)"
+                                       : "outer (the arm has no inverse dynamics: initialise it first)", NULL, st);
         return st;
     }
     return FJ_OK;
