@@ -133,6 +133,7 @@ list(FILTER FJ_PUBLIC_HEADERS EXCLUDE REGEX "_impl\\.h$")
 
 option(FJ_BUILD_TESTS "Build the standalone C tests" OFF)
 option(FJ_BUILD_BENCH "Build the C benchmark" OFF)
+option(FJ_BUILD_FUZZ "Build the C API fuzzer (tests/fuzz/fuzz_c_api.c; configure with sanitizer flags)" OFF)
 
 # Installed in the Python package's layout (the library and the headers the loader reads): by pip through
 # scikit-build-core, and by `make dev` into src/ (cmake --install build/dev --prefix src).
@@ -145,6 +146,12 @@ if(FJ_BUILD_TESTS)
   target_include_directories(test_core PRIVATE tests/c)
   target_link_libraries(test_core PRIVATE flexjoint ${MATH_LIBRARY})
   add_test(NAME core COMMAND test_core)
+endif()
+
+if(FJ_BUILD_FUZZ)
+  add_executable(fuzz_c_api tests/fuzz/fuzz_c_api.c)
+  target_include_directories(fuzz_c_api PRIVATE tests/c)
+  target_link_libraries(fuzz_c_api PRIVATE flexjoint ${MATH_LIBRARY})
 endif()
 
 if(FJ_BUILD_BENCH)

@@ -100,16 +100,26 @@ def test_a_non_finite_reference_stops_the_run_at_its_sample():
 
 
 def test_a_non_finite_measurement_stops_the_run():
-    """A torque sensor whose bias becomes NaN in the C model: the state stays finite (DSMC's switching law still
-    picks a vector), so before the check covered measurements the run ended with exit 0."""
+    """A torque reading that overflows to Inf from a finite state (k (theta - q) with theta at 1e306): the state
+    stays finite at t_k, so before the check covered measurements the run ended with exit 0. (A sensor parameter
+    set to NaN in the C model after init is now refused before the run: the next test.)"""
     sc = _scenario(sensing=_sensing(torque=dict(source="sensor")))
     sim = fj.Simulator(sc)
     sim.step(4)
-    sim._b.m.sensing[1].tau_bias = float("nan")
+    sim._b.d.x[2 * 2 + 1] = 1e306
     with pytest.raises(SimulationDiverged, match="measurement") as e:
         sim.step(10)
     assert e.value.source == "measurement" and e.value.t == pytest.approx(4e-6, abs=1e-15)
     assert all(np.all(np.isfinite(v)) for v in e.value.state.values())
+
+
+def test_a_sensor_parameter_set_to_nan_after_init_is_refused_by_name():
+    sc = _scenario(sensing=_sensing(torque=dict(source="sensor")))
+    sim = fj.Simulator(sc)
+    sim.step(4)
+    sim._b.m.sensing[1].tau_bias = float("nan")
+    with pytest.raises(fj.FlexjointError, match=r"sensing\[1\]\.tau_bias"):
+        sim.step(10)
 
 
 def test_a_diverging_state_is_still_reported_as_the_state():

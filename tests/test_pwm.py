@@ -433,3 +433,27 @@ def test_back_emf_feed_forward_and_decoupling_cut_the_current_error_on_a_moving_
 
     with_ff, without = err(None), err(0.0)
     assert np.all(with_ff < 0.3 * without), (with_ff, without)
+
+
+@pytest.mark.parametrize("kind", ["pwm_averaged", "pwm"])
+def test_dead_time_leaves_a_leg_held_on_a_rail_at_the_rail(kind):
+    """A leg with duty 0 or 1 has no edge, so no dead time: its terminal voltage stays -U0 or +U0 in both PWM
+    models, never beyond the bus (the averaged model used to apply the dead-time error to it: 129.6 V on a 120 V
+    bus); the switching leg keeps its error."""
+    duty = [1.0, 0.5, 0.0]
+    sc = locked(dict(type="open_pwm", duty=duty), 0.002, L=1e4, i_d=I_D0, i_q=I_Q0, theta_e0=THETA0,
+                dead_time=2e-6, kind=kind)
+    v = fj.simulate(sc).dataset.v_phase.values[:, 0, :]
+    assert np.all(np.abs(v) <= 120.0 * (1 + 1e-12)), np.abs(v).max()
+    assert np.allclose(v[:, 0].mean(), 120.0, rtol=1e-9) and np.allclose(v[:, 2].mean(), -120.0, rtol=1e-9)
+    e_mid = -np.sign(_phase_currents(I_D0, I_Q0, THETA0)[1]) * 2e-6 * F_PWM * 2 * 120.0
+    assert abs(v[:, 1].mean() / e_mid - 1.0) < 0.01, (v[:, 1].mean(), e_mid)
+
+
+def test_a_pwm_drive_reports_the_updates_its_modulator_clipped():
+    """dq_clipped_fraction of a PWM drive is the fraction of its updates whose command the modulator clipped: 1 for a
+    command far outside the voltage hexagon at every update, 0 for one inside (it was 0 for PWM drives in every
+    case before)."""
+    big = fj.simulate(locked(open_pwm(u_q=400.0), 0.001)).dataset.dq_clipped_fraction.values
+    small = fj.simulate(locked(open_pwm(u_q=10.0), 0.001)).dataset.dq_clipped_fraction.values
+    assert np.all(big == 1.0) and np.all(small == 0.0), (big, small)

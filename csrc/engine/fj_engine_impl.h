@@ -80,6 +80,8 @@ static inline void fj_ref_eval_impl(const fj_ref *r, double t, const fjc_ref *ex
  * (fj_validate.c): the model is the caller's struct and may have been changed after fj_model_init. 0 if one is off
  * (err names it). */
 int fj_model_sane(const fj_model *m, fj_error *err);
+/* The data's record bookkeeping and sample count, which the caller may set between calls: 0 if one is off. */
+int fj_data_sane(const fj_data *d, fj_error *err);
 
 /* Validate reference j (FJ_EARG / FJ_EKIND with err naming "ref[j].<field>"). */
 fj_status fj_ref_check(const fj_ref *r, int j, fj_error *err);

@@ -103,6 +103,22 @@ int fj_model_sane(const fj_model *m, fj_error *err) {
             f = buf, v = r->kind;
         }
     }
+    for (int j = 0; !f && j < m->n; ++j)
+        if (fj_sensing_check(&m->sensing[j], j, m->T_s, err) != FJ_OK) return 0; /* err names the field */
+    if (!f) return 1;
+    fj_err_set(err, f, NULL, v);
+    return 0;
+}
+
+int fj_data_sane(const fj_data *d, fj_error *err) {
+    const char *f = NULL;
+    double v = 0.0;
+    if (d->rec_capacity < 0 || (d->rec_capacity > 0 && !d->rec))
+        f = "rec_capacity (must be >= 0, with rec a buffer of that many rows when > 0)", v = (double)d->rec_capacity;
+    else if (d->rec_count < 0 || d->rec_count > d->rec_capacity)
+        f = "rec_count (must be 0 .. rec_capacity)", v = (double)d->rec_count;
+    else if (d->k < 0)
+        f = "k (must be >= 0: samples done)", v = (double)d->k;
     if (!f) return 1;
     fj_err_set(err, f, NULL, v);
     return 0;

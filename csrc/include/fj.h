@@ -24,6 +24,9 @@
 /* bound of reference magnitudes checked by fj_model_init: |amplitude|, |offset|, |table values| [N m], sine
  * frequency [Hz], |phase| [rad] */
 #define FJ_REF_MAX 1000000
+/* most rows a table (a reference's, an open-loop drive's) may have: 2^40 (about 35 TB of doubles), so that row
+ * arithmetic never overflows */
+#define FJ_TABLE_MAX_ROWS 1099511627776
 
 /* ------------------------------------------------------------------ references (fj_ref.c) */
 typedef enum {

@@ -3,6 +3,7 @@
 #include "fj_paper_model.h"
 #include "fj_drive_open.h"
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 #ifndef M_PI
@@ -147,6 +148,49 @@ static void test_protection(const double *x0) {
           "n_sub = 1000 refused");
     m.drive[1].kind = 77;
     CHECK(fj_step(&m, &d, 1) == FJ_EARG, "step with a drive kind changed after init accepted");
+    /* every kind and reference table fj_model_init saw is checked again: a changed one is refused by name (before
+     * the rebuild of the engine, a changed kind crashed fj_step) */
+    {
+        const int dsmc = fj_drive_find("dsmc"), foc = fj_drive_find("foc");
+        static const double one_row[4] = {0.0, 1.0, 0.0, 0.0};
+        for (int c = 0; c < 6; ++c) {
+            paper_model(&m, "dsmc");
+            CHECK(fj_model_init(&m, &d) == FJ_OK && fj_data_reset(&m, &d, x0, 12) == FJ_OK, "init %d", c);
+            const char *expect = NULL;
+            switch (c) {
+            case 0: m.drive[0].kind = foc, expect = "ctrl[0].kind"; break;
+            case 1: m.plant.arm.kind = FJ_ARM_SERIAL, expect = "arm.kind"; break;
+            case 2: m.plant.inverter[1].kind = FJ_INV_PWM, expect = "inverter[1].kind"; break;
+            case 3: m.ref[0].kind = FJ_REF_TABLE, m.ref[0].table = one_row, m.ref[0].n_table = 1, expect = "ref[0]"; break;
+            case 4: m.sensing[1].kind = FJ_SENSE_MODEL, m.sensing[1].torque = 9, expect = "sensing[1].torque"; break;
+            default: m.ref[1].kind = FJ_REF_EXTERNAL; break; /* allowed: the value set between calls */
+            }
+            const fj_status st = fj_step(&m, &d, 5);
+            if (expect)
+                CHECK(st != FJ_OK && strncmp(d.err.field, expect, strlen(expect)) == 0, "changed %d: %d %s", c, st,
+                      d.err.field);
+            else
+                CHECK(st == FJ_OK, "FJ_REF_EXTERNAL between calls refused: %s", d.err.field);
+        }
+        (void)dsmc;
+    }
+    /* sizes that would overflow the row arithmetic, and the data's bookkeeping set by the caller */
+    {
+        static const double row[4] = {0.0, 1.0, 0.0, 0.0};
+        paper_model(&m, "dsmc");
+        m.ref[0].kind = FJ_REF_TABLE, m.ref[0].table = row, m.ref[0].n_table = INT64_MAX / 3, m.ref[0].dt = 1e-3;
+        CHECK(fj_model_init(&m, &d) == FJ_EARG && strstr(d.err.field, "ref[0].n_table") == d.err.field,
+              "a huge table size: %s", d.err.field);
+        paper_model(&m, "dsmc");
+        CHECK(fj_model_init(&m, &d) == FJ_OK && fj_data_reset(&m, &d, x0, 12) == FJ_OK, "init");
+        d.rec_count = -1;
+        CHECK(fj_step(&m, &d, 1) == FJ_EARG && strstr(d.err.field, "rec_count") == d.err.field, "rec_count -1: %s",
+              d.err.field);
+        d.rec_count = 0;
+        d.k = INT64_MAX - 2;
+        CHECK(fj_step(&m, &d, 5) == FJ_EARG && strstr(d.err.field, "n_samples") == d.err.field,
+              "the sample count overflowing: %s", d.err.field);
+    }
     /* references: the sane magnitude bound FJ_REF_MAX */
     const struct { int kind; double a, b, c, dd; const char *field; } refs[] = {
         {FJ_REF_SINE, 1e300, 4.0, 0.0, 0.0, "ref[0].a (must be -1e6 .. 1e6 N m)"},
@@ -212,7 +256,8 @@ static void test_finite_inputs(const double *x0) {
     CHECK(d.fail_src == FJ_FAIL_REF && d.fail_k == 7 && fabs(d.fail_t - 7e-6) < 1e-18, "src %d k %lld t %g",
           d.fail_src, (long long)d.fail_k, d.fail_t);
     CHECK(memcmp(d.fail_x, x7, sizeof x7) == 0 && memcmp(d.x, x7, sizeof x7) == 0, "state at the failing sample");
-    /* a NaN torque reading (torque sensor whose quantization step is set to NaN after init) */
+    /* an infinite torque reading of a finite state (k (theta - q) overflows); a sensor parameter set to NaN after
+     * init is refused before the run (fj_model_sane checks the sensing again) */
     paper_model(&m, "dsmc");
     m.sensing[0].kind = FJ_SENSE_MODEL;
     m.sensing[0].torque = FJ_TORQUE_SENSOR;
@@ -220,7 +265,11 @@ static void test_finite_inputs(const double *x0) {
     CHECK(fj_data_reset(&m, &d, x0, 12) == FJ_OK, "reset");
     CHECK(fj_step(&m, &d, 3) == FJ_OK, "step");
     m.sensing[0].tau_bias = NAN;
-    CHECK(fj_step(&m, &d, 5) == FJ_ENONFINITE, "a NaN measurement ran on");
+    CHECK(fj_step(&m, &d, 5) == FJ_EARG && strstr(d.err.field, "sensing[0].tau_bias") == d.err.field,
+          "a NaN sensor parameter set after init: %s", d.err.field);
+    m.sensing[0].tau_bias = 0.0;
+    d.x[4] = 1e306;
+    CHECK(fj_step(&m, &d, 5) == FJ_ENONFINITE, "an infinite measurement ran on");
     CHECK(d.fail_src == FJ_FAIL_MEAS && d.fail_k == 3, "src %d k %lld", d.fail_src, (long long)d.fail_k);
     for (int i = 0; i < 16; ++i) CHECK(isfinite(d.fail_x[i]), "fail_x[%d] not finite", i);
     /* a state NaN is still a state failure, one sample later */

@@ -260,8 +260,10 @@ class _Built:
         if st == lib.FJ_ENONFINITE:
             raise SimulationDiverged(self.d.fail_t, self.state_dict(self.d.fail_x),
                                      self.state_dict(self.d.fail_x_prev), _FAIL_SOURCE.get(self.d.fail_src, "state"))
-        if st != lib.FJ_OK:  # pragma: no cover
-            raise FlexjointError(f"core returned status {st} ({STATUS.get(st, 'unknown')})")
+        if st != lib.FJ_OK:
+            # the model or the data was changed after fj_model_init in a way the core refuses (it names the field)
+            raise FlexjointError(f"the core refused to step (status {st}, {STATUS.get(st, 'unknown')}): "
+                                 f"{ffi.string(self.d.err.field).decode()} = {self.d.err.value!r}")
 
     def _set_drive(self, slot, c, j, k_t):
         """Fill drive slot ``j`` from the controller config ``c``: its table index by name, then the members of its
