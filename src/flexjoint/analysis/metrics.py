@@ -328,7 +328,9 @@ def _acc(ds, name, joint, fallback):
 
 def run_metrics(result, run: Optional[str] = None) -> pd.DataFrame:
     """All metrics of one run, one row per joint (columns :data:`COLUMNS`; NaN where a metric does not apply:
-    step metrics only for step references, delay only for sine references).
+    step metrics only for step references, delay only for sine references). ``message`` is empty for a run that
+    passed its plausibility checks, else the findings of its joint and of the whole run (``status`` stays 'ok': the
+    run finished; docs/metrics.md, "Plausibility").
 
     The labels come from the scenario (``result.scenario``): ``run`` = its name (or ``run``), ``controller`` = the
     joint's controller type, ``stiffness`` = its k [N m/rad], ``supply_voltage`` = its U0 [V], ``reference`` = its
@@ -340,6 +342,9 @@ def run_metrics(result, run: Optional[str] = None) -> pd.DataFrame:
     t = ds["time"].values
     t_steady = st.t_steady
     rows = []
+    # the run's plausibility findings (flexjoint.sim.plausibility): each row's message has those of its joint and
+    # those of the whole run
+    found = [f for f in ds.attrs.get("plausibility", "ok").split("\n") if f and f != "ok"]
     for j, joint in enumerate(ds["joint"].values):
         joint = int(joint)
         jp = sc.plant.joints[j]
@@ -347,8 +352,9 @@ def run_metrics(result, run: Optional[str] = None) -> pd.DataFrame:
         U0 = jp.inverter.U0
         tau = ds["tau"].sel(joint=joint).values
         tau_ref = ds["tau_ref"].sel(joint=joint).values
+        mine = [f for f in found if f.startswith(f"joint {joint}:") or not f.startswith("joint ")]
         row = dict(
-            run=run or sc.name, status="ok", message="", controller=sc.controllers[j].type,
+            run=run or sc.name, status="ok", message="; ".join(mine), controller=sc.controllers[j].type,
             stiffness=jp.k, supply_voltage=U0, joint=joint, reference=ref.type,
             rms_error=_acc(ds, "rms_error_full", joint, lambda: rms_error(t, tau, tau_ref)),
             rms_error_steady=_acc(ds, "rms_error_steady_full", joint,

@@ -55,4 +55,7 @@ def main(args) -> int:
     except OSError as e:
         raise FlexjointError(f"cannot write {args.out}: {e}") from e
     print(f"wrote {path} ({res.dataset.sizes['time']} records, {sc.settings.n_samples} samples)", file=sys.stderr)
+    for finding in res.dataset.attrs.get("plausibility", "ok").splitlines():
+        if finding != "ok":
+            print(f"flexjoint run: warning: {finding}", file=sys.stderr)
     return 0

@@ -25,13 +25,22 @@ class CPlant:
     """A plant in C form, validated and derived once (``fj_plant_init``), for many evaluations of its equations.
 
     ``n``: joints; ``k_t`` [N m/A] and ``u_max`` [V]: per joint, as the core derives them ((3/2) P lambda0 and
-    (4/3) U0); :meth:`deriv`: the state derivative of the 6 n physical states."""
+    (4/3) U0); :meth:`deriv`: the state derivative of the 6 n physical states; :meth:`energy`: the stored energies."""
 
     def __init__(self, plant: Plant):
         self._cp = _c_plant(plant)
         self.n = plant.n
         self.k_t = np.array([self._cp.k_t[j] for j in range(self.n)])
         self.u_max = np.array([self._cp.u_max[j] for j in range(self.n)])
+
+    def energy(self, x: Sequence[float]) -> dict:
+        """The stored energies of the conservative part at the 6 n physical states ``x`` (``fj_energy``): ``kinetic``
+        (links and motors), ``spring``, ``gravity`` (potential), ``magnetic`` [J]."""
+        xx = np.zeros(8 * self.n)
+        xx[: 6 * self.n] = np.asarray(x, float)
+        e = ffi.new("double[4]")
+        lib.fj_energy(self._cp, _ptr(xx), e + 0, e + 1, e + 2, e + 3)
+        return dict(kinetic=e[0], spring=e[1], gravity=e[2], magnetic=e[3])
 
     def deriv(self, x: Sequence[float], u_d: Sequence[float], u_q: Sequence[float]) -> np.ndarray:
         """dx/dt of the 6 n physical states (q, q_dot, theta, theta_dot, i_d, i_q; docs/model.md §1) at ``x``

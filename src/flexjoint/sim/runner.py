@@ -17,6 +17,7 @@ from .. import _checks
 from ..config.scenario import Scenario
 from ..core.build import _Built
 from ..core.records import run_outputs
+from .plausibility import check
 from .result import Result, _dataset
 
 
@@ -94,7 +95,7 @@ def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False,
             b.run(bar.update)
     else:
         b.run(progress if callable(progress) else None)
-    return Result(_dataset(run_outputs(b), scenario), scenario)
+    return check(Result(_dataset(run_outputs(b), scenario), scenario))
 
 
 def simulate_many(scenarios: Sequence[Scenario], jobs: Optional[int] = None, progress: bool = False,

@@ -1,0 +1,105 @@
+"""The net under every run: checks of a finished run's result that a drive engineer would make before believing
+it, each a sentence when it fails (docs/metrics.md, "Plausibility"). A run that fails one still returns its result
+(the physics may be right and the scenario the problem), but never silently: :func:`flexjoint.simulate` and
+:meth:`flexjoint.Simulator.result` warn with :class:`PlausibilityWarning`, the dataset's ``plausibility`` attribute
+lists the findings one per line (``"ok"`` when there are none; a finding of one joint starts with "joint N:"), the
+metrics table puts them into its ``message`` column and ``flexjoint run`` prints them.
+
+- **Energy balance**: the plant is passive, so the stored energy (kinetic, spring, gravity, magnetic) can grow only
+  by what the inverter delivered less what was dissipated: ΔE_stored = E_in − E_loss, which the integrator keeps to
+  its truncation error (about 1e-8 of the energy moved at T_s = 1 µs, docs/model.md). A mismatch above
+  :data:`ENERGY_TOLERANCE` of the energy moved means the step is too coarse for the plant (or the plant gained
+  energy it was not given).
+- **Back-EMF above the bus**: where |λ0 ω_e| exceeds the largest voltage the inverter can apply, (4/3) U0, the
+  current is no longer controllable; a real bridge would conduct through its diodes, which the model does not
+  represent, so currents and torques there are not a drive's.
+- **Current above the rating**: a joint whose motor gives a peak current rating (``i_peak``) and whose |i_q|
+  passed it.
+- **Non-finite metrics**: a per-joint metric that is NaN or Inf where the run defines it (a steady window that was
+  empty, a switching rate of a drive that does not switch and the like are not findings).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import List
+
+import numpy as np
+
+__all__ = ["PlausibilityWarning", "ENERGY_TOLERANCE", "findings", "check"]
+
+#: the largest energy-balance mismatch accepted, relative to the energy moved in the run (|E_in| + |E_loss| + the
+#: stored energy at the start and the end), and an absolute floor [J] for runs that move almost nothing
+ENERGY_TOLERANCE = 1e-3
+ENERGY_FLOOR = 1e-9
+
+#: per-joint metrics that are NaN by definition in some runs (an empty steady window, a drive that does not switch
+#: or has no sliding surfaces, a run of no samples) or infinite (the band of a drive without sliding surfaces): not
+#: findings
+_MAY_BE_NAN = {"rms_error_steady_full", "max_error_steady_full", "switching_rate", "sliding_lost_fraction",
+               "dq_clipped_fraction", "inverter_loss", "inverter_loss_switching", "band_d", "band_q"}
+
+
+class PlausibilityWarning(UserWarning):
+    """A finished run failed a plausibility check (:mod:`flexjoint.sim.plausibility`)."""
+
+
+def _energy_finding(ds, scenario) -> List[str]:
+    from ..core.plant import CPlant
+
+    n = scenario.plant.n
+    names = ("q", "q_dot", "theta", "theta_dot", "i_d", "i_q")
+    x_end = np.concatenate([ds[f"final_{v}"].values for v in names])
+    cp = CPlant(scenario.plant)
+    e0 = sum(cp.energy(scenario.initial.vector(n)).values())
+    e1 = sum(cp.energy(x_end).values())
+    e_in = float(ds.energy_in.values.sum())
+    e_loss = float(ds.energy_loss.values.sum())
+    mismatch = (e1 - e0) - (e_in - e_loss)
+    scale = abs(e_in) + abs(e_loss) + abs(e0) + abs(e1)
+    if not math.isfinite(mismatch):
+        return [f"the energy balance is not finite (stored {e0:g} -> {e1:g} J, delivered {e_in:g} J, dissipated "
+                f"{e_loss:g} J)"]
+    if abs(mismatch) <= ENERGY_TOLERANCE * scale + ENERGY_FLOOR:
+        return []
+    what = "gained" if mismatch > 0 else "lost"
+    return [f"the passive plant {what} {abs(mismatch):.4g} J more than the inverter delivered less the losses "
+            f"({abs(mismatch) / scale:.3g} of the {scale:.4g} J moved; stored {e0:.6g} -> {e1:.6g} J, delivered "
+            f"{e_in:.6g} J, dissipated {e_loss:.6g} J): the integration step is too coarse for this plant; lower "
+            "settings.sample_time or raise settings.n_sub"]
+
+
+def findings(result) -> List[str]:
+    """The plausibility findings of a result, one sentence each (empty: the run passed every check)."""
+    ds, sc = result.dataset, result.scenario
+    out: List[str] = []
+    out += _energy_finding(ds, sc)
+    for j in range(sc.plant.n):
+        frac = float(ds.emf_over_fraction.values[j])
+        if frac > 0:
+            out.append(f"joint {j + 1}: the back-EMF exceeded the largest voltage the inverter can apply, (4/3) U0 = "
+                       f"{float(ds.u_max.values[j]):.4g} V, in {100 * frac:.3g} % of the samples (peak "
+                       f"{float(ds.peak_abs_emf.values[j]):.4g} V): the current is not controllable there (a real "
+                       "bridge would conduct through its diodes, which the model does not represent)")
+        rating = getattr(sc.plant.joints[j].motor, "i_peak", None)
+        peak = float(ds.peak_abs_iq.values[j])
+        if rating is not None and peak > rating:
+            out.append(f"joint {j + 1}: |i_q| reached {peak:.4g} A, above the motor's peak current rating "
+                       f"i_peak = {rating:g} A")
+    for name, var in ds.data_vars.items():
+        if var.dims != ("joint",) or name in _MAY_BE_NAN:
+            continue
+        bad = [int(j) + 1 for j in np.nonzero(~np.isfinite(var.values.astype(float)))[0]]
+        if bad:
+            out.append(f"the metric {name} is not finite on joint(s) {', '.join(map(str, bad))}")
+    return out
+
+
+def check(result, stacklevel: int = 3):
+    """Run the checks on ``result``: set its dataset's ``plausibility`` attribute and warn once per finding."""
+    found = findings(result)
+    result.dataset.attrs["plausibility"] = "\n".join(found) if found else "ok"
+    for f in found:
+        warnings.warn(f"scenario {result.scenario.name!r}: {f}", PlausibilityWarning, stacklevel=stacklevel)
+    return result
