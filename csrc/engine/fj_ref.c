@@ -17,7 +17,8 @@ fj_status fj_ref_check(const fj_ref *r, int j, fj_error *err) {
     switch (r->kind) {
     case FJ_REF_TABLE:
         RANGE_("table", r->table && r->n_table >= 1, (double)r->n_table, "at least 1 row");
-        RANGE_("n_table", r->n_table <= FJ_TABLE_MAX_ROWS, (double)r->n_table, "at most FJ_TABLE_MAX_ROWS (2^40) rows");
+        RANGE_("n_table", r->n_table <= FJ_TABLE_MAX_ROWS, (double)r->n_table,
+               "at most FJ_TABLE_MAX_ROWS (2^40) rows");
         RANGE_("dt", r->dt > 0.0 && isfinite(r->dt), r->dt, "a finite number > 0");
         RANGE_("t0", isfinite(r->t0), r->t0, "a finite number");
         for (int64_t i = 0; i < 4 * r->n_table; ++i)

@@ -14,7 +14,8 @@ static fj_status init(void *params, void *coeffs, const fj_drive_env *env, doubl
     char f[48];
     snprintf(f, sizeof f, "ctrl[%d].table", env->j);
     if (!p->table || p->n_table < 1) return fj_err_set(err, f, "at least 1 row", (double)p->n_table);
-    if (p->n_table > FJ_TABLE_MAX_ROWS) return fj_err_set(err, f, "at most FJ_TABLE_MAX_ROWS (2^40) rows", (double)p->n_table);
+    if (p->n_table > FJ_TABLE_MAX_ROWS)
+        return fj_err_set(err, f, "at most FJ_TABLE_MAX_ROWS (2^40) rows", (double)p->n_table);
     for (int64_t r = 0; r < 4 * p->n_table; ++r)
         if (!isfinite(p->table[r])) return fj_err_set(err, f, "finite values", p->table[r]);
     snprintf(f, sizeof f, "ctrl[%d].table times", env->j);
