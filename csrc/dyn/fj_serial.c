@@ -130,8 +130,9 @@ static double potential(const fj_arm *a, const double *q) {
 const fj_arm_def fj_arm_serial = {"serial", check, terms, forward, potential, prepare};
 
 /* Bench hook (bench/bench_serial.py declares it): n_calls forward dynamics by algorithm algo (2: the general ABA
- * even if every axis is z), cycling through n_states states (q, qd, tau rows of n values each, in qs), the results summed into *sink (so nothing is optimised away). One C call for many
- * evaluations: the caller's call overhead is amortised. */
+ * even if every axis is z), cycling through n_states states (q, qd, tau rows of n values each, in qs), the results
+ * summed into *sink (so nothing is optimised away). One C call for many evaluations: the caller's call overhead is
+ * amortised. */
 void fj_serial_bench(const fj_arm *a, int algo, const double *qs, int64_t n_states, int64_t n_calls, double *sink);
 void fj_serial_bench(const fj_arm *a, int algo, const double *qs, int64_t n_states, int64_t n_calls, double *sink) {
     const int n = a->n;

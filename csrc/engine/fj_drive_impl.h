@@ -27,7 +27,7 @@
 typedef struct {
     int j;                          /* joint index */
     double T_s;                     /* the engine's sample period [s] */
-    double T_u;                     /* the drive's update period: T_s, or a PWM inverter's update period T_c/updates [s] */
+    double T_u;                     /* the drive's update period: T_s, or a PWM inverter's T_c/updates [s] */
     const fj_joint *joint;          /* its joint and motor (docs/model.md §3-4) */
     const fj_inverter *inv;         /* its inverter (bus voltage U0, dead time, carrier) */
     const fj_inverter_coeffs *inv_c;
@@ -143,7 +143,8 @@ void fj_f32_out(const float o[4], fjc_out *out);
         if (st != FJ_OK) return st;                                                                               \
         enum { NF = (int)(sizeof name##_f32_fields / sizeof name##_f32_fields[0]) };                              \
         if (fj_f32_check(err, env->j, #name "_f32", name##_f32_fields, (const double *)p, NF)) return FJ_EARG;    \
-        if (fjf_##name##_init((const double *)p, (float *)c)) return fj_f32_range(err, env->j, #name "_f32", env->T_u); \
+        if (fjf_##name##_init((const double *)p, (float *)c))                                                     \
+            return fj_f32_range(err, env->j, #name "_f32", env->T_u);                                             \
         return FJ_OK;                                                                                             \
     }                                                                                                             \
     static void name##_f32_reset(const void *p, const void *c, void *s, const fjc_meas *in0, fj_cmd *cmd) {      \

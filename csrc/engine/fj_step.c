@@ -264,7 +264,8 @@ fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
     if (m->magic != FJ_MAGIC || d->magic != FJ_MAGIC) return FJ_EINIT;
     if (n_samples < 0) return fj_err_set(&d->err, "n_samples", ">= 0", (double)n_samples);
     if (!fj_model_sane(m, &d->err) || !fj_data_sane(d, &d->err)) return FJ_EARG;
-    if (n_samples > INT64_MAX - d->k) return fj_err_set(&d->err, "n_samples", "<= INT64_MAX - k (the sample count)", (double)n_samples);
+    if (n_samples > INT64_MAX - d->k)
+        return fj_err_set(&d->err, "n_samples", "<= INT64_MAX - k (the sample count)", (double)n_samples);
     /* the planar fast path: the planar two-link arm with undamped joints, unless the n-joint path is asked for */
     const int fast = m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO && !m->plant.c.damped;
     if (m->split) return fast ? run_split_planar2(m, d, n_samples) : run_split_generic(m, d, n_samples);
