@@ -11,7 +11,7 @@ import pytest
 
 from flexjoint.config import references, sensing
 from flexjoint.config import controllers
-from flexjoint.config.plant import Arm, Inverter, SerialArm
+from flexjoint.config.plant import Arm, ExternalArm, Inverter, SerialArm
 from flexjoint.core._core import ffi, lib
 from flexjoint.core.enums import ALIASES, DRIVE_KINDS, ENUMS, STATUS, code, constants
 from flexjoint.errors import FlexjointError
@@ -31,7 +31,7 @@ CONFIG_NAMES = {
     "deriv": _literal(sensing.DerivativeSensing, "source"),
     "scheme": _literal(sensing.DerivativeSensing, "scheme"),
     "reference": tuple(_literal(m, "type")[0] for m in typing.get_args(typing.get_args(references.Reference)[0])),
-    "arm": (Arm().kind,) + _literal(SerialArm, "kind"),  # Arm.kind: a validated str, 'planar2' only
+    "arm": (Arm().kind,) + _literal(SerialArm, "kind") + _literal(ExternalArm, "kind"),  # Arm.kind: a str, planar2 only
     "sensing": ("ideal", "model"),  # chosen by Sensing.is_ideal, not a config field
     "inverter": _literal(Inverter, "kind"),
 }

@@ -2,7 +2,7 @@
 #include "fj_dyn_impl.h"
 
 /* one entry per fj_arm_kind, in enum order */
-const fj_arm_def *const fj_arm_table[] = {&fj_arm_planar2, &fj_arm_serial};
+const fj_arm_def *const fj_arm_table[] = {&fj_arm_planar2, &fj_arm_serial, &fj_arm_external};
 const int fj_arm_table_size = (int)(sizeof fj_arm_table / sizeof fj_arm_table[0]);
 
 fj_status fj_arm_check(const fj_arm *a, fj_error *err) {

@@ -14,7 +14,8 @@
 /* ------------------------------------------------------------------ arms */
 typedef enum {
     FJ_ARM_PLANAR2 = 0, /* planar two-link arm, point masses at the distal link ends (fj_planar2.c) */
-    FJ_ARM_SERIAL = 1   /* kinematic chain of revolute joints with arbitrary axes, rigid bodies (fj_serial.c) */
+    FJ_ARM_SERIAL = 1,  /* kinematic chain of revolute joints with arbitrary axes, rigid bodies (fj_serial.c) */
+    FJ_ARM_EXTERNAL = 2 /* the link side of another model: q_ddot = qdd_ext, held over an fj_step call (fj_external.c) */
 } fj_arm_kind;
 
 /* FJ_ARM_SERIAL forward dynamics algorithm (docs/serial.md: the measured comparison) */
@@ -59,6 +60,9 @@ typedef struct {
      * for shuffles with the indices and signs known at compile time (0: other, 1: identity, 2: R0 = Rx(+90 deg),
      * 3: R0 = Rx(-90 deg)) */
     int rcode_[FJ_MAX_JOINTS];
+    /* FJ_ARM_EXTERNAL: the link accelerations held over the next fj_step call [rad/s^2], set by the caller between
+     * calls (with q, q_dot in fj_data.x), like fj_data.ref_ext */
+    double qdd_ext[FJ_MAX_JOINTS];
 } fj_arm;
 
 /* FJ_ARM_PLANAR2, derived once per model (fj_planar2_impl.h): h = L1 L2 M2, m22 = L2^2 M2,

@@ -30,6 +30,7 @@ static inline const fj_arm_def *fj_arm_def_of(int kind) {
 
 extern const fj_arm_def fj_arm_planar2;
 extern const fj_arm_def fj_arm_serial;
+extern const fj_arm_def fj_arm_external;
 
 /* FJ_ARM_SERIAL forward dynamics q_ddot = M^-1 (tau - C q_dot - G - F) by each algorithm (one file each): the ABA
  * for any axes and for every axis +z (fj_serial_aba.c), CRBA + RNEA + Cholesky (fj_serial_rnea.c). sq, cq: sin q_i,

@@ -159,6 +159,37 @@ class SerialArm(_Strict):
                     gravity=np.array(self.gravity, dtype=float))
 
 
+class ExternalArm(_Strict):
+    """The link side of another model: a co-simulation host's multibody model (the drive mode of an exported FMU,
+    docs/fmi.md), or a prescribed link motion. The arm has no dynamics of its own: over a run (or, in an FMU, over
+    each communication step) the link accelerations are held, q_ddot = ``q_ddot``, so the links move as
+    q(t) = q0 + q_dot0 t + (1/2) q_ddot t^2 from the initial state, whatever torque the joints apply; with the
+    defaults (``q_ddot`` zero, ``initial.q_dot`` zero) the links are blocked, the locked-output test bench of a drive.
+
+    ===========  =======  ========  =======  =============================================================
+    field        unit     default   allowed  meaning
+    ===========  =======  ========  =======  =============================================================
+    ``n``        -        2         1 .. 12  number of joints (one ``plant.joints`` entry each)
+    ``q_ddot``   rad/s^2  zeros     finite   the held link accelerations, one per joint
+    ===========  =======  ========  =======  =============================================================
+
+    Link friction belongs to the other model: the joints' ``k_v`` and ``k_c`` must be 0 with this arm.
+    """
+
+    kind: Literal["external"] = "external"
+    n: int = Field(2, ge=1, le=12, description="number of joints")
+    q_ddot: Optional[List[float]] = Field(None, description="held link accelerations [rad/s^2] (default: zeros)")
+
+    @model_validator(mode="after")
+    def _length(self):
+        if self.q_ddot is not None and len(self.q_ddot) != self.n:
+            raise ValueError(f"arm.q_ddot: {len(self.q_ddot)} entries; allowed: {self.n} (one per joint)")
+        return self
+
+    def accelerations(self) -> List[float]:
+        return list(self.q_ddot) if self.q_ddot is not None else [0.0] * self.n
+
+
 class Motor(_Strict):
     """Non-salient PMSM in the rotor dq frame (docs/model.md §4 "PMSM electrical dynamics", paper eq. 9-11, Table 2).
 
@@ -249,25 +280,37 @@ class Joint(_Strict):
 
 def _arm_tag(v) -> str:
     kind = v.get("kind", "planar2") if isinstance(v, dict) else getattr(v, "kind", "planar2")
-    return "serial" if kind == "serial" else "planar2"
+    return kind if kind in ("serial", "external") else "planar2"
 
 
-#: the arm of a plant: the planar two-link arm or a serial arm, chosen by ``kind``
-AnyArm = Annotated[Union[Annotated[Arm, Tag("planar2")], Annotated[SerialArm, Tag("serial")]],
+#: the arm of a plant: the planar two-link arm, a serial arm or the link side of another model, chosen by ``kind``
+AnyArm = Annotated[Union[Annotated[Arm, Tag("planar2")], Annotated[SerialArm, Tag("serial")],
+                         Annotated[ExternalArm, Tag("external")]],
                    Discriminator(_arm_tag)]
 #: the tags of AnyArm (error locations drop them)
-ARM_TAGS = {"planar2": Arm, "serial": SerialArm}
+ARM_TAGS = {"planar2": Arm, "serial": SerialArm, "external": ExternalArm}
 
 
 class Plant(_Strict):
-    """The robot: an arm and one elastic joint + PMSM + inverter per link (two for the planar arm). Default: the
-    seed paper's robot (``Arm()`` and two ``Joint()``, every default of theirs the paper's)."""
+    """The robot: an arm and one elastic joint + PMSM + inverter per link (two for the planar arm, ``arm.n`` for a
+    serial or an external arm). Default: the seed paper's robot (``Arm()`` and two ``Joint()``, every default of
+    theirs the paper's)."""
 
     arm: AnyArm = Field(default_factory=Arm)
     joints: List[Joint] = Field(default_factory=lambda: [Joint(), Joint()])
 
     @model_validator(mode="after")
     def _two_joints(self):
+        if isinstance(self.arm, ExternalArm):
+            if len(self.joints) != self.arm.n:
+                raise ValueError(f"plant.joints has {len(self.joints)} entries; the external arm has n = "
+                                 f"{self.arm.n} joints")
+            for j, jp in enumerate(self.joints):
+                for name in ("k_v", "k_c"):
+                    if getattr(jp, name) != 0.0:
+                        raise ValueError(f"plant.joints[{j}].{name} = {getattr(jp, name)!r}: allowed: 0 with an "
+                                         "external arm (link friction is part of the other model)")
+            return self
         if isinstance(self.arm, SerialArm):
             if len(self.joints) != self.arm.n:
                 raise ValueError(f"plant.joints has {len(self.joints)} entries; the serial arm {self.arm.name!r} has "

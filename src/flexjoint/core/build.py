@@ -15,7 +15,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..config.controllers import FOC, SME
-from ..config.plant import Plant, SerialArm
+from ..config.plant import Arm, ExternalArm, Plant, SerialArm
 from ..config.presets import sme_nominal_planar2
 from ..config.scenario import Scenario
 from ..config.sensing import Sensing
@@ -43,9 +43,9 @@ def sme_params(c: SME, plant: Plant, j: int, k_t: Optional[float] = None) -> dic
     sme_nominal_planar2`, the paper's tuning rule for its planar arm)."""
     jp = plant.joints[j]
     a_hat, b_hat = c.a_hat, c.b_hat
-    if (a_hat is None or b_hat is None) and isinstance(plant.arm, SerialArm):
+    if (a_hat is None or b_hat is None) and not isinstance(plant.arm, Arm):
         raise ConfigError(f"controllers[{j}] (sme): the paper's nominal model (a_hat, b_hat) exists for the planar "
-                          "arm only; give a_hat and b_hat explicitly for a serial arm")
+                          f"arm only; give a_hat and b_hat explicitly for the {plant.arm.kind} arm")
     if a_hat is None or b_hat is None:
         arm = plant.arm
         na, nb = sme_nominal_planar2(c.k_n, jp.J, jp.gamma, arm.L1, arm.L2, arm.M1, arm.M2, j)
@@ -117,6 +117,12 @@ def fill_plant(cp, plant: Plant) -> None:
     a = cp.arm
     if isinstance(arm, SerialArm):
         fill_serial_arm(a, arm)
+    elif isinstance(arm, ExternalArm):
+        a.kind = code("arm", "external")
+        a.n = n
+        a.eps_c = 1.0  # no link friction with this arm (k_v = k_c = 0): the smoothing rate is unused
+        for j, v in enumerate(arm.accelerations()):
+            a.qdd_ext[j] = v
     else:
         a.kind = code("arm", arm.kind)
         a.n = n
