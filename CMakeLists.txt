@@ -114,9 +114,14 @@ target_include_directories(fj_engine_f32 PRIVATE csrc/engine csrc/engine/drives 
 target_link_libraries(fj_engine_f32 PUBLIC fj_ctrl_f32)
 target_compile_options(fj_engine_f32 PRIVATE ${FJ_COPTS} ${FJ_F32_WARN})
 
-add_library(flexjoint SHARED $<TARGET_OBJECTS:fj_base> $<TARGET_OBJECTS:fj_ctrl> $<TARGET_OBJECTS:fj_dyn>
-  $<TARGET_OBJECTS:fj_plant> $<TARGET_OBJECTS:fj_sense> $<TARGET_OBJECTS:fj_engine> $<TARGET_OBJECTS:fj_ctrl_f32>
-  $<TARGET_OBJECTS:fj_engine_f32>)
+# Every object library of the core: linked into the shared library, and listed in the manifest of the installed C
+# sources (below). A new object library joins this list.
+set(FJ_OBJECT_LIBS fj_base fj_ctrl fj_dyn fj_plant fj_sense fj_engine fj_ctrl_f32 fj_engine_f32)
+set(FJ_OBJECTS "")
+foreach(t ${FJ_OBJECT_LIBS})
+  list(APPEND FJ_OBJECTS $<TARGET_OBJECTS:${t}>)
+endforeach()
+add_library(flexjoint SHARED ${FJ_OBJECTS})
 target_link_libraries(flexjoint PUBLIC fj_engine)
 # calls between the library's own functions bind inside it (no PLT indirection for the drive table's calls into
 # the controllers)
@@ -130,6 +135,38 @@ endif()
 file(GLOB FJ_PUBLIC_HEADERS CONFIGURE_DEPENDS csrc/base/*.h csrc/ctrl/*.h csrc/dyn/*.h csrc/plant/*.h
   csrc/sense/*.h csrc/engine/drives/*.h csrc/include/*.h)
 list(FILTER FJ_PUBLIC_HEADERS EXCLUDE REGEX "_impl\\.h$")
+
+# The C sources, for the FMU exporter (src/flexjoint/export/, docs/fmi.md): every FMU carries them in its sources/
+# and its binary is compiled from them with the machine's compiler. Installed with the package (csrc/, the FMU wrapper
+# csrc/fmi/ and the internal headers included; the generated drive table as csrc/generated/fj_drive_table.c) with a
+# manifest of what each object library of FJ_OBJECT_LIBS compiles and how: one line per library,
+# "<target> TAB <compile definitions> TAB <sources relative to csrc/>" (lists separated by ";"; the definitions with
+# those the library gets from the libraries it links, e.g. FJC_SINGLE_PRECISION of fj_engine_f32), and the line
+# "copts TAB <FJ_COPTS>". A source of two libraries (the drive adapters: fj_engine and fj_engine_f32) is listed twice.
+set(FJ_MANIFEST "copts\t${FJ_COPTS}\n")
+foreach(t ${FJ_OBJECT_LIBS})
+  get_target_property(srcs ${t} SOURCES)
+  set(rels "")
+  foreach(s ${srcs})
+    get_filename_component(s "${s}" ABSOLUTE BASE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+    get_filename_component(dir "${s}" DIRECTORY)
+    if(dir STREQUAL FJ_GENERATED)
+      get_filename_component(name "${s}" NAME)
+      list(APPEND rels "generated/${name}")
+    else()
+      file(RELATIVE_PATH rel "${CMAKE_CURRENT_SOURCE_DIR}/csrc" "${s}")
+      if(rel MATCHES "^\\.\\.")
+        message(FATAL_ERROR "${t}: the source ${s} is outside csrc/ (the FMU exporter installs csrc/ only)")
+      endif()
+      list(APPEND rels "${rel}")
+    endif()
+  endforeach()
+  string(APPEND FJ_MANIFEST "${t}\t$<TARGET_PROPERTY:${t},COMPILE_DEFINITIONS>\t${rels}\n")
+endforeach()
+file(GENERATE OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/fj_sources.txt" CONTENT "${FJ_MANIFEST}")
+install(DIRECTORY csrc/ DESTINATION flexjoint/csrc FILES_MATCHING PATTERN "*.c" PATTERN "*.h")
+install(FILES "${FJ_GENERATED}/fj_drive_table.c" DESTINATION flexjoint/csrc/generated)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/fj_sources.txt" DESTINATION flexjoint/csrc)
 
 option(FJ_BUILD_TESTS "Build the standalone C tests" OFF)
 option(FJ_BUILD_BENCH "Build the C benchmark" OFF)

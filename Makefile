@@ -97,6 +97,6 @@ clean:
 dev: $(PY)
 	cmake -S . -B build/dev -DCMAKE_BUILD_TYPE=Release > /dev/null
 	cmake --build build/dev -j $(JOBS) > /dev/null
-	rm -rf src/flexjoint/include
+	rm -rf src/flexjoint/include src/flexjoint/csrc
 	cmake --install build/dev --prefix src > /dev/null
 	PYTHONPATH=src $(PY) -m flexjoint.config.docgen
