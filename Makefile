@@ -16,9 +16,9 @@ $(PY):
 install-run: $(PY)
 	$(PY) -m pip install .
 
-# Everything: the package with the test tools (Pinocchio, import-linter), the sweep tools (Dask, Parquet) and the URDF tools (yourdfpy, example-robot-data).
+# Everything: the package with the test tools (Pinocchio, import-linter, fmpy), the sweep tools (Dask, Parquet), the URDF tools (yourdfpy, example-robot-data) and the FMU tools (fmpy).
 install: $(PY)
-	$(PY) -m pip install ".[test,sweep,robots]"
+	$(PY) -m pip install ".[test,sweep,robots,fmi]"
 
 # The main job: reproduce the seed paper's study (figures, metrics table, report) into $(OUT)/.
 run: install-run

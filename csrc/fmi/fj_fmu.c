@@ -321,6 +321,14 @@ static double read_double(const void *at) {
     return v;
 }
 
+/* a value for a message: NaN and Inf spelled the same on every platform */
+static const char *num(double v, char *buf, size_t cap) {
+    if (isnan(v)) return "NaN";
+    if (isinf(v)) return v > 0 ? "Inf" : "-Inf";
+    snprintf(buf, cap, "%g", v);
+    return buf;
+}
+
 /* fj_data_reset from x0 with the state inputs applied, then the data inputs written; 0 + message */
 static int reset_data(fjf_inst *f, char *msg, size_t cap) {
     double x0[FJ_NX_PER_JOINT * FJ_MAX_JOINTS];
@@ -523,8 +531,11 @@ fjf_status fjf_set(fjf_inst *f, const char *caller, const uint32_t *vr, size_t n
         if (x->kind >= FJF_OUT_NOW)
             return fjf_error(f, caller, "%s (valueReference %u) is %s; only inputs and parameters can be set",
                              x->name, vr[k], x->kind == FJF_TIME ? "the independent variable" : "an output");
-        if (!isfinite(v[k]))
-            return fjf_error(f, caller, "%s = %g; allowed: a finite number (the value was not taken)", x->name, v[k]);
+        if (!isfinite(v[k])) {
+            char b[32];
+            return fjf_error(f, caller, "%s = %s; allowed: a finite number (the value was not taken)", x->name,
+                             num(v[k], b, sizeof b));
+        }
         params |= x->kind == FJF_PARAM;
     }
     if (params) {
@@ -578,10 +589,11 @@ static fjf_status diverged(fjf_inst *f, const char *caller) {
     for (int i = 0; i < nx && bad < 0; ++i)
         if (!isfinite(f->d.fail_x[i])) bad = i;
     const int src = f->d.fail_src >= 0 && f->d.fail_src <= 3 ? f->d.fail_src : 0;
+    char b1[32], b2[32];
     if (bad >= 0)
-        return fjf_error(f, caller, "the simulation diverged at t = %.9g s: %s_%d = %g is not finite (last finite "
-                         "value %g); reset the FMU", f->t_start + f->d.fail_t, STATE_NAMES[bad / n], bad % n + 1,
-                         f->d.fail_x[bad], f->d.fail_x_prev[bad]);
+        return fjf_error(f, caller, "the simulation diverged at t = %.9g s: %s_%d = %s is not finite (one sample "
+                         "earlier: %s); reset the FMU", f->t_start + f->d.fail_t, STATE_NAMES[bad / n], bad % n + 1,
+                         num(f->d.fail_x[bad], b1, sizeof b1), num(f->d.fail_x_prev[bad], b2, sizeof b2));
     return fjf_error(f, caller, "the simulation diverged at t = %.9g s: %s was not finite; reset the FMU",
                      f->t_start + f->d.fail_t, FAIL_SOURCES[src]);
 }
@@ -611,10 +623,12 @@ fjf_status fjf_do_step(fjf_inst *f, const char *caller, double t, double h) {
                          "(T_s = %g s)", h, f->T_s);
     const double r = h / f->T_s;
     const double nr = floor(r + 0.5);
-    if (nr < 1.0 || fabs(r - nr) > 1e-6 || nr > 9.0e15)
-        return fjf_error(f, caller, "communicationStepSize = %.17g s is %.9g samples of T_s = %g s; allowed: a "
-                         "whole number >= 1 of samples (e.g. %.17g s or %.17g s)", h, r, f->T_s,
-                         (nr < 1.0 ? 1.0 : nr) * f->T_s, (nr < 1.0 ? 2.0 : nr + 1.0) * f->T_s);
+    if (nr < 1.0 || fabs(r - nr) > 1e-6 || nr > 9.0e15) {
+        const double lo = floor(r) < 1.0 ? 1.0 : floor(r);
+        return fjf_error(f, caller, "communicationStepSize = %.9g s is %.9g samples of T_s = %g s; allowed: a "
+                         "whole number >= 1 of samples (e.g. %.9g s or %.9g s)", h, r, f->T_s, lo * f->T_s,
+                         (lo + 1.0) * f->T_s);
+    }
     const int64_t ns = (int64_t)nr;
     /* all but the last sample unrecorded, the last one into row_last */
     f->d.rec = NULL;

@@ -23,7 +23,7 @@ globals().update(DRIVE_CLASSES)
 __all__ = [
     "__version__", "ConfigError", "FlexjointError", "SimulationDiverged", "Arm", "InitialState", "Inverter",
     "Joint", "Motor", "Plant", "Settings", "Samples", "Sine", "Step", "from_callable", "Scenario", "paper_plant",
-    "paper_scenario", "Result", "Simulator", "simulate", "simulate_many", *DRIVE_CLASSES,
+    "paper_scenario", "Result", "Simulator", "simulate", "simulate_many", "export_fmu", *DRIVE_CLASSES,
 ]
 
 
@@ -37,4 +37,8 @@ def __getattr__(name):
         import importlib
 
         return importlib.import_module(f".{name}", __name__)
+    if name == "export_fmu":  # the FMU exporter (flexjoint.export, docs/fmi.md), loaded on first use like _LAZY
+        from .export import export_fmu
+
+        return export_fmu
     raise AttributeError(f"module 'flexjoint' has no attribute {name!r}")

@@ -9,6 +9,7 @@
     flexjoint study arm --robot panda --out DIR     torque tracking on every joint of a serial robot
     flexjoint vectors --out DIR                     golden vectors of the controllers (tests/vectors)
     flexjoint sweep SPEC.toml --out DIR             parameter sweeps / Monte Carlo
+    flexjoint export fmu SCENARIO.toml --out X.fmu  a Co-Simulation FMU (FMI 3.0 / 2.0) of the scenario
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import sys
 
 from .._version import __version__
 from ..errors import FlexjointError
-from . import reproduce, run, study, sweep, vectors
+from . import export, reproduce, run, study, sweep, vectors
 
 # command -> (module providing add_arguments(parser) and main(args) -> int, help)
 _COMMANDS = {
@@ -29,6 +30,7 @@ _COMMANDS = {
                      "bandwidth: torque frequency response; switching: realistic switching rates and FOC; arm: a "
                      "serial robot)"),
     "vectors": (vectors, "write the controllers' golden vectors (inputs and outputs of closed-loop runs)"),
+    "export": (export, "export a scenario for other tools (fmu: a Co-Simulation FMU, FMI 3.0 or 2.0)"),
 }
 
 
