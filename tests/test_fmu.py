@@ -161,6 +161,41 @@ def test_scenario_references_and_tables_run_inside_the_fmu(version, out):
     assert validate_fmu(str(path)) == []
 
 
+def pwm_scenario():
+    """The FOC baseline on its PWM carrier (exact switching instants) with the realistic sensors (noise, encoders)."""
+    from flexjoint.config.sensing import preset
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sc = fj.paper_scenario("a", "foc", duration=DURATION, record_rate=1e6)
+    return sc.with_updates(sensing=[preset("realistic")] * 2)
+
+
+def panda_scenario():
+    """The 7-joint Panda (serial arm, the n-joint path) under gravity, PD on every joint."""
+    pytest.importorskip("yourdfpy", reason="the robot presets need the robots extra")
+    from flexjoint import presets
+
+    plant = presets.arm("panda")
+    n = plant.n
+    return fj.Scenario.build(dict(name="panda", plant=plant.model_dump(), controllers=[dict(type="pd")] * n,
+                                  references=[dict(type="step", amplitude=1.0)] * n, initial=dict(q=[0.0] * n),
+                                  settings=dict(duration=DURATION, record_rate=1e6, t_steady=0.0)))
+
+
+@pytest.mark.parametrize("make", [pwm_scenario, panda_scenario], ids=["foc-pwm-noisy-sensors", "panda-7-joints"])
+def test_other_engine_paths_give_the_same_outputs(make, out):
+    sc = make()
+    path = fj.export_fmu(sc, out / f"{sc.name}.fmu", step=H)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds = fj.simulate(sc).dataset
+    res = fmpy_run(path, {f"tau_ref_{j + 1}": float(ds.tau_ref.values[0, j]) for j in range(sc.plant.n)})
+    worst = compare(res, ds, 1e-6)
+    assert max(worst.values()) <= TOL, {k: v for k, v in worst.items() if v > TOL}
+    assert validate_fmu(str(path)) == []
+
+
 def test_fmpy_validation_finds_nothing(fmus, out):
     drive = fj.export_fmu(step_scenario(), out / "drive_valid.fmu", mode="drive", step=H)
     drive2 = fj.export_fmu(step_scenario(), out / "drive_valid2.fmu", fmi=2, mode="drive", step=H)
