@@ -600,6 +600,25 @@ def test_the_binary_exports_only_the_fmi_functions(fmus, tmp_path):
 
 
 # ---------------------------------------------------------------------------------------------- arguments, CLI
+def test_a_pointer_the_exporter_cannot_relocate_is_refused_by_name(monkeypatch, out):
+    """Only the tables the marshalling keeps alive travel; a pointer set to anything else is named, not exported."""
+    from flexjoint.core import image
+    from flexjoint.core._core import ffi
+
+    foreign = ffi.new("double[8]")
+
+    class Patched(image._Built):
+        def __init__(self, sc, record=True):
+            super().__init__(sc, record)
+            self.m.ref[1].table = foreign  # a step reference ignores its table: the model stays valid
+
+    monkeypatch.setattr(image, "_Built", Patched)
+    with pytest.raises(ConfigError, match=r"the model's pointer ref\[1\]\.table points at memory the exporter does "
+                                          r"not know"):
+        fj.export_fmu(step_scenario(), out / "foreign.fmu", references="scenario")
+    assert not (out / "foreign.fmu").exists()
+
+
 def test_export_arguments_are_checked(out):
     sc = step_scenario()
     with pytest.raises(ConfigError, match=r"fmi = 4: allowed: 3 \(FMI 3.0\) or 2"):
