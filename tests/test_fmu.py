@@ -196,6 +196,25 @@ def test_other_engine_paths_give_the_same_outputs(make, out):
     assert validate_fmu(str(path)) == []
 
 
+def test_a_drive_parameter_named_like_an_output_carries_its_drive_type(out):
+    """open_pwm's command u_d, u_q is a tunable parameter and u_d_j, u_q_j are outputs (the voltages applied): the
+    parameters are named open_pwm.u_d_j, open_pwm.u_q_j, and the FMU still gives fj.simulate's outputs."""
+    d = step_scenario().model_dump()
+    d["controllers"] = [dict(type="open_pwm", u_d=0.0, u_q=20.0), dict(type="open_pwm", u_d=-5.0, u_q=10.0)]
+    sc = fj.Scenario.build(d)
+    path = fj.export_fmu(sc, out / "open_pwm.fmu", references="scenario", step=H)
+    v = {x.name: x for x in read_model_description(str(path)).modelVariables}
+    assert v["open_pwm.u_q_1"].causality == "parameter" and float(v["open_pwm.u_q_1"].start) == 20.0
+    assert float(v["open_pwm.u_d_2"].start) == -5.0 and v["u_d_2"].causality == "output"
+    assert "duty_a_1" in v and "open_pwm.duty_a_1" not in v  # only the names that would clash are prefixed
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds = fj.simulate(sc).dataset
+    worst = compare(fmpy_run(path), ds, 1e-6)
+    assert max(worst.values()) <= TOL, {k: x for k, x in worst.items() if x > TOL}
+    assert validate_fmu(str(path)) == []
+
+
 def test_fmpy_validation_finds_nothing(fmus, out):
     drive = fj.export_fmu(step_scenario(), out / "drive_valid.fmu", mode="drive", step=H)
     drive2 = fj.export_fmu(step_scenario(), out / "drive_valid2.fmu", fmi=2, mode="drive", step=H)

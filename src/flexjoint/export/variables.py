@@ -62,6 +62,11 @@ LAST = [
 JOINT_UNITS = {"k": "N.m/rad", "d": "N.m.s/rad", "U0": "V", "V0": "V", "r_on": "Ohm", "E_sw": "J"}
 
 
+#: the base names of every variable but the drive parameters (joint parameters, inputs, outputs)
+RESERVED = frozenset(list(JOINT_UNITS) + [v[0] for v in NOW + NOW_REF + LAST] + [
+    "tau_ref_ddot", "q_ddot", "energy_in", "energy_loss", "energy_inverter", "time"])
+
+
 @dataclass
 class Var:
     """One FMU variable."""
@@ -101,7 +106,9 @@ def variables(sc: Scenario, mode: str, references: str, fmi: int) -> Tuple[List[
                 JOINT_UNITS[name], f"joint {j + 1}: {meaning}", j)
         c = sc.controllers[j]
         for name, value, off in image.drive_params(sc, j):
-            add(f"{name}_{j + 1}", PARAM, off, value, None, f"joint {j + 1}: {c.type} parameter {name} "
+            # a drive parameter named like another variable (open_pwm's command u_d, u_q) carries its drive's type
+            var = f"{c.type}.{name}" if name in RESERVED else name
+            add(f"{var}_{j + 1}", PARAM, off, value, None, f"joint {j + 1}: {c.type} parameter {name} "
                 f"(controllers[{j}], docs/scenario.md)", j)
     x0 = sc.initial
     theta_follows = x0.theta is None  # the scenario starts with theta = q: so does the FMU with the host's q
@@ -139,7 +146,7 @@ def variables(sc: Scenario, mode: str, references: str, fmi: int) -> Tuple[List[
             f"joint {j + 1}: inverter loss energy (conduction + switching) since the start", j)
     names = [v.name for v in out]
     dup = sorted({x for x in names if names.count(x) > 1})
-    if dup:  # pragma: no cover - a drive parameter named like a joint parameter or an output
+    if dup:  # pragma: no cover - RESERVED is missing a name
         raise ConfigError(f"cannot export the scenario: the FMU variable names {', '.join(dup)} are used twice")
     return out, notes
 
