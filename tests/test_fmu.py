@@ -196,6 +196,33 @@ def test_other_engine_paths_give_the_same_outputs(make, out):
     assert validate_fmu(str(path)) == []
 
 
+@pytest.mark.parametrize("version", [3, 2])
+def test_tunable_parameters_act_where_the_scenario_sets_them(version, fmus):
+    """Start values of the joint's, the inverter's and the drive's parameters give fj.simulate of the scenario with
+    those values (so each parameter's offset is its field); a value the core rejects names the inverter's field."""
+    new = {"k_1": 12000.0, "d_2": 0.5, "U0_1": 100.0, "r_on_2": 0.05, "E_sw_1": 2e-3, "V0_2": 1.5, "kappa_2": 3e5}
+    d = step_scenario().model_dump()
+    d["plant"]["joints"][0]["k"] = new["k_1"]
+    d["plant"]["joints"][1]["d"] = new["d_2"]
+    d["plant"]["joints"][0]["inverter"].update(U0=new["U0_1"], E_sw=new["E_sw_1"])
+    d["plant"]["joints"][1]["inverter"].update(r_on=new["r_on_2"], V0=new["V0_2"])
+    d["controllers"][1]["kappa"] = new["kappa_2"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds = fj.simulate(fj.Scenario.build(d)).dataset
+    res = fmpy_run(fmus[version], {"tau_ref_1": 10.0, "tau_ref_2": 10.0, **new})
+    worst = compare(res, ds, 1e-6)
+    assert max(worst.values()) <= TOL, {k: v for k, v in worst.items() if v > TOL}
+    e_inv = float(ds.inverter_loss.sel(joint=2)) * DURATION
+    assert abs(res["energy_inverter_2"][-1] - e_inv) <= 1e-12 * max(1.0, e_inv)
+    if version == 3:
+        log = Log()
+        f, vr, _, _ = open3(fmus[3], log)
+        fails(log, f.setFloat64, [vr["U0_2"]], [-1.0], match=r"U0_2 = -1: the core rejected the model: "
+                                                              r"inverter\[1\]\.U0 \(must be a finite number > 0\)")
+        f.freeInstance()
+
+
 def test_a_drive_parameter_named_like_an_output_carries_its_drive_type(out):
     """open_pwm's command u_d, u_q is a tunable parameter and u_d_j, u_q_j are outputs (the voltages applied): the
     parameters are named open_pwm.u_d_j, open_pwm.u_q_j, and the FMU still gives fj.simulate's outputs."""
@@ -491,14 +518,21 @@ COUPLED_T = 0.1
 COUPLED_STEPS = [1e-3, 1e-4, 1e-5]
 
 
-def coupled_run(path, sc, H, ds):
+def coupled_run(path, sc, H, ds, version=3):
     """The drive-mode FMU in a master loop with the rigid arm: at each communication point t_c the host's q, q_dot
     go in, tau(t_c) comes out, the host's q_ddot(t_c) goes in; both then advance over [t_c, t_c + H], the host with
-    tau held. Returns the largest |q - q_full| [rad] and |tau - tau_full| [N m] over the communication points."""
+    tau held. Returns the largest |q - q_full| [rad] and |tau - tau_full| [N m] over the communication points.
+    ``version`` 2: the FMI 2.0 export of the same scenario (setReal/getReal, fmi2SetupExperiment)."""
     arm = RigidArm(sc)
     log = Log()
-    f, vr, _, _ = open3(path, log)
-    f.enterInitializationMode()
+    if version == 3:
+        f, vr, _, _ = open3(path, log)
+        f.enterInitializationMode()
+    else:
+        f, vr = open2(path, log)
+        f.setFloat64, f.getFloat64 = f.setReal, f.getReal
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
     f.setFloat64([vr["tau_ref_1"], vr["tau_ref_2"]], [10.0, 10.0])
     f.exitInitializationMode()
     x0 = sc.initial.vector(2)
@@ -518,20 +552,38 @@ def coupled_run(path, sc, H, ds):
         f.setFloat64(ACC, arm.acc(q, qd, tau))
         f.doStep(t, H)
         q, qd = arm.step(q, qd, tau, H)
-    assert abs(f.getFloat64([vr["time"]])[0] - COUPLED_T) < T_s / 1000
+    if version == 3:
+        assert abs(f.getFloat64([vr["time"]])[0] - COUPLED_T) < T_s / 1000
+    else:
+        assert abs(f.getRealStatus(fmi2LastSuccessfulTime) - COUPLED_T) < T_s / 1000
     f.terminate()
     f.freeInstance()
     return eq, et
 
 
-@pytest.fixture(scope="module")
-def coupled(out):
+def coupled_scenario():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sc = fj.paper_scenario("a", "dsmc", duration=COUPLED_T, record_rate=1e5)
-        ds = fj.simulate(sc).dataset
+        return sc, fj.simulate(sc).dataset
+
+
+@pytest.fixture(scope="module")
+def coupled(out):
+    sc, ds = coupled_scenario()
     path = fj.export_fmu(sc, out / "drive.fmu", mode="drive", step=1e-4)
     return {H: coupled_run(path, sc, H, ds) for H in COUPLED_STEPS}
+
+
+def test_fmi2_drive_mode_couples_as_fmi3_does(coupled, out):
+    """The FMI 2.0 export of the drive mode in the same master loop gives FMI 3.0's coupling errors, bit for bit
+    (one core, the same inputs at the same points)."""
+    sc, ds = coupled_scenario()
+    path = fj.export_fmu(sc, out / "drive2.fmu", fmi=2, mode="drive", step=1e-4)
+    H = COUPLED_STEPS[1]
+    eq, et = coupled_run(path, sc, H, ds, version=2)
+    print(f"FMI 2, H = {H:g} s: max |q - q_full| = {eq:.3g} rad, max |tau - tau_full| = {et:.3g} N m")
+    assert (eq, et) == coupled[H]
 
 
 def test_drive_mode_reproduces_the_full_simulation_within_the_coupling_error(coupled):

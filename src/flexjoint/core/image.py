@@ -260,10 +260,10 @@ def drive_mode_scenario(sc: Scenario) -> Tuple[Scenario, List[str]]:
 
 # ---------------------------------------------------------------------------------------------- the C sources
 def core_sources() -> Tuple[Path, List[Tuple[str, str, List[str]]], List[str]]:
-    """The C sources installed with the loaded core (``csrc/`` next to its ``include/``, with the generated drive
-    table in ``csrc/generated/``: CMakeLists.txt's install rules) and its manifest: (folder, [(target, source path
-    relative to csrc/, compile definitions)], FJ_COPTS). Raises FlexjointError if they are missing or do not match
-    the headers the core was loaded from."""
+    """The C sources installed with the loaded core (``csrc/`` next to its ``include/``, with the drive table
+    CMake generates as ``generated/fj_drive_table.c`` in it: CMakeLists.txt's install rules) and its manifest:
+    (folder, [(target, source path relative to csrc/, compile definitions)], FJ_COPTS). Raises FlexjointError if
+    they are missing or do not match the headers the core was loaded from."""
     root = INCLUDE_DIR.parent / "csrc"
     manifest = root / "fj_sources.txt"
     if not manifest.is_file():
