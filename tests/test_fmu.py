@@ -719,6 +719,24 @@ def test_the_cli_writes_an_fmu(tmp_path, capsys):
     assert not (tmp_path / "b.fmu").exists()
 
 
+def test_two_c_files_of_one_name_are_refused_for_the_flat_sources_folder(monkeypatch, tmp_path):
+    """sources/ is one flat folder: two sources (or two headers) of one name in csrc/ would overwrite each other."""
+    from flexjoint.core import image
+
+    root = tmp_path / "csrc"
+    for d in ("a", "b"):
+        (root / d).mkdir(parents=True)
+        (root / d / "x.c").write_text("int x;\n")
+    (tmp_path / "dst").mkdir()
+    monkeypatch.setattr(image, "core_sources", lambda: (root, [("t1", "a/x.c", []), ("t2", "b/x.c", [])], []))
+    with pytest.raises(FlexjointError, match=r"two C sources named x.c \(a/x.c, b/x.c\): the FMU's flat sources/"):
+        fmu_mod._stage_sources(tmp_path / "dst", 3)
+    (root / "a" / "y.h").write_text("")
+    (root / "b" / "y.h").write_text("")
+    with pytest.raises(FlexjointError, match=r"two C headers named y.h"):
+        fmu_mod._stage_sources(tmp_path / "dst", 3)
+
+
 def test_exporting_without_the_core_sources_names_the_fix(monkeypatch, tmp_path):
     from flexjoint.core import image
 

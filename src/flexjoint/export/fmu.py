@@ -99,7 +99,6 @@ def _stage_sources(dst: Path, fmi: int) -> List[str]:
         headers[h.name] = h
         shutil.copyfile(h, dst / h.name)
     compiled: List[str] = []
-    plain = set()
     copied: Dict[str, str] = {}
     for target, rel, defs in manifest + [("fj_fmi", w, []) for w in WRAPPER[fmi]]:
         src = root / rel
@@ -113,7 +112,6 @@ def _stage_sources(dst: Path, fmi: int) -> List[str]:
         if not (dst / name).exists():
             shutil.copyfile(src, dst / name)
         if not defs:
-            plain.add(name)
             compiled.append(name)
             continue
         # a source compiled with definitions: a generated file that defines them and includes it
