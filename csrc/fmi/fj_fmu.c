@@ -329,6 +329,14 @@ static const char *num(double v, char *buf, size_t cap) {
     return buf;
 }
 
+/* No record buffer: fj_step checks that the data's record bookkeeping is consistent (0 <= rec_count <=
+ * rec_capacity, a buffer when the capacity is > 0), so the three change together. */
+static void no_records(fj_data *d) {
+    d->rec = NULL;
+    d->rec_capacity = 0;
+    d->rec_count = 0;
+}
+
 /* fj_data_reset from x0 with the state inputs applied, then the data inputs written; 0 + message */
 static int reset_data(fjf_inst *f, char *msg, size_t cap) {
     double x0[FJ_NX_PER_JOINT * FJ_MAX_JOINTS];
@@ -340,8 +348,7 @@ static int reset_data(fjf_inst *f, char *msg, size_t cap) {
         x0[v->where] = f->values[i];
         if (v->also) x0[v->also - 1] = f->values[i];
     }
-    f->d.rec = NULL;
-    f->d.rec_capacity = 0;
+    no_records(&f->d);
     const fj_status st = fj_data_reset(&f->m, &f->d, x0, nx0);
     if (st != FJ_OK) {
         char core[160];
@@ -631,8 +638,7 @@ fjf_status fjf_do_step(fjf_inst *f, const char *caller, double t, double h) {
     }
     const int64_t ns = (int64_t)nr;
     /* all but the last sample unrecorded, the last one into row_last */
-    f->d.rec = NULL;
-    f->d.rec_capacity = 0;
+    no_records(&f->d);
     fj_status st = FJ_OK;
     if (ns > 1) st = fj_step(&f->m, &f->d, ns - 1);
     if (st == FJ_OK) {
@@ -640,9 +646,8 @@ fjf_status fjf_do_step(fjf_inst *f, const char *caller, double t, double h) {
         f->d.rec_capacity = 1;
         f->d.rec_count = 0;
         st = fj_step(&f->m, &f->d, 1);
-        f->d.rec = NULL;
-        f->d.rec_capacity = 0;
         f->have_last = f->d.rec_count == 1;
+        no_records(&f->d);
     }
     f->now_valid = 0;
     return step_status(f, caller, st);
