@@ -5,6 +5,8 @@ link (the defaults) sees the controller hold the commanded torque against it."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -77,3 +79,18 @@ def test_the_sme_nominal_model_needs_the_planar_arm():
     d = external(controller="sme").model_dump()
     with pytest.raises(ConfigError, match=r"planar arm only; give a_hat and b_hat explicitly for the external arm"):
         fj.simulate(fj.Scenario.build(d))
+
+
+def test_the_energy_check_is_left_out_where_another_model_moves_the_links():
+    """Moving links of the external arm do work on the joints that the run does not count (the other model's), so
+    the plausibility net's energy balance would report a gain that is not there; it is not checked then. Blocked
+    links do no work: the balance is checked and holds."""
+    from flexjoint.sim.plausibility import PlausibilityWarning, findings
+
+    moving = external(q_ddot=[3.0, -2.0], initial=dict(q=[0.1, -0.4], q_dot=[0.5, 0.0], theta=[0.1, -0.4]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PlausibilityWarning)
+        res = fj.simulate(moving)
+    assert res.dataset.attrs["plausibility"] == "ok"
+    blocked = fj.simulate(external(duration=0.02))
+    assert findings(blocked) == [] and float(blocked.dataset.energy_in.sum()) > 1e-3  # checked: energy moved

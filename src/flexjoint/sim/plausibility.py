@@ -9,7 +9,8 @@ metrics table puts them into its ``message`` column and ``flexjoint run`` prints
   by what the inverter delivered less what was dissipated: ΔE_stored = E_in − E_loss, which the integrator keeps to
   its truncation error (about 1e-8 of the energy moved at T_s = 1 µs, docs/model.md). A mismatch above
   :data:`ENERGY_TOLERANCE` of the energy moved means the step is too coarse for the plant (or the plant gained
-  energy it was not given).
+  energy it was not given). Not checked where the links of the external arm move (another model drives them and
+  its work on the joints is not counted here).
 - **Back-EMF above the bus**: where |λ0 ω_e| exceeds the largest voltage the inverter can apply, (4/3) U0, the
   current is no longer controllable; a real bridge would conduct through its diodes, which the model does not
   represent, so currents and torques there are not a drive's.
@@ -45,9 +46,23 @@ class PlausibilityWarning(UserWarning):
     """A finished run failed a plausibility check (:mod:`flexjoint.sim.plausibility`)."""
 
 
+def _links_driven_from_outside(scenario) -> bool:
+    """The external arm (the link side of another model) with moving links: the links then do work on the joints
+    that the run does not count (the host's model has it), so the plant is not passive and the balance does not
+    apply. Blocked links (no initial link rate, no held acceleration) do no work."""
+    arm = scenario.plant.arm
+    if getattr(arm, "kind", None) != "external":
+        return False
+    n = scenario.plant.n
+    q_dot0 = scenario.initial.vector(n)[n: 2 * n]
+    return any(v != 0.0 for v in arm.accelerations()) or any(v != 0.0 for v in q_dot0)
+
+
 def _energy_finding(ds, scenario) -> List[str]:
     from ..core.plant import CPlant
 
+    if _links_driven_from_outside(scenario):
+        return []
     n = scenario.plant.n
     names = ("q", "q_dot", "theta", "theta_dot", "i_d", "i_q")
     x_end = np.concatenate([ds[f"final_{v}"].values for v in names])
