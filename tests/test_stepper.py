@@ -104,3 +104,138 @@ def test_divergence_reports_time_and_state():
         sim.step(10)
     assert e.value.t == pytest.approx(10e-6)  # the state was already non-finite at t_10
     assert np.isnan(e.value.state["theta"][1])  # x[5] of two joints is theta_2
+
+
+# ------------------------------------------------------------------------------------------------ round 3 (audit)
+def test_two_threads_stepping_one_simulator_lose_no_sample():
+    """Calls from two threads take turns: every sample stepped is counted and recorded once (before: samples lost
+    and record rows duplicated by the unserialised record accounting)."""
+    import threading
+
+    sc = fj.paper_scenario("a", "sme", duration=0.01)
+    sim = fj.Simulator(sc)
+    per_thread, calls = 997, 150
+    errors = []
+
+    def work():
+        try:
+            for _ in range(calls):
+                sim.step(per_thread)
+        except Exception as e:  # noqa: BLE001
+            errors.append(e)
+
+    threads = [threading.Thread(target=work) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    n = 2 * calls * per_thread
+    assert not errors and sim.samples == n
+    ds = sim.result().dataset
+    assert ds.sizes["time"] == -(-n // sc.settings.record_every)
+    # the records are the run's: equal to one simulate() of the same length
+    ref = fj.simulate(sc.with_updates(settings={"duration": n * sc.settings.sample_time})).dataset
+    np.testing.assert_array_equal(ds.tau.values, ref.tau.values)
+
+
+def test_a_result_owns_its_arrays():
+    """A Result taken from a Simulator is not changed by a reset and more steps (before: its arrays were views
+    into the record buffer the next steps rewrite)."""
+    sim = fj.Simulator(fj.paper_scenario("a", "sme", duration=0.002))
+    sim.step(1000)
+    res = sim.result()
+    before = res.dataset.tau.values.copy()
+    sim.reset()
+    sim.set_reference(1, 50.0)
+    sim.step(1000)
+    np.testing.assert_array_equal(res.dataset.tau.values, before)
+    assert not np.shares_memory(res.dataset.tau.values, sim._b.rec)
+
+
+@pytest.mark.parametrize("how", ["copy", "deepcopy", "pickle"])
+def test_a_simulator_refuses_to_be_copied(how):
+    """A shallow copy shared the C state (a step of one moved both); deepcopy and pickle failed with cffi's
+    'cannot pickle _cffi_backend.__CDataOwn'. Now each is a TypeError saying what to do instead."""
+    import copy
+    import pickle
+
+    sim = fj.Simulator(fj.paper_scenario("a", "pd", duration=1e-4))
+    f = {"copy": copy.copy, "deepcopy": copy.deepcopy, "pickle": pickle.dumps}[how]
+    with pytest.raises(TypeError, match=r"cannot be copied or pickled; build another one with "
+                                        r"flexjoint.Simulator\(sim.scenario\)"):
+        f(sim)
+
+
+@pytest.mark.parametrize("field, value", [("tau_d", 1e300), ("tau_d", -2e6), ("tau_d_dot", 1e14),
+                                          ("tau_d_ddot", 1e21), ("tau_d_dddot", 1e28)])
+def test_set_reference_refuses_what_a_scenario_refuses(field, value):
+    """tau_d = 1e300 was accepted and made the error metrics inf; the bounds are those of the largest sine a
+    scenario accepts (1e6 N m at 1e6 Hz)."""
+    sim = fj.Simulator(fj.paper_scenario("a", "pd", duration=1e-4))
+    kw = dict(dict(tau_d=0.0, tau_d_dot=0.0, tau_d_ddot=0.0, tau_d_dddot=0.0), **{field: value})
+    with pytest.raises(fj.ConfigError, match=rf"{field} = .*out of range; allowed: within \+/- "):
+        sim.set_reference(1, **kw)
+    sim.set_reference(1, 1e6, 6.28e12)  # the bounds themselves are accepted and give finite metrics
+    sim.step(100)
+    assert np.all(np.isfinite(sim.result().dataset.rms_error_full.values))
+
+
+def test_step_refuses_records_beyond_the_cap_before_allocating():
+    """step(3e9) allocated 16 GiB of record rows (MemoryError or swap); the run's 4 GiB cap of simulate() holds."""
+    import tracemalloc
+
+    sim = fj.Simulator(fj.paper_scenario("a", "pd", duration=1e-4))
+    tracemalloc.start()
+    try:
+        with pytest.raises(fj.ConfigError, match=r"n = 3000000000 samples would bring the records .* GiB.*allowed "
+                                                 r"at most 4 GiB.*record=False"):
+            sim.step(3_000_000_000)
+        assert tracemalloc.get_traced_memory()[1] < 2**26  # nothing large was allocated
+    finally:
+        tracemalloc.stop()
+    assert sim.samples == 0
+    fj.Simulator(fj.paper_scenario("a", "pd", duration=1e-4), record=False)  # unrecorded stepping has no cap
+
+
+def test_a_long_step_can_be_interrupted():
+    """One step(n) was one C call: Ctrl-C took effect only after all n samples. Now it stops at the next chunk
+    and keeps the samples done."""
+    import signal
+    import time
+
+    from flexjoint.core.build import CHUNK
+
+    sim = fj.Simulator(fj.paper_scenario("a", "pd", duration=1e-4), record=False)
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGALRM, interrupt)
+    signal.setitimer(signal.ITIMER_REAL, 0.3)
+    t0 = time.perf_counter()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            sim.step(50_000_000)  # about 20 s at 2.5e6 samples/s
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+    assert 0 < sim.samples < 50_000_000 and sim.samples % CHUNK == 0  # stopped between chunks
+    assert time.perf_counter() - t0 < 10
+
+
+def test_result_warns_when_the_steady_window_was_not_reached():
+    """The README's Simulator example (0.02 s of a scenario with t_steady = 0.1 s) gave NaN steady metrics
+    silently; simulate() warns, and so does Simulator.result() now."""
+    sim = fj.Simulator(fj.paper_scenario("a", "sme", duration=0.02))
+    sim.step(20_000)
+    with pytest.warns(UserWarning, match=r"t_steady = 0.1 s is not before the end of the run \(time stepped = "
+                                         r"0.02 s\).*empty \(NaN\)"):
+        ds = sim.result().dataset
+    assert np.all(np.isnan(ds.rms_error_steady_full.values))
+    sim.step(90_000)  # past t_steady: no warning, finite steady metrics
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ds = sim.result().dataset
+    assert np.all(np.isfinite(ds.rms_error_steady_full.values))

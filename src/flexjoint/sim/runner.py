@@ -61,11 +61,14 @@ def long_run_warning(scenario: Scenario) -> Optional[str]:
             "settings.sample_time if that is not intended")
 
 
-def _steady_note(scenario: Scenario) -> Optional[str]:
+def _steady_note(scenario: Scenario, end: Optional[float] = None, what: str = "duration") -> Optional[str]:
+    """The warning of an empty steady window: ``settings.t_steady`` not before the end of the run (``end``,
+    default ``settings.duration``; ``what`` names it in the sentence)."""
     st = scenario.settings
-    if st.t_steady >= st.duration:
-        return (f"settings.t_steady = {st.t_steady:g} s is not before the end of the run (duration = "
-                f"{st.duration:g} s): the steady-window metrics (rms_error_steady_full, max_error_steady_full, "
+    end = st.duration if end is None else end
+    if st.t_steady >= end:
+        return (f"settings.t_steady = {st.t_steady:g} s is not before the end of the run ({what} = "
+                f"{end:g} s): the steady-window metrics (rms_error_steady_full, max_error_steady_full, "
                 "rms_error_steady, max_error_steady) are empty (NaN)")
     return None
 

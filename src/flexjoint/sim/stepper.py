@@ -3,17 +3,40 @@ between pieces, for closed loops around the simulator (learning, dashboards, co-
 
 from __future__ import annotations
 
+import functools
 import math
-from typing import Optional
+import threading
+import warnings
 
 import numpy as np
 
+from ..config.references import REF_MAX
 from ..config.scenario import Scenario
-from ..core.build import _Built
-from ..errors import ConfigError
+from ..core.build import CHUNK, MAX_RECORD_BYTES, NREC, _Built
+from ..errors import ConfigError, FlexjointError
 from .result import Result, _dataset
+from .runner import _steady_note
 
 __all__ = ["Simulator"]
+
+#: largest magnitudes Simulator.set_reference accepts for tau_d [N m] and its derivatives [N m/s^k]: those of the
+#: largest sine a scenario accepts (amplitude and frequency 1e6, references.REF_MAX), (2 pi 1e6)^k 1e6, so that a
+#: value set by hand cannot overflow the error metrics that a scenario's reference cannot
+REF_BOUNDS = {"tau_d": REF_MAX, "tau_d_dot": REF_MAX * (2 * math.pi * REF_MAX),
+              "tau_d_ddot": REF_MAX * (2 * math.pi * REF_MAX) ** 2,
+              "tau_d_dddot": REF_MAX * (2 * math.pi * REF_MAX) ** 3}
+
+
+def _serialised(method):
+    """Run ``method`` holding the simulator's lock: calls from several threads take turns, each one whole (the C
+    data, the record buffer and the record accounting are changed by one call at a time)."""
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        with self._lock:
+            return method(self, *args, **kwargs)
+
+    return wrapper
 
 
 class Simulator:
@@ -39,14 +62,27 @@ class Simulator:
     >>> sim.set_reference(1, 5.0)          # joint 1 (1-based) now tracks 5 N m
     >>> sim.step(5000)
     >>> res = sim.result()
+
+    A Simulator may be shared between threads: its calls take turns (a lock), so two threads stepping it step it
+    by the sum of their counts. :meth:`result` gives arrays of its own, unchanged by later steps or a reset. A
+    Simulator holds C state and cannot be copied or pickled; build another from ``sim.scenario``.
     """
 
     def __init__(self, scenario: Scenario, record: bool = True):
         if not isinstance(scenario, Scenario):
             raise TypeError(f"Simulator() takes a flexjoint.Scenario, not {type(scenario).__name__}")
+        self._lock = threading.RLock()
         self.scenario = scenario = scenario.validated()  # lists changed in place are checked here
         self._b = _Built(scenario, record=record)
         self._chunks = []
+        self._rows_before = 0  # record rows in self._chunks
+
+    # a copy would share (copy.copy) or fail to copy (deepcopy, pickle) the C model and data: refuse, clearly
+    def _no_copy(self, *args):
+        raise TypeError("a flexjoint.Simulator holds the C state of a run and cannot be copied or pickled; build "
+                        "another one with flexjoint.Simulator(sim.scenario) (and step it as far) instead")
+
+    __copy__ = __deepcopy__ = __reduce_ex__ = __reduce__ = _no_copy
 
     # ------------------------------------------------------------------ state
     @property
@@ -64,30 +100,57 @@ class Simulator:
         return self.samples * self.scenario.settings.sample_time
 
     @property
+    @_serialised
     def state(self) -> dict:
         """The physical state now: ``q``, ``q_dot``, ``theta``, ``theta_dot``, ``i_d``, ``i_q``, one value per joint."""
         return self._b.state
 
     # ------------------------------------------------------------------ stepping
+    @_serialised
     def reset(self) -> None:
         """Back to the scenario's initial state and references; the records so far are dropped."""
         self._b.restore_references()
         self._b.reset()
         self._chunks = []
+        self._rows_before = 0
 
+    @_serialised
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` samples (an integer >= 0). Raises :class:`~flexjoint.errors.SimulationDiverged` with the
-        time and state where the run went non-finite."""
+        """Advance ``n`` samples (an integer >= 0), in C calls of at most ``CHUNK`` samples (Ctrl-C stops between
+        them, with the samples done so far kept). The records of a run are capped as ``simulate``'s are
+        (``MAX_RECORD_BYTES``): a step that would record beyond the cap is refused before it starts (build the
+        Simulator with ``record=False`` to step without recording). Raises
+        :class:`~flexjoint.errors.SimulationDiverged` with the time and state where the run went non-finite."""
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ConfigError(f"Simulator.step(n): n = {n!r}; allowed: an integer >= 0 (samples)")
         n = int(n)
         if n == 0:
             return
-        every = self._b.sc.settings.record_every
-        done = self._b.ensure_record_room((n + every - 1) // every + 1)
-        if done is not None:
-            self._chunks.append(done)
-        self._b.advance(n)
+        b = self._b
+        every = b.sc.settings.record_every
+        if b.record:
+            # rows recorded after this step: those kept, those in the buffer, and one per `every` samples ahead
+            k = int(b.d.k)
+            rows = self._rows_before + int(b.d.rec_count) + (k + n) // every - k // every + 1
+            nbytes = rows * NREC * b.n * 8
+            if nbytes > MAX_RECORD_BYTES:
+                room = max(0, (MAX_RECORD_BYTES // (NREC * b.n * 8) - self._rows_before - int(b.d.rec_count) - 1)
+                           * every)
+                raise ConfigError(
+                    f"Simulator.step(n): n = {n} samples would bring the records of this run to {rows} rows "
+                    f"({nbytes / 2**30:.3g} GiB at record_rate = {b.sc.settings.record_rate:g} Hz); allowed at most "
+                    f"{MAX_RECORD_BYTES / 2**30:g} GiB of records per run, i.e. about {room} more samples: step "
+                    "less, lower settings.record_rate, or build the Simulator with record=False")
+        left = n
+        while left > 0:
+            c = min(CHUNK, left)
+            # room for the rows of this call (samples k+1 .. k+c record at the multiples of `every`, plus one)
+            done = b.ensure_record_room(c // every + 2)
+            if done is not None:
+                self._chunks.append(done)
+                self._rows_before += done.shape[0]
+            b.advance(c)
+            left -= c
 
     def set_reference(self, joint: int, tau_d: float, tau_d_dot: float = 0.0, tau_d_ddot: float = 0.0,
                       tau_d_dddot: float = 0.0) -> None:
@@ -99,15 +162,27 @@ class Simulator:
         for k, v in vals.items():
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(v):
                 raise ConfigError(f"Simulator.set_reference: {k} = {v!r}; allowed: a finite number")
-        self._b.set_external(int(joint) - 1, *(float(v) for v in vals.values()))
+            if abs(v) > REF_BOUNDS[k]:
+                raise ConfigError(f"Simulator.set_reference: {k} = {v!r}: out of range; allowed: within +/- "
+                                  f"{REF_BOUNDS[k]:.3g} (the largest a scenario's sine reference reaches)")
+        with self._lock:
+            self._b.set_external(int(joint) - 1, *(float(v) for v in vals.values()))
 
     # ------------------------------------------------------------------ results
+    @_serialised
     def result(self) -> Result:
-        """The run so far as a :class:`Result` (records, accumulators, final state), as :func:`simulate` builds it."""
+        """The run so far as a :class:`Result` (records, accumulators, final state), as :func:`simulate` builds it.
+        Its arrays are its own: later steps or a reset do not change it. Warns (``UserWarning``) when no sample
+        stepped so far lies in the steady window (``settings.t_steady`` not reached), whose metrics are then NaN."""
         b = self._b
         rec = np.concatenate(self._chunks + [b.rec[: b.d.rec_count]]) if self._chunks else b.rec[: b.d.rec_count]
-        view = _RunView(b, rec, self.samples)
-        return Result(_dataset(view), self.scenario)
+        view = _RunView(b, np.array(rec), self.samples)  # a copy: the buffer is rewritten by later steps
+        res = Result(_dataset(view), self.scenario)
+        if self.samples and all(b.d.acc[j].n_steady == 0 for j in range(b.n)):
+            note = _steady_note(self.scenario, end=self.time, what="time stepped")
+            if note:
+                warnings.warn(f"Simulator.result(): {note}", UserWarning, stacklevel=3)  # the caller of result()
+        return res
 
     def __repr__(self):
         return f"<flexjoint.Simulator {self.scenario.name!r}: t = {self.time:.6g} s, {self.samples} samples>"
