@@ -166,3 +166,73 @@ def test_run_says_when_it_creates_the_output_folder(files, capsys):
     tmp, sc, _ = files
     rc, err = _run(capsys, ["run", sc, "--out", tmp / "new" / "deep" / "r.nc", "--no-progress"])
     assert rc == 0 and "creating the folder" in err and (tmp / "new" / "deep" / "r.nc").exists()
+
+
+# ------------------------------------------------------------------------------------------------ round 3 (audit)
+def _special(tmp, kind):
+    """A path of the given kind in tmp: a FIFO, a character device (made with mknod, as /dev/null is: 1, 3;
+    root only), a socket, a symbolic link to a file, a dangling link."""
+    import socket
+    import stat
+
+    p = tmp / f"special-{kind}"
+    if kind == "fifo":
+        os.mkfifo(p)
+    elif kind == "chardev":
+        if os.geteuid() != 0:
+            pytest.skip("mknod of a character device needs root")
+        os.mknod(p, stat.S_IFCHR | 0o666, os.makedev(1, 3))
+    elif kind == "socket":
+        s = socket.socket(socket.AF_UNIX)
+        s.bind(str(p))
+        s.close()
+    elif kind == "symlink":
+        (tmp / "target.nc").write_text("precious")
+        p.symlink_to(tmp / "target.nc")
+    elif kind == "dangling":
+        p.symlink_to(tmp / "nowhere.nc")
+    return p
+
+
+@pytest.mark.parametrize("kind", ["fifo", "chardev", "socket", "symlink", "dangling"])
+def test_out_naming_a_device_fifo_socket_or_link_is_refused_and_left_alone(files, capsys, kind):
+    """`flexjoint run --out /dev/null` (as root) replaced /dev/null with a regular file, and so any device node,
+    FIFO, socket or symbolic link named by --out. Now refused before the run, the path left as it was."""
+    tmp, sc, _ = files
+    p = _special(tmp, kind)
+    before = os.lstat(p)
+    rc, err = _run(capsys, ["run", sc, "--out", p, "--no-progress"])
+    assert rc == 2 and f"--out {p}: is a" in err and ("regular file" in err or "symbolic link" in err), err
+    after = os.lstat(p)
+    assert (after.st_mode, after.st_ino) == (before.st_mode, before.st_ino)
+    if kind == "symlink":
+        assert (tmp / "target.nc").read_text() == "precious"
+
+
+@pytest.mark.parametrize("kind", ["fifo", "symlink"])
+def test_every_writer_refuses_to_replace_a_special_file(tmp_path, kind):
+    """The library's writers (Scenario.save, Result.to_netcdf, figures, ...) go through atomic_path, which refuses
+    too: the check is not only the command line's."""
+    p = _special(tmp_path, kind)
+    sc = fj.paper_scenario("a", "pd", duration=1e-4, t_steady=0.0)
+    with pytest.raises(fj.FlexjointError, match="regular file|symbolic link"):
+        sc.save(p)
+    with pytest.raises(fj.FlexjointError, match="regular file|symbolic link"):
+        fj.simulate(sc).to_netcdf(p)
+    assert os.path.islink(p) == (kind == "symlink")
+    assert sorted(x.name for x in tmp_path.iterdir() if x.name.startswith(".")) == []  # no temporary file left
+
+
+def test_reproduce_refuses_a_link_in_its_folder(tmp_path):
+    """reproduce moves its files into --out: a symbolic link there named like one of them is not replaced."""
+    from flexjoint.studies.study import _install
+
+    stage, final = tmp_path / "stage", tmp_path / "final"
+    stage.mkdir()
+    final.mkdir()
+    (stage / "metrics.csv").write_text("new")
+    (tmp_path / "elsewhere.csv").write_text("keep")
+    (final / "metrics.csv").symlink_to(tmp_path / "elsewhere.csv")
+    with pytest.raises(fj.FlexjointError, match="symbolic link"):
+        _install(stage, final, {"metrics.csv": stage / "metrics.csv"})
+    assert os.path.islink(final / "metrics.csv") and (tmp_path / "elsewhere.csv").read_text() == "keep"

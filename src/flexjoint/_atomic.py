@@ -8,6 +8,7 @@ import errno
 import os
 import re
 import shutil
+import stat
 import tempfile
 from pathlib import Path
 from typing import Iterator
@@ -28,11 +29,46 @@ def _umask() -> int:
     return mask
 
 
+def _not_a_regular_file(path: Path) -> str | None:
+    """Why ``path`` must not be replaced by a written file (a symbolic link, a device node, a FIFO, a socket, a
+    folder), or None when it is missing or a regular file. The link itself is examined (lstat), not its target."""
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return None
+    except OSError:
+        return None  # not reachable: the write reports it
+    mode = st.st_mode
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISLNK(mode):
+        return f"is a symbolic link (to {os.readlink(path)!r}); give the path of a regular file (the link is not followed " \
+               "or replaced)"
+    kind = ("a folder" if stat.S_ISDIR(mode) else "a character device" if stat.S_ISCHR(mode) else
+            "a block device" if stat.S_ISBLK(mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
+            "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+    return f"is {kind}, not a regular file; give the path of a regular file (new or to be replaced)"
+
+
+def check_replaceable(path, what: str = "output") -> Path:
+    """Raise FlexjointError when ``path`` exists and is not a regular file: writing it would replace a symbolic
+    link, a device node (``/dev/null``), a FIFO or a socket with a regular file. Returns the path."""
+    from .errors import FlexjointError
+
+    why = _not_a_regular_file(Path(path))
+    if why:
+        raise FlexjointError(f"{what} {path}: {why}")
+    return Path(path)
+
+
 @contextlib.contextmanager
 def atomic_path(path, prefix: str | None = None) -> Iterator[str]:
     """Yield a temporary path next to ``path``; on normal exit it is given the usual file mode (0666 & ~umask, not
-    mkstemp's 0600) and renamed onto ``path``; on any exception it is removed and the exception propagates."""
+    mkstemp's 0600) and renamed onto ``path``; on any exception it is removed and the exception propagates. A
+    ``path`` that exists and is not a regular file (a symbolic link, a device, a FIFO, a socket) is refused before
+    anything is written (FlexjointError): the rename would replace it."""
     path = Path(path)
+    check_replaceable(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     # the writer's pid in the name: clean_stale() removes the files of processes that no longer exist
     fd, tmp = tempfile.mkstemp(prefix=f"{prefix or f'.{path.name}.'}{os.getpid()}-", suffix=".tmp", dir=path.parent)
@@ -40,6 +76,7 @@ def atomic_path(path, prefix: str | None = None) -> Iterator[str]:
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~_umask())
+        check_replaceable(path)  # made a link, a FIFO, ... while the file was written
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -103,6 +140,11 @@ def check_destination(path, kind: str = "folder", what: str = "--out") -> Path:
         raise FlexjointError(f"{what} {p}: exists and is not a folder; give a folder (it is created if missing)")
     if kind == "file" and p.is_dir():
         raise FlexjointError(f"{what} {p}: is a folder; give a file name such as {p / 'run.nc'}")
+    if kind == "file":
+        check_replaceable(p, what)
+    if os.path.islink(p) and not p.exists():
+        raise FlexjointError(f"{what} {p}: is a symbolic link to {os.readlink(p)!r}, which does not exist; give an "
+                             "existing folder or a new path")
     probe = p if kind == "folder" else p.parent
     anc = probe
     while not anc.exists():

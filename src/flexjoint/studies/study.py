@@ -139,6 +139,10 @@ _LAST = ("report.md", "report.html")
 def _install(stage: Path, final: Path, files: Dict[str, Path]) -> Dict[str, Path]:
     """Move the complete new files from ``stage`` into ``final``, replacing the old ones: the old report first
     goes (so it never stands beside new metrics), the new report comes last; each move is an atomic rename."""
+    from .._atomic import check_replaceable
+
+    for name in files:  # a link, a device or a FIFO of that name is not replaced by a regular file
+        check_replaceable(final / name, "out")
     marker = final / ".incomplete"
     marker.write_text("flexjoint reproduce is replacing the files of this folder; if this file stays, the run was "
                       "interrupted while moving them: run it again\n")
