@@ -194,3 +194,63 @@ def test_plot_and_netcdf_roundtrip(tmp_path):
     back = type(fr).from_netcdf(p)
     np.testing.assert_array_equal(back.dataset.response.values, fr.dataset.response.values)
     assert back.scenario == fr.scenario
+
+
+# ------------------------------------------------------------------------------------------------ round 3 (audit)
+@pytest.mark.parametrize("kw, words", [
+    (dict(frequencies=[1e-6, 1.0]), r"frequencies = \[1e-06, 1\]: the multisine's highest frequency is 1000000 "
+                                    r"times its lowest .*allowed at most 10000 times"),
+    (dict(frequencies=[1e-6], method="stepped"), r"frequencies down to 1e-06 Hz .* 5e\+12 samples .*allowed at "
+                                                 r"most 1e\+11 samples per run"),
+    (dict(frequencies=[10.0, 20.0], periods=10**9), r"periods = 1000000000,.*allowed at most 1e\+11 samples"),
+    (dict(frequencies=[10.0, 20.0], settle=1e9), r"settle = 1e\+09 s: runs of .*allowed at most 1e\+11 samples"),
+    (dict(frequencies=[0.01, 100.0], periods=50), r"periods = 50,.*excitation tables of .* points in all .*GiB\); "
+                                                  r"allowed at most 8e\+06 points"),
+])
+def test_work_is_estimated_and_refused_before_anything_is_allocated(kw, words):
+    """frequencies=[1e-6, 1] ran for minutes and took 9 GB before a MemoryError; periods or settle of 1e9 were
+    MemoryError tracebacks. The size is estimated from the arguments first: a ConfigError naming them, with
+    nothing large allocated."""
+    import tracemalloc
+
+    sc = fj.paper_scenario("a", "pd", duration=0.01)
+    tracemalloc.start()
+    try:
+        with pytest.raises(fj.ConfigError, match=words):
+            frequency_response(sc, joint=1, **kw)
+        assert tracemalloc.get_traced_memory()[1] < 2**26
+    finally:
+        tracemalloc.stop()
+
+
+def _diverging(sc):
+    d = sc.to_dict()
+    for j in d["plant"]["joints"]:
+        j["motor"]["L"] = 1e-9  # L/R = 1.5 ns: RK4 at T_s = 1 us diverges in a few samples
+    return fj.Scenario.build(d)
+
+
+def test_every_run_failing_is_an_error_not_a_nan_response():
+    """All runs diverging gave an all-NaN response, exit 0 and no warning (the reason only in attrs)."""
+    sc = _diverging(fj.paper_scenario("a", "dsmc", duration=0.01))
+    with pytest.raises(fj.FlexjointError, match=r"every one of the 2 runs failed, nothing was measured \(first: "
+                                                r".*SimulationDiverged"):
+        frequency_response(sc, frequencies=[10.0, 20.0])
+
+
+def test_some_runs_failing_is_a_warning(monkeypatch):
+    import flexjoint.analysis.frequency as F
+
+    real = F.simulate_many
+
+    def second_fails(scs, **kw):
+        out = real(scs, **kw)
+        out[1] = fj.SimulationDiverged(1e-3, {}, {})
+        return out
+
+    monkeypatch.setattr(F, "simulate_many", second_fails)
+    sc = fj.paper_scenario("a", "pd", duration=0.01)
+    with pytest.warns(UserWarning, match=r"1 of 2 runs failed; their points are NaN"):
+        fr = frequency_response(sc, frequencies=[10.0, 20.0])
+    m = fr.dataset.magnitude_db.sel(pair="tau/tau_ref")
+    assert np.all(np.isfinite(m.sel(joint=1).values)) and np.all(np.isnan(m.sel(joint=2).values))

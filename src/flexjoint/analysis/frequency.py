@@ -23,7 +23,7 @@ import pandas as pd
 import xarray as xr
 
 from ..config.scenario import Scenario
-from ..errors import ConfigError
+from ..errors import ConfigError, FlexjointError
 from ..sim import simulate_many
 from ..sim.operating import plant_constants, static_equilibrium
 
@@ -41,6 +41,17 @@ MULTISINE_OVERSAMPLING = 20
 SIGNALS = ("tau", "tau_dot", "tau_ddot", "tau_ref", "tau_ref_dot", "q", "q_dot", "theta", "theta_dot", "i_d", "i_q",
            "i_q_ref", "u_d", "u_q", "emf", "tau_meas", "aux", "sigma_q", "sigma_d")
 _UNITS = {"tau": "N m", "tau_ref": "N m", "u_q": "V", "u_d": "V"}
+#: multisine: largest ratio of the highest to the lowest excited frequency (the index of the highest line): the
+#: phase optimisation costs 200 FFTs of 16 x that many points (measured here: 3 s at 1e4, 40 s at 1e5)
+MAX_LINES = 10_000
+#: largest number of excitation table points of all runs together: each point is kept as four Python floats in
+#: the run's scenario and its TOML copy in the result (measured: about 140 bytes per point in the scenario, some
+#: 250 in all), so 8e6 points are about 2 GB
+MAX_TABLE_POINTS = 8_000_000
+#: largest record memory of all runs together [bytes] (the results are kept until the estimate is done)
+MAX_RECORD_BYTES_ALL = 4 * 2**30
+#: largest number of samples of one run (as settings.duration / sample_time allows)
+MAX_RUN_SAMPLES = 1e11
 
 
 # ---------------------------------------------------------------------------------------------- excitation
@@ -128,6 +139,48 @@ def _torque_limit(scenario: Scenario, j: int, consts: dict) -> tuple:
     if i_max <= i_stall:
         return gk * i_max, f"gamma k_t i_max = {gk:g} x {i_max:g} A"
     return gk * i_stall, f"gamma k_t (4/3) U0 / R = {gk:g} x {i_stall:.4g} A"
+
+
+def _short(freqs) -> str:
+    f = [float(x) for x in np.asarray(freqs).ravel()]
+    return "[" + ", ".join(f"{x:g}" for x in f[:4]) + (f", ... ({len(f)} values)]" if len(f) > 4 else "]")
+
+
+def _check_work(plan, T_s, periods, settle, freqs, runs_per_entry, n_joints, method) -> None:
+    """Refuse, before anything is allocated, a measurement whose runs would be too long or need too much memory:
+    the samples of each run (at most MAX_RUN_SAMPLES), the excitation table points of all runs (at most
+    MAX_TABLE_POINTS) and their records (at most MAX_RECORD_BYTES_ALL). The message names the arguments that set
+    the size, their values, the estimate and what is allowed."""
+    from ..core.build import NREC
+
+    worst, points, rec_bytes = None, 0.0, 0.0
+    for fr, bins, n_per, re, _ in plan:
+        period = n_per * re * T_s
+        st = max(0.1, period) if settle is None else settle
+        i0 = math.ceil(st / (re * T_s) - 1e-9)
+        n_samples = (i0 + periods * n_per) * re
+        dt_tab = max(T_s, 1.0 / (TABLE_POINTS * fr[-1]))
+        points += runs_per_entry * (n_samples * T_s / dt_tab + 2)
+        rec_bytes += runs_per_entry * (i0 + periods * n_per + 1) * NREC * n_joints * 8
+        if worst is None or n_samples > worst[0]:
+            worst = (n_samples, n_samples * T_s, float(fr[0]))
+    n_samples, duration, f_low = worst
+    why = (f"frequencies down to {f_low:g} Hz (period {1 / f_low:.3g} s), periods = {periods}, settle = "
+           f"{'default max(0.1 s, one period)' if settle is None else f'{settle:g} s'}")
+    if n_samples > MAX_RUN_SAMPLES:
+        raise ConfigError(f"frequency_response: {why}: runs of {duration:.3g} s = {n_samples:.3g} samples at "
+                          f"T_s = {T_s:g} s; allowed at most {MAX_RUN_SAMPLES:.0e} samples per run: raise the lowest "
+                          "frequency, or lower periods or settle")
+    if points > MAX_TABLE_POINTS:
+        raise ConfigError(f"frequency_response: {why}: excitation tables of {points:.3g} points in all "
+                          f"({len(plan) * runs_per_entry} runs, about {points * 250 / 2**30:.3g} GiB); allowed at most "
+                          f"{MAX_TABLE_POINTS:.0e} points: raise the lowest frequency, lower periods or settle, or "
+                          f"measure fewer amplitudes or joints at once" +
+                          (", or fewer frequencies" if method == "stepped" else ""))
+    if rec_bytes > MAX_RECORD_BYTES_ALL:
+        raise ConfigError(f"frequency_response: {why}: {rec_bytes / 2**30:.3g} GiB of records in all; allowed "
+                          f"at most {MAX_RECORD_BYTES_ALL / 2**30:g} GiB: raise the lowest frequency, lower periods "
+                          "or settle, or lower record_rate")
 
 
 # ---------------------------------------------------------------------------------------------- planning
@@ -281,8 +334,12 @@ def frequency_response(scenario: Scenario, joint=None, amplitude=1.0, bias=0.0, 
         if bins[-1] >= n_per / 2:
             raise ConfigError(f"frequencies: {bins[-1] * f0:g} Hz is at or above the Nyquist frequency "
                               f"{0.5 / (re * T_s):g} Hz of the recording; allowed: below it")
-        phases = multisine_phases(bins, seed=seed)
-        plan = [(bins * f0, bins, n_per, re, phases)]
+        if bins[-1] > MAX_LINES:
+            raise ConfigError(f"frequencies = {_short(freqs)}: the multisine's highest frequency is {bins[-1]} times "
+                              f"its lowest ({freqs[0]:g} Hz, which sets its period); allowed at most {MAX_LINES} times "
+                              "(the phase optimisation and the excitation table grow with it): measure in several "
+                              "bands, or use method='stepped'")
+        plan = [(bins * f0, bins, n_per, re, None)]
     else:
         plan = []
         for f in freqs:
@@ -296,6 +353,10 @@ def frequency_response(scenario: Scenario, joint=None, amplitude=1.0, bias=0.0, 
                                   f"(Nyquist {0.5 / (re * T_s):g} Hz); allowed: below it")
             fs = 1.0 / (n_per * re * T_s)
             plan.append((np.array([fs]), np.array([1]), n_per, re, np.array([0.0])))
+    _check_work(plan, T_s, periods, settle, freqs, len(amps) * len(joints), n, method)
+    if method == "multisine":
+        fr, bins, n_per, re, _ = plan[0]
+        plan = [(fr, bins, n_per, re, multisine_phases(bins, seed=seed))]
     for fr, bins, n_per, re, phases in plan:
         period = n_per * re * T_s
         st = max(0.1, period) if settle is None else settle
@@ -341,6 +402,18 @@ def frequency_response(scenario: Scenario, joint=None, amplitude=1.0, bias=0.0, 
                     raise ConfigError(f"internal: record_every {sc.settings.record_every} != {re}")
                 runs.append(_Run(sc, a, jj, fr, bins, n_per, i0))
     results = simulate_many([r.scenario for r in runs], jobs=jobs, progress=progress, return_exceptions=True)
+    failed = [(r, e) for r, e in zip(runs, results) if isinstance(e, BaseException)]
+    if failed and len(failed) == len(runs):
+        r, e = failed[0]
+        raise FlexjointError(f"frequency_response: every one of the {len(runs)} runs failed, nothing was measured "
+                             f"(first: {r.scenario.name}: {type(e).__name__}: {e})") from e
+    if failed:
+        import warnings
+
+        r, e = failed[0]
+        warnings.warn(f"frequency_response: {len(failed)} of {len(runs)} runs failed; their points are NaN (first: "
+                      f"{r.scenario.name}: {type(e).__name__}: {str(e)[:300]}); all are listed in "
+                      "dataset.attrs['failed']", UserWarning, stacklevel=2)
     ds = _estimate(runs, results, outs, ins, amps, joints, method)
     ds.attrs.update(method=method, periods=periods, excite=excite, bias=biases, scenario=scenario.to_toml(),
                     scenario_name=scenario.name, controllers=",".join(c.type for c in scenario.controllers),
