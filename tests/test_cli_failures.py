@@ -236,3 +236,38 @@ def test_reproduce_refuses_a_link_in_its_folder(tmp_path):
     with pytest.raises(fj.FlexjointError, match="symbolic link"):
         _install(stage, final, {"metrics.csv": stage / "metrics.csv"})
     assert os.path.islink(final / "metrics.csv") and (tmp_path / "elsewhere.csv").read_text() == "keep"
+
+
+def test_a_cluster_left_without_workers_stops_the_sweep_with_a_message(files, capsys, monkeypatch):
+    """With the only worker gone the scheduler waits for one forever, and so did the sweep. It now stops after
+    NO_WORKER_TIMEOUT s without a worker, keeps the finished batches, and a rerun with a worker completes it."""
+    distributed = pytest.importorskip("distributed")
+    tmp, _, spec = files
+    import flexjoint.sweep.execute as ex
+
+    monkeypatch.setattr(ex, "NO_WORKER_TIMEOUT", 2.0)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        real = ex._write_part
+        calls = []
+
+        def scale_down_after_first(*a, **k):
+            out = real(*a, **k)
+            calls.append(1)
+            if len(calls) == 1:
+                cluster.scale(0)  # the only worker goes away
+            return out
+
+        monkeypatch.setattr(ex, "_write_part", scale_down_after_first)
+        rc, err = _run(capsys, ["sweep", spec, "--out", tmp / "o", "--scheduler", cluster.scheduler_address,
+                                "--batch-size", "1", "--no-progress", "--no-plots"])
+        assert rc == 2 and "no worker for 2 s" in err and "run the same command again" in err, err
+        from flexjoint.sweep import completed_run_ids
+
+        n_done = len(completed_run_ids(tmp / "o"))
+        assert 1 <= n_done < 4
+        monkeypatch.setattr(ex, "_write_part", real)
+        cluster.scale(1)
+        rc, err = _run(capsys, ["sweep", spec, "--out", tmp / "o", "--scheduler", cluster.scheduler_address,
+                                "--no-progress", "--no-plots"])
+    assert rc == 0 and f"{4 - n_done} new, {n_done} already there" in err

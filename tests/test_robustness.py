@@ -180,3 +180,24 @@ def test_report_says_when_its_settings_are_not_the_studys():
 
     assert settings_note(dict(duration=0.5, sample_time=1e-6)) == []
     assert "not the study's" in settings_note(dict(duration=0.05, sample_time=1e-6))[0]
+
+
+def test_many_generated_axes_are_counted_before_their_values_are_built(tmp_path):
+    """A 1 KB spec with 20 generated axes of num = 1e7 built 2e8 values (8 GB) before the run count was refused;
+    the count now comes from the axes' sizes first."""
+    import tracemalloc
+
+    from flexjoint.sweep import parse_spec
+
+    paths = [f"plant.joints.{j}.{f}" for j in (0, 1) for f in ("k", "J", "gamma", "k_omega", "k_v", "k_c", "d")]
+    paths += [f"plant.joints.{j}.motor.{f}" for j in (0, 1) for f in ("R", "L", "lambda0")]
+    spec = dict(name="x", metrics=["rms_error"], base=dict(preset="paper", case="a", controller="pd"),
+                axis=[dict(path=p, start=1.0, stop=2.0, num=10_000_000) for p in paths])
+    tracemalloc.start()
+    try:
+        with pytest.raises(ConfigError, match=r"the axes have 10000000 x 10000000 x .* = 1e\+140 grid points; "
+                                              r"allowed at most 10000000 runs"):
+            parse_spec(spec, tmp_path)
+        assert tracemalloc.get_traced_memory()[1] < 2**26
+    finally:
+        tracemalloc.stop()

@@ -107,6 +107,44 @@ def _connect(scheduler):
                              "running and the address right (e.g. tcp://host:8786)? nothing was written") from None
 
 
+#: seconds a sweep waits while the cluster has no worker at all before it stops with a message (the scheduler
+#: itself would wait for a worker forever)
+NO_WORKER_TIMEOUT = 60.0
+#: seconds between the checks for finished batches and for workers
+_POLL = 1.0
+
+
+def _completed(client, pending: set, out_dir: Path):
+    """Yield the futures of ``pending`` as they finish (futures added to the set while iterating are waited for
+    too); raise FlexjointError when the cluster has had no worker for NO_WORKER_TIMEOUT seconds."""
+    from distributed import wait
+
+    since = None
+    while pending:
+        try:
+            done, _ = wait(list(pending), timeout=_POLL, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            done = set()
+        if done:
+            since = None
+            for f in done:
+                pending.discard(f)
+                yield f
+            continue
+        try:
+            n_workers = len(client.scheduler_info().get("workers", {}))
+        except Exception:  # noqa: BLE001 - the scheduler itself is gone: the same outcome, no worker
+            n_workers = 0
+        if n_workers:
+            since = None
+            continue
+        since = since or time.monotonic()
+        if time.monotonic() - since >= NO_WORKER_TIMEOUT:
+            raise FlexjointError(f"the cluster has had no worker for {NO_WORKER_TIMEOUT:g} s with {len(pending)} "
+                                 f"batches still to run; the finished batches are saved in {out_dir}: start workers "
+                                 "and run the same command again to do the rest")
+
+
 def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_size, on_batch):
     out_dir = Path(out_dir)
     runs = spec.runs
@@ -184,18 +222,16 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_s
     args = (spec.metrics, record, spec.keep_timeseries, spec.use_run_metrics)
     try:
         if client is not None:
-            from distributed import as_completed
-
             gen = batches()
             futs = [client.submit(run_batch, b, *args, pure=False) for b in itertools.islice(gen, in_flight)]
             n_sub, lost = len(futs), []
             try:
                 # a batch whose worker died (KilledWorker) or failed is counted; the others are still collected
-                ac = as_completed(futs)
-                for fut in ac:
+                pending = set(futs)
+                for fut in _completed(client, pending, out_dir):
                     for b in itertools.islice(gen, 1):
                         futs.append(client.submit(run_batch, b, *args, pure=False))
-                        ac.add(futs[-1])
+                        pending.add(futs[-1])
                         n_sub += 1
                     try:
                         res = fut.result()

@@ -224,6 +224,17 @@ def _parse_base(base, base_dir: Path):
     return sc, case
 
 
+def _axis_size(a, i: int) -> int:
+    """The number of values axis ``i`` will have, from its ``values`` or ``num`` alone (nothing generated); 1 for
+    an entry that _parse_axis will refuse."""
+    if not isinstance(a, dict):
+        return 1
+    if isinstance(a.get("values"), list):
+        return max(1, len(a["values"]))
+    num = a.get("num")
+    return num if isinstance(num, int) and not isinstance(num, bool) and 1 <= num <= MAX_RUNS else 1
+
+
 def _parse_axis(a: dict, i: int) -> Axis:
     where = f"axis[{i}]"
     _check_keys(a, _AXIS_KEYS, where)
@@ -313,6 +324,16 @@ def read_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepSp
     axes_raw = data.get("axis", [])
     if isinstance(axes_raw, dict):
         axes_raw = [axes_raw]
+    if not isinstance(axes_raw, list):
+        raise ConfigError(f"axis = {axes_raw!r}: must be a table or a list of tables ([[axis]])")
+    # the run count from the axes' sizes before any value is generated: 20 axes of num = 1e7 would otherwise
+    # build 2e8 values (gigabytes) before the count is refused
+    sizes = [_axis_size(a, i) for i, a in enumerate(axes_raw)]
+    n_grid = math.prod(sizes)
+    if n_grid > MAX_RUNS:
+        shown = " x ".join(str(z) for z in sizes[:8]) + (" x ..." if len(sizes) > 8 else "")
+        raise ConfigError(f"the axes have {shown} = {n_grid:.3g} grid points; allowed at most {MAX_RUNS} runs: "
+                          "split the sweep into several, or use fewer values per axis")
     axes = [_parse_axis(a, i) for i, a in enumerate(axes_raw)]
     seen = set()
     for a in axes:
