@@ -59,3 +59,20 @@ def test_locked_rotor_recipe_keeps_the_motor_speed():
     np.testing.assert_allclose(td[:, 0], 0.0, atol=1e-6)
     np.testing.assert_allclose(td[:, 1], 2.0, atol=1e-6)
     assert np.max(np.abs(r.dataset["i_q"].values)) > 0.01  # the electrics do respond
+
+
+def test_docgen_outside_a_source_tree_says_what_to_do(tmp_path, monkeypatch, capsys):
+    """In an installed package (the Makefile's .venv) docgen crashed with FileNotFoundError on
+    lib/python3.11/docs/scenario.md. It now finds the page from the current folder, says what to do when there
+    is none, and can print the reference."""
+    fake = tmp_path / "venv" / "lib" / "python3.11" / "site-packages" / "flexjoint" / "config" / "docgen.py"
+    monkeypatch.setattr(docgen, "__file__", str(fake))
+    monkeypatch.chdir(tmp_path)
+    assert docgen.main(["--check"]) == 2
+    err = capsys.readouterr().err
+    assert "no docs/scenario.md" in err and "--page PATH" in err and "Traceback" not in err
+    assert docgen.main(["--stdout"]) == 0
+    assert capsys.readouterr().out == docgen.render()
+    monkeypatch.chdir(PAGE.parent.parent / "src")  # inside the repository: its page is found from there
+    assert docgen.main(["--check"]) == 0
+    assert docgen.main(["--check", "--page", str(tmp_path / "nope.md")]) == 2

@@ -3,6 +3,9 @@ with its type, default, allowed range and description, and each model's own para
 
     python -m flexjoint.config.docgen            rewrite the generated part of docs/scenario.md
     python -m flexjoint.config.docgen --check    exit 1 if it is out of date
+    python -m flexjoint.config.docgen --stdout   print the generated part (works without the repository)
+
+The page is docs/scenario.md of the repository around the current folder (or ``--page PATH``).
 
 Only the text between the BEGIN/END markers is generated; the recipes around it are written by hand.
 """
@@ -119,8 +122,19 @@ def render() -> str:
     return "\n".join(lines) + "\n"
 
 
-def page_path() -> Path:
-    return Path(__file__).resolve().parents[3] / "docs" / "scenario.md"
+def page_path(start: Path | None = None) -> Path:
+    """docs/scenario.md to update: in the current folder (or ``start``) or one above it holding ``docs/``, else
+    in the source tree this module is part of (a ``make dev`` or editable install). Raises FileNotFoundError,
+    with what to do, when there is none (an installed package has no docs/)."""
+    here = Path(start or Path.cwd()).resolve()
+    cands = [d / "docs" / "scenario.md" for d in (here, *here.parents)]
+    cands.append(Path(__file__).resolve().parents[3] / "docs" / "scenario.md")
+    for c in cands:
+        if c.is_file() and BEGIN in c.read_text(encoding="utf-8"):
+            return c
+    raise FileNotFoundError(f"no docs/scenario.md with the generated section in {here} or above it, nor in a source "
+                            "tree next to this package: run the command in the repository's folder, give --page "
+                            "PATH, or --stdout to print the reference")
 
 
 def update(text: str) -> str:
@@ -130,17 +144,36 @@ def update(text: str) -> str:
 
 
 def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    p = page_path()
-    text = p.read_text()
-    new = update(text)
-    if "--check" in argv:
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m flexjoint.config.docgen",
+                                 description="regenerate (or check) the field reference of docs/scenario.md")
+    ap.add_argument("--check", action="store_true", help="exit 1 if the page is out of date; change nothing")
+    ap.add_argument("--page", default=None, help="the page (default: docs/scenario.md of the repository around the "
+                                                 "current folder)")
+    ap.add_argument("--stdout", action="store_true", help="print the generated reference instead")
+    args = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    if args.stdout:
+        sys.stdout.write(render())
+        return 0
+    try:
+        p = Path(args.page) if args.page else page_path()
+        text = p.read_text(encoding="utf-8")
+        new = update(text)
+    except (OSError, ValueError) as e:  # missing page, or a page without the markers (str.index: ValueError)
+        why = e if isinstance(e, FileNotFoundError) and not args.page else \
+            f"{args.page or p}: {getattr(e, 'strerror', None) or 'has no generated section (BEGIN/END markers)'}"
+        print(f"docgen: error: {why}", file=sys.stderr)
+        return 2
+    if args.check:
         if new != text:
             print(f"{p} is out of date: run python -m flexjoint.config.docgen", file=sys.stderr)
             return 1
         return 0
     if new != text:
-        p.write_text(new)
+        from .._atomic import atomic_write_text
+
+        atomic_write_text(p, new)
     return 0
 
 

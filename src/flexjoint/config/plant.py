@@ -7,11 +7,11 @@ paper does not give, are an assumption (``docs/model.md`` §7). Every model reje
 
 from __future__ import annotations
 
+import math
 from typing import List, Literal, Optional, Union
 
 import numpy as np
-
-from pydantic import Discriminator, Field, Tag, model_validator
+from pydantic import AllowInfNan, Discriminator, Field, Tag, field_validator, model_validator
 from typing_extensions import Annotated
 
 from ._base import _Strict
@@ -34,7 +34,7 @@ class Arm(_Strict):
     Angles are measured from the horizontal; q = (-pi/2, 0) hangs straight down.
     """
 
-    kind: str = Field("planar2", description="arm kind; only 'planar2' exists")
+    kind: str = Field("planar2", description="arm kind: 'planar2' (a serial arm is a SerialArm, kind 'serial')")
     M1: float = Field(4.0, gt=0, description="point mass at the end of link 1 [kg]")
     M2: float = Field(2.0, gt=0, description="point mass at the end of link 2 [kg]")
     L1: float = Field(0.5, gt=0, description="length of link 1 [m]")
@@ -54,12 +54,26 @@ class Arm(_Strict):
         """The serial arm of a URDF (:func:`flexjoint.config.urdf.parse_urdf`): revolute and continuous joints,
         fixed joints and the joints in ``lock`` (names, or a dict name -> position) folded into their parent link.
         ``fields`` set the other :class:`SerialArm` fields (gravity, base_xyz, base_rpy, eps_c, algo)."""
+        from .scenario import validate
         from .urdf import parse_urdf
+        from ..errors import ConfigError
 
-        return SerialArm(**parse_urdf(path, lock), urdf=str(path), **fields)
+        data = parse_urdf(path, lock)
+        clash = sorted(set(fields) & (set(data) | {"urdf"}))
+        if clash:
+            raise ConfigError(f"Arm.from_urdf(): {', '.join(clash)} come from the URDF; allowed keyword fields: "
+                              "gravity, base_xyz, base_rpy, eps_c, algo, align_axes, name")
+        try:
+            return validate(SerialArm, dict(data, urdf=str(path), **fields))
+        except ConfigError as e:
+            raise ConfigError(str(e).replace("invalid scenario:", f"invalid serial arm from URDF {str(path)!r}:", 1)) \
+                from None
 
 
 Vec3 = List[float]
+#: a joint limit: a number, +-inf where there is none (a continuous joint's position, a limit the URDF does not
+#: give); NaN is refused by SerialArm's check
+Limit = Annotated[float, AllowInfNan(True)]
 
 
 class SerialArm(_Strict):
@@ -67,7 +81,8 @@ class SerialArm(_Strict):
     :meth:`Arm.from_urdf`. Per joint i: the joint frame in the parent body's frame at q_i = 0 (``R0`` row-major,
     ``p0`` [m]), the unit ``axis`` in the joint frame, the body's ``mass`` [kg], ``com`` [m] and ``inertia`` about
     the com (xx, xy, xz, yy, yz, zz) [kg m^2] in the body frame, and the URDF's limits (``lower``, ``upper`` [rad],
-    ``velocity`` [rad/s], ``effort`` [N m]; None where the URDF gives none), kept for sizing and diagnostics.
+    ``velocity`` [rad/s], ``effort`` [N m]; -inf / inf where the URDF gives none, and for the position of a
+    continuous joint), kept for sizing and diagnostics.
 
     ============  ======  ==============  ==================================================================
     field         unit    default         meaning
@@ -92,10 +107,10 @@ class SerialArm(_Strict):
     mass: List[float]
     com: List[Vec3]
     inertia: List[List[float]]
-    lower: List[Optional[float]]
-    upper: List[Optional[float]]
-    velocity: List[Optional[float]]
-    effort: List[Optional[float]]
+    lower: List[Limit]
+    upper: List[Limit]
+    velocity: List[Limit]
+    effort: List[Limit]
     continuous: List[bool]
     gravity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, -9.81])
     base_xyz: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -103,6 +118,15 @@ class SerialArm(_Strict):
     eps_c: float = Field(0.01, gt=0, description="Coulomb friction smoothing rate [rad/s]")
     algo: Literal["aba", "crba"] = "aba"
     align_axes: bool = True
+
+    @field_validator("lower", "upper", "velocity", "effort", mode="before")
+    @classmethod
+    def _no_limit_is_inf(cls, v, info):
+        # None (no limit; what older versions kept, which TOML cannot write) is an infinite limit
+        if isinstance(v, (list, tuple)):
+            none = -math.inf if info.field_name == "lower" else math.inf
+            return [none if x is None else x for x in v]
+        return v
 
     @model_validator(mode="after")
     def _shapes(self):
@@ -117,6 +141,17 @@ class SerialArm(_Strict):
         for name in ("gravity", "base_xyz", "base_rpy"):
             if len(getattr(self, name)) != 3:
                 raise ValueError(f"arm.{name}: allowed: 3 numbers")
+        for i, jn in enumerate(self.joint_names):
+            for name in ("lower", "upper", "velocity", "effort"):
+                v = getattr(self, name)[i]
+                if math.isnan(v) or (name in ("velocity", "effort") and v < 0):
+                    raise ValueError(f"arm.{name}[{i}] ({jn}) = {v!r}; allowed: a number"
+                                     f"{' >= 0' if name in ('velocity', 'effort') else ''}, inf for no limit")
+            if self.lower[i] > self.upper[i]:
+                raise ValueError(f"arm.lower[{i}] = {self.lower[i]!r} > arm.upper[{i}] = {self.upper[i]!r} ({jn}); "
+                                 "allowed: lower <= upper")
+        if len(set(self.joint_names)) != n:
+            raise ValueError(f"arm.joint_names = {self.joint_names}: a name appears twice; allowed: unique names")
         return self
 
     @property

@@ -77,12 +77,26 @@ def size_joint(effort: Optional[float], velocity: Optional[float], name: str = "
 
 
 def _overrides(joints: Union[None, str, Path, Mapping]) -> dict:
+    """The per-joint overrides as a dict joint name -> dict of Joint fields, checked for shape."""
     if joints is None:
         return {}
+    where = "joints"
     if isinstance(joints, (str, Path)):
         data, _ = read_toml(joints, "joint parameter file")
+        unknown = sorted(set(data) - {"joints"})
+        if unknown:
+            raise ConfigError(f"joint parameter file {str(joints)!r}: unknown top-level key(s) {unknown}; allowed: "
+                              "[joints.<joint name>] tables")
+        where = f"joint parameter file {str(joints)!r}: joints"
         joints = data.get("joints", {})
-    return dict(joints)
+    if not isinstance(joints, Mapping):
+        raise ConfigError(f"{where} = {joints!r}; allowed: a table of [joints.<joint name>] tables (a dict joint "
+                          "name -> fields)")
+    for name, fields in joints.items():
+        if not isinstance(fields, Mapping):
+            raise ConfigError(f"{where}.{name} = {fields!r}; allowed: a table of Joint fields (k, J, gamma, motor, "
+                              "inverter, ...)")
+    return {str(k): dict(v) for k, v in joints.items()}
 
 
 def plant_from_urdf(path, lock: Union[None, Sequence[str], Mapping[str, float]] = None,
@@ -95,13 +109,23 @@ def plant_from_urdf(path, lock: Union[None, Sequence[str], Mapping[str, float]] 
     unknown = set(over) - set(arm.joint_names)
     if unknown:
         raise ConfigError(f"joint parameters for {sorted(unknown)}: no such movable joint; joints: {arm.joint_names}")
+    from .scenario import validate
+
     js = []
     for i, name in enumerate(arm.joint_names):
-        base = size_joint(arm.effort[i], arm.velocity[i], name).model_dump()
-        for k, v in over.get(name, {}).items():
-            base[k] = dict(base[k], **v) if isinstance(v, dict) and isinstance(base.get(k), dict) else v
-        js.append(Joint(**base))
-    return Plant(arm=arm, joints=js)
+        fields = over.get(name, {})
+        # a joint given in full (its sizing fields all overridden) needs no URDF limits
+        if {"k", "J", "gamma", "k_omega", "k_v", "k_c", "motor", "inverter"} <= set(fields):
+            base = Joint().model_dump()
+        else:
+            base = size_joint(arm.effort[i], arm.velocity[i], name).model_dump()
+        for k, v in fields.items():
+            base[k] = dict(base[k], **v) if isinstance(v, Mapping) and isinstance(base.get(k), dict) else v
+        try:
+            js.append(validate(Joint, base))
+        except ConfigError as e:
+            raise ConfigError(str(e).replace("invalid scenario:", f"joint parameters of {name!r}:", 1)) from None
+    return validate(Plant, dict(arm=arm, joints=js))
 
 
 def arm(name: str, joints: Union[None, str, Path, Mapping] = None, **arm_fields) -> Plant:

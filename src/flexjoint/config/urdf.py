@@ -16,6 +16,7 @@ inertia; a link attached by a fixed or locked joint may be massless (a tool fram
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Dict, List, Mapping, Optional, Sequence, Union
 
@@ -39,19 +40,88 @@ def _tf(R: np.ndarray, p: np.ndarray) -> np.ndarray:
     return T
 
 
+#: largest URDF file read [bytes] (the robots in example-robot-data are below 100 kB)
+MAX_URDF_BYTES = 16 * 2**20
+
+
+def _xml_root(path: Path, where: str):
+    """The root element of the URDF at ``path``, parsed strictly: malformed XML is an error naming the line and
+    column (yourdfpy would fall back to a recovering parser and return what it could guess), and so are a
+    DOCTYPE with entities (no file or network is read through them) and a root element other than <robot>."""
+    from lxml import etree
+
+    if not path.is_file():
+        raise ConfigError(f"URDF {str(path)!r}: no such file" if not path.exists() else
+                          f"URDF {str(path)!r}: not a file")
+    try:
+        size = path.stat().st_size
+        if size > MAX_URDF_BYTES:
+            raise ConfigError(f"{where}: {size} bytes; allowed at most {MAX_URDF_BYTES} bytes for a URDF")
+        data = path.read_bytes()
+    except OSError as e:
+        raise ConfigError(f"URDF {str(path)!r}: cannot be read ({e.strerror or e})") from None
+    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False,
+                             remove_blank_text=True)
+    try:
+        root = etree.fromstring(data, parser=parser)
+    except etree.XMLSyntaxError as e:
+        import re
+
+        line, col = (e.position if e.position else (e.lineno, 0))
+        msg = re.sub(r", line \d+, column \d+$", "", str(e.msg or e))
+        raise ConfigError(f"{where}: not well-formed XML at line {line}, column {col}: {msg}; nothing was read "
+                          "from it") from None
+    if root is None:
+        raise ConfigError(f"{where}: no XML element in the file")
+    if any(isinstance(el, etree._Entity) for el in root.iter()) or (root.getroottree().docinfo.internalDTD is not None):
+        raise ConfigError(f"{where}: has a DOCTYPE (entities); a URDF needs none and they are not read")
+    if root.tag != "robot":
+        raise ConfigError(f"{where}: the root element is <{root.tag}>; allowed: <robot name=\"...\">")
+    return root
+
+
 def _load(path: Path):
     try:
         import yourdfpy
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ConfigError("reading a URDF needs the 'robots' extra: pip install 'flexjoint[robots]' "
                           f"(yourdfpy missing: {e})") from e
-    if not path.is_file():
-        raise ConfigError(f"URDF {str(path)!r}: no such file")
+    import io
+
+    from lxml import etree
+
+    where = f"URDF {path.name!r}"
+    root = _xml_root(path, where)
+    if not root.get("name"):
+        raise ConfigError(f"{where}: <robot> has no name attribute")
+    for tag in ("link", "joint"):
+        seen = set()
+        for el in root.iter(tag):
+            if el.getparent() is not root:
+                continue
+            name = el.get("name")
+            if not name:
+                raise ConfigError(f"{where}: a <{tag}> (line {el.sourceline}) has no name attribute")
+            if name in seen:
+                raise ConfigError(f"{where}: two <{tag}> elements are named {name!r} (the second at line "
+                                  f"{el.sourceline}); names must be unique")
+            seen.add(name)
     try:
-        return yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
-                                  build_collision_scene_graph=False, load_collision_meshes=False).robot
-    except Exception as e:
-        raise ConfigError(f"URDF {str(path)!r} could not be parsed: {e}") from e
+        # the tree checked above, handed to yourdfpy as bytes (its strict parse then succeeds: no fallback)
+        with np.errstate(all="ignore"):  # a non-finite origin is refused by the checks after, with its name
+            return yourdfpy.URDF.load(io.BytesIO(etree.tostring(root)), build_scene_graph=False, load_meshes=False,
+                                      build_collision_scene_graph=False, load_collision_meshes=False).robot
+    except RecursionError:
+        raise ConfigError(f"{where}: nested too deeply to be read") from None
+    except Exception as e:  # noqa: BLE001 - yourdfpy's errors are ValueError, KeyError, TypeError, ...
+        raise ConfigError(f"{where} could not be parsed: {type(e).__name__}: {e}") from None
+
+
+def _finite(where: str, what: str, v) -> np.ndarray:
+    a = np.asarray(v, dtype=float)
+    if not np.all(np.isfinite(a)):
+        raise ConfigError(f"{where}: {what} = {a.tolist()}; allowed: finite numbers")
+    return a
 
 
 def parse_urdf(path: Union[str, Path], lock: Union[None, Sequence[str], Mapping[str, float]] = None) -> dict:
@@ -62,10 +132,7 @@ def parse_urdf(path: Union[str, Path], lock: Union[None, Sequence[str], Mapping[
     where = f"URDF {path.name!r}"
     links = {ln.name: ln for ln in robot.links}
     joints = list(robot.joints)
-    locks: Dict[str, float] = {}
-    if lock is not None:
-        locks = {str(k): float(v) for k, v in lock.items()} if isinstance(lock, Mapping) else \
-            {str(k): 0.0 for k in lock}
+    locks = _locks(lock, where)
     names = {j.name for j in joints}
     for k in locks:
         if k not in names:
@@ -92,14 +159,22 @@ def parse_urdf(path: Union[str, Path], lock: Union[None, Sequence[str], Mapping[
         raise ConfigError(f"{where}: the links must form one tree with one root link; root links found: {roots}")
 
     def origin(j) -> np.ndarray:
-        return np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
+        if j.origin is None:
+            return np.eye(4)
+        T = _finite(where, f"joint {j.name!r}: <origin> (as a transform)", j.origin)
+        return T
 
     def axis_of(j) -> np.ndarray:
-        a = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float)
-        nrm = np.linalg.norm(a)
-        if not nrm > 0:
-            raise ConfigError(f"{where}: joint {j.name!r} has a zero axis")
-        return a / nrm
+        a = np.array([1.0, 0.0, 0.0]) if j.axis is None else np.asarray(j.axis, dtype=float).ravel()
+        if a.shape != (3,) or not np.all(np.isfinite(a)):
+            raise ConfigError(f"{where}: joint {j.name!r} has <axis xyz=\"{' '.join(f'{x:g}' for x in a)}\">; "
+                              "allowed: three finite numbers, not all zero")
+        big = float(np.max(np.abs(a)))
+        if big == 0.0:
+            raise ConfigError(f"{where}: joint {j.name!r} has a zero axis; allowed: three finite numbers, not all "
+                              "zero")
+        a = a / big  # scaled first: the norm of (1e300, 1e300, 0) or (1e-300, 0, 0) neither overflows nor vanishes
+        return a / np.linalg.norm(a)
 
     def fixed_motion(j) -> np.ndarray:
         """Transform across a fixed or locked joint (origin, then the motion at the lock position)."""
@@ -125,8 +200,8 @@ def parse_urdf(path: Union[str, Path], lock: Union[None, Sequence[str], Mapping[
             raise ConfigError(f"{where}: link {ln.name!r} has mass {m!r}; allowed: a finite number > 0")
         if m == 0:
             return None
-        T = np.eye(4) if ine.origin is None else np.asarray(ine.origin, dtype=float)
-        I = np.zeros((3, 3)) if ine.inertia is None else np.asarray(ine.inertia, dtype=float)
+        T = np.eye(4) if ine.origin is None else _finite(where, f"link {ln.name!r}: inertial <origin>", ine.origin)
+        I = np.zeros((3, 3)) if ine.inertia is None else _finite(where, f"link {ln.name!r}: <inertia>", ine.inertia)
         I = 0.5 * (I + I.T)
         ev = np.linalg.eigvalsh(I)
         if not (np.all(np.isfinite(I)) and ev[0] > 0):
@@ -137,14 +212,17 @@ def parse_urdf(path: Union[str, Path], lock: Union[None, Sequence[str], Mapping[
 
     def collect(link_name: str, T: np.ndarray, parts: list, moving: list, first: bool):
         """Walk the links rigidly attached to ``link_name`` (frame T in the body frame): their inertials into
-        ``parts``, the movable joints leaving them into ``moving`` (with their origin in the body frame)."""
-        ln = links[link_name]
-        parts.append((link_inertial(ln, first), T))
-        for j in children[link_name]:
-            if j.type in MOVABLE and j.name not in locks:
-                moving.append((j, T @ origin(j)))
-            else:
-                collect(j.child, T @ fixed_motion(j), parts, moving, False)
+        ``parts``, the movable joints leaving them into ``moving`` (with their origin in the body frame). Iterative:
+        a chain of thousands of fixed joints does not exhaust the stack."""
+        todo = [(link_name, T, first)]
+        while todo:
+            name, Tl, moved = todo.pop()
+            parts.append((link_inertial(links[name], moved), Tl))
+            for j in children[name]:
+                if j.type in MOVABLE and j.name not in locks:
+                    moving.append((j, Tl @ origin(j)))
+                else:
+                    todo.append((j.child, Tl @ fixed_motion(j), False))
 
     # the base: the root link and what is fixed to it (its inertials are not used or checked: the base does not move)
     moving: list = []
@@ -160,7 +238,12 @@ def parse_urdf(path: Union[str, Path], lock: Union[None, Sequence[str], Mapping[
         j, Tj = moving[0]
         parts, moving = [], []
         collect(j.child, np.eye(4), parts, moving, True)
-        m, c, I = _merge([(p, T) for p, T in parts if p is not None])
+        with np.errstate(over="ignore", invalid="ignore"):
+            m, c, I = _merge([(p, T) for p, T in parts if p is not None])
+        if not (np.isfinite(m) and np.all(np.isfinite(c)) and np.all(np.isfinite(I))):
+            raise ConfigError(f"{where}: link {j.child!r} with the links fixed to it has mass {m:g} kg, centre of "
+                              f"mass {c.tolist()} and an inertia that are not all finite (the sums overflow); "
+                              "allowed: finite values")
         out["joint_names"].append(j.name)
         out["link_names"].append(j.child)
         out["R0"].append(Tj[:3, :3].reshape(-1).tolist())
@@ -172,10 +255,20 @@ def parse_urdf(path: Union[str, Path], lock: Union[None, Sequence[str], Mapping[
         lim = j.limit
         cont = j.type == "continuous"
         out["continuous"].append(cont)
-        out["lower"].append(None if cont or lim is None or lim.lower is None else float(lim.lower))
-        out["upper"].append(None if cont or lim is None or lim.upper is None else float(lim.upper))
-        out["velocity"].append(None if lim is None or lim.velocity is None else float(lim.velocity))
-        out["effort"].append(None if lim is None or lim.effort is None else float(lim.effort))
+        # a limit the URDF does not give is no limit: +-inf (a continuous joint has no position limits)
+        vals = {}
+        for k, none in (("lower", -math.inf), ("upper", math.inf), ("velocity", math.inf), ("effort", math.inf)):
+            v = None if lim is None or (cont and k in ("lower", "upper")) else getattr(lim, k, None)
+            v = none if v is None else float(v)
+            if math.isnan(v) or (k in ("velocity", "effort") and v < 0):
+                raise ConfigError(f"{where}: joint {j.name!r} has <limit {k}=\"{v:g}\">; allowed: a number"
+                                  f"{' >= 0' if k in ('velocity', 'effort') else ''}")
+            vals[k] = v
+        if vals["lower"] > vals["upper"]:
+            raise ConfigError(f"{where}: joint {j.name!r} has <limit lower=\"{vals['lower']:g}\" upper="
+                              f"\"{vals['upper']:g}\">; allowed: lower <= upper")
+        for k, v in vals.items():
+            out[k].append(v)
         prev = j.child
     if not out["joint_names"]:
         raise ConfigError(f"{where}: no movable (revolute or continuous) joint left after folding fixed and locked "
@@ -184,12 +277,36 @@ def parse_urdf(path: Union[str, Path], lock: Union[None, Sequence[str], Mapping[
     return out
 
 
+def _locks(lock, where: str) -> Dict[str, float]:
+    """``lock`` (None, joint names, or a mapping name -> position [rad or m]) as a dict name -> finite position."""
+    if lock is None:
+        return {}
+    if isinstance(lock, Mapping):
+        items = list(lock.items())
+    elif isinstance(lock, (list, tuple, set, frozenset)):
+        items = [(k, 0.0) for k in lock]
+    else:
+        raise ConfigError(f"{where}: lock = {lock!r}; allowed: a list of joint names, or a dict joint name -> "
+                          "position")
+    out = {}
+    for k, v in items:
+        if not isinstance(k, str):
+            raise ConfigError(f"{where}: lock names {k!r}; allowed: joint names (strings)")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError(f"{where}: lock[{k!r}] = {v!r}; allowed: a finite position [rad, or m if prismatic]")
+        out[k] = float(v)
+    return out
+
+
 def _collect_base(links, children, locks, name, T, moving, origin, fixed_motion):
-    for j in children[name]:
-        if j.type in MOVABLE and j.name not in locks:
-            moving.append((j, T @ origin(j)))
-        else:
-            _collect_base(links, children, locks, j.child, T @ fixed_motion(j), moving, origin, fixed_motion)
+    todo = [(name, T)]
+    while todo:
+        nm, Tl = todo.pop()
+        for j in children[nm]:
+            if j.type in MOVABLE and j.name not in locks:
+                moving.append((j, Tl @ origin(j)))
+            else:
+                todo.append((j.child, Tl @ fixed_motion(j)))
 
 
 def _merge(parts):
