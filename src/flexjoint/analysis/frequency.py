@@ -151,7 +151,7 @@ def _check_work(plan, T_s, periods, settle, freqs, runs_per_entry, n_joints, met
     the samples of each run (at most MAX_RUN_SAMPLES), the excitation table points of all runs (at most
     MAX_TABLE_POINTS) and their records (at most MAX_RECORD_BYTES_ALL). The message names the arguments that set
     the size, their values, the estimate and what is allowed."""
-    from ..core.build import NREC
+    from ..sim.runner import record_bytes
 
     worst, points, rec_bytes = None, 0.0, 0.0
     for fr, bins, n_per, re, _ in plan:
@@ -161,7 +161,7 @@ def _check_work(plan, T_s, periods, settle, freqs, runs_per_entry, n_joints, met
         n_samples = (i0 + periods * n_per) * re
         dt_tab = max(T_s, 1.0 / (TABLE_POINTS * fr[-1]))
         points += runs_per_entry * (n_samples * T_s / dt_tab + 2)
-        rec_bytes += runs_per_entry * (i0 + periods * n_per + 1) * NREC * n_joints * 8
+        rec_bytes += runs_per_entry * record_bytes(i0 + periods * n_per + 1, n_joints)
         if worst is None or n_samples > worst[0]:
             worst = (n_samples, n_samples * T_s, float(fr[0]))
     n_samples, duration, f_low = worst

@@ -144,15 +144,24 @@ def update(text: str) -> str:
 
 
 def main(argv=None) -> int:
-    import argparse
-
-    ap = argparse.ArgumentParser(prog="python -m flexjoint.config.docgen",
-                                 description="regenerate (or check) the field reference of docs/scenario.md")
-    ap.add_argument("--check", action="store_true", help="exit 1 if the page is out of date; change nothing")
-    ap.add_argument("--page", default=None, help="the page (default: docs/scenario.md of the repository around the "
-                                                 "current folder)")
-    ap.add_argument("--stdout", action="store_true", help="print the generated reference instead")
-    args = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    usage = "usage: python -m flexjoint.config.docgen [--check] [--page PATH] [--stdout]"
+    page = None
+    if "--page" in argv:
+        i = argv.index("--page")
+        if i + 1 >= len(argv):
+            print(f"{usage}\ndocgen: error: --page needs a path", file=sys.stderr)
+            return 2
+        page = argv.pop(i + 1)
+        argv.pop(i)
+    if "-h" in argv or "--help" in argv:
+        print(f"{usage}\n\n{__doc__}")
+        return 0
+    unknown = [a for a in argv if a not in ("--check", "--stdout")]
+    if unknown:
+        print(f"{usage}\ndocgen: error: unknown argument(s) {' '.join(unknown)}", file=sys.stderr)
+        return 2
+    args = types.SimpleNamespace(check="--check" in argv, stdout="--stdout" in argv, page=page)
     if args.stdout:
         sys.stdout.write(render())
         return 0

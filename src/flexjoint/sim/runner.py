@@ -44,6 +44,13 @@ def estimate_run_time(scenario: Scenario, samples: int = 20_000) -> float:
     return dt / k * b.n_samples
 
 
+def record_bytes(rows: int, n_joints: int) -> int:
+    """Memory of ``rows`` record rows of a run of ``n_joints`` joints [bytes] (every recorded variable, double)."""
+    from ..core.build import NREC
+
+    return int(rows) * NREC * int(n_joints) * 8
+
+
 def _human(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h" if seconds >= 3600 else f"{seconds / 60:.0f} min"
 
