@@ -114,35 +114,53 @@ NO_WORKER_TIMEOUT = 60.0
 _POLL = 1.0
 
 
-def _completed(client, pending: set, out_dir: Path):
-    """Yield the futures of ``pending`` as they finish (futures added to the set while iterating are waited for
-    too); raise FlexjointError when the cluster has had no worker for NO_WORKER_TIMEOUT seconds."""
-    from distributed import wait
+class _Watch:
+    """Waits on a cluster's futures, and raises FlexjointError when the cluster has had no worker for
+    NO_WORKER_TIMEOUT seconds (a result held by a worker that goes away is lost and recomputed, which with no
+    worker left never happens)."""
 
-    since = None
-    while pending:
+    def __init__(self, client, out_dir: Path):
+        self.client, self.out_dir, self.since = client, out_dir, None
+
+    def _check(self, n_left: int) -> None:
         try:
-            done, _ = wait(list(pending), timeout=_POLL, return_when="FIRST_COMPLETED")
-        except TimeoutError:
-            done = set()
-        if done:
-            since = None
-            for f in done:
-                pending.discard(f)
-                yield f
-            continue
-        try:
-            n_workers = len(client.scheduler_info().get("workers", {}))
+            n_workers = len(self.client.scheduler_info().get("workers", {}))
         except Exception:  # noqa: BLE001 - the scheduler itself is gone: the same outcome, no worker
             n_workers = 0
         if n_workers:
-            since = None
-            continue
-        since = since or time.monotonic()
-        if time.monotonic() - since >= NO_WORKER_TIMEOUT:
-            raise FlexjointError(f"the cluster has had no worker for {NO_WORKER_TIMEOUT:g} s with {len(pending)} "
-                                 f"batches still to run; the finished batches are saved in {out_dir}: start workers "
+            self.since = None
+            return
+        self.since = self.since or time.monotonic()
+        if time.monotonic() - self.since >= NO_WORKER_TIMEOUT:
+            raise FlexjointError(f"the cluster has had no worker for {NO_WORKER_TIMEOUT:g} s with {n_left} batches "
+                                 f"still to run; the finished batches are saved in {self.out_dir}: start workers "
                                  "and run the same command again to do the rest")
+
+    def completed(self, pending: set):
+        """Yield the futures of ``pending`` as they finish (futures added to the set meanwhile are waited for
+        too)."""
+        from distributed import wait
+
+        while pending:
+            try:
+                done, _ = wait(list(pending), timeout=_POLL, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                done = set()
+            if not done:
+                self._check(len(pending))
+                continue
+            self.since = None
+            for f in done:
+                pending.discard(f)
+                yield f
+
+    def result(self, fut, n_left: int):
+        """``fut.result()``, waiting in steps so that a cluster without workers is noticed."""
+        while True:
+            try:
+                return fut.result(timeout=_POLL)
+            except TimeoutError:
+                self._check(n_left)
 
 
 def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_size, on_batch):
@@ -227,14 +245,16 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_s
             n_sub, lost = len(futs), []
             try:
                 # a batch whose worker died (KilledWorker) or failed is counted; the others are still collected
-                pending = set(futs)
-                for fut in _completed(client, pending, out_dir):
+                pending, watch = set(futs), _Watch(client, out_dir)
+                for fut in watch.completed(pending):
                     for b in itertools.islice(gen, 1):
                         futs.append(client.submit(run_batch, b, *args, pure=False))
                         pending.add(futs[-1])
                         n_sub += 1
                     try:
-                        res = fut.result()
+                        res = watch.result(fut, len(pending) + 1)
+                    except FlexjointError:
+                        raise
                     except Exception as e:  # noqa: BLE001 - reported below, after the finished batches are kept
                         lost.append(e)
                         continue
