@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 
 class FlexjointError(Exception):
     """Base class of every flexjoint error."""
@@ -35,6 +33,8 @@ class SimulationDiverged(FlexjointError, RuntimeError):
         self.state = state
         self.last_finite_state = last_finite_state
         self.source = source
+        import numpy as np  # here, not at import: flexjoint and its command line start without numpy
+
         bad = [f"{k}={np.array2string(np.asarray(v), precision=6)}" for k, v in state.items()]
         prev = [f"{k}={np.array2string(np.asarray(v), precision=6)}" for k, v in last_finite_state.items()]
         if source != "state":

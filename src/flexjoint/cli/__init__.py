@@ -12,36 +12,55 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 
 from .._version import __version__
 from ..errors import FlexjointError
-from . import reproduce, run, study, sweep, vectors
 
-# command -> (module providing add_arguments(parser) and main(args) -> int, help)
+# command -> (module providing add_arguments(parser) and main(args) -> int, help). A command's module is imported
+# only when that command runs (or its --help is asked for): `flexjoint --help` imports none of them, and each module
+# imports its heavy libraries inside its functions.
 _COMMANDS = {
-    "run": (run, "run one scenario file and write its results to netCDF"),
-    "reproduce": (reproduce, "reproduce the seed paper's simulation study"),
-    "sweep": (sweep, "parameter sweeps and Monte Carlo over scenario fields"),
-    "study": (study, "further studies (sensing: ideal vs realistic sensors; embedded: double vs float controllers; "
-                     "bandwidth: torque frequency response)"),
-    "vectors": (vectors, "write the controllers' golden vectors (inputs and outputs of closed-loop runs)"),
+    "run": (".run", "run one scenario file and write its results to netCDF"),
+    "reproduce": (".reproduce", "reproduce the seed paper's simulation study"),
+    "sweep": (".sweep", "parameter sweeps and Monte Carlo over scenario fields"),
+    "study": (".study", "further studies (sensing: ideal vs realistic sensors; embedded: double vs float controllers; "
+                        "bandwidth: torque frequency response)"),
+    "vectors": (".vectors", "write the controllers' golden vectors (inputs and outputs of closed-loop runs)"),
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _command_of(argv) -> str | None:
+    """The command named in ``argv`` (its first argument that is not an option), or None."""
+    for a in argv:
+        if not a.startswith("-"):
+            return a if a in _COMMANDS else None
+    return None
+
+
+def build_parser(argv=None) -> argparse.ArgumentParser:
+    """The parser; with ``argv``, only the command it names gets its arguments (the others their help line), so
+    building it imports that command's module alone. Without, every command is complete."""
+    only = _command_of(argv) if argv is not None else None
     p = argparse.ArgumentParser(prog="flexjoint", description="Flexible-joint robot drive simulator")
     p.add_argument("--version", action="version", version=f"flexjoint {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    for name, (mod, help_) in _COMMANDS.items():
+    for name, (mod_name, help_) in _COMMANDS.items():
         sp = sub.add_parser(name, help=help_, description=help_)
-        mod.add_arguments(sp)
-        sp.set_defaults(_main=mod.main)
+        if argv is None or name == only:
+            mod = importlib.import_module(mod_name, __name__)
+            if "argv" in mod.add_arguments.__code__.co_varnames:  # a command with sub-commands builds the one named
+                mod.add_arguments(sp, argv=argv)
+            else:
+                mod.add_arguments(sp)
+            sp.set_defaults(_main=mod.main)
     return p
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser(argv).parse_args(argv)
     try:
         return int(args._main(args) or 0)
     except FlexjointError as e:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import sys
 
-from ..studies.study import reproduce
 from ._options import add_common
 
 
@@ -13,6 +12,8 @@ def add_arguments(p) -> None:
 
 
 def main(args) -> int:
+    from ..studies.study import reproduce
+
     res = reproduce(args.out, duration=args.duration, sample_time=args.sample_time, jobs=args.jobs,
                     progress=not args.no_progress)
     for n, v in res["verdicts"].items():

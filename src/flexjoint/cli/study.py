@@ -9,26 +9,60 @@ from __future__ import annotations
 
 import sys
 
-from ..config.presets import PAPER_STIFFNESSES
 from ._options import add_common
-from ..studies import switching as _switching
-from ..studies.sensing import CASES, sensing_study
+
+#: study -> help line; a study's options (and the modules their defaults come from) are built only for that study
+_STUDIES = {
+    "sensing": "the paper's cases with ideal vs realistic sensing",
+    "embedded": "the paper's 18 runs with double vs single-precision controllers",
+    "switching": "the paper's controllers at realistic switching rates, and FOC",
+    "bandwidth": "torque bandwidth of each joint, every controller, both stiffnesses",
+    "arm": "joint-torque tracking on every joint of a serial robot under gravity",
+}
 
 
-def add_arguments(p):
+def add_arguments(p, argv=None):
+    """The studies' sub-parsers; with ``argv`` (the command line), only the study it names gets its options, so
+    that `flexjoint study sensing ...` does not import the bandwidth study to build its defaults."""
     sub = p.add_subparsers(dest="study", required=True)
-    s = sub.add_parser("sensing", help="the paper's cases with ideal vs realistic sensing",
+    named = None
+    if argv is not None:
+        rest = [a for a in argv if not a.startswith("-")]
+        named = rest[1] if len(rest) > 1 and rest[0] == "study" and rest[1] in _STUDIES else None
+    builders = {"sensing": _add_sensing, "embedded": _add_embedded, "switching": _add_switching,
+                "bandwidth": _add_bandwidth, "arm": _add_arm}
+    for name, help_ in _STUDIES.items():
+        if argv is None or named == name:
+            builders[name](sub)
+        else:
+            sub.add_parser(name, help=help_, description=help_)
+
+
+def _add_sensing(sub):
+    from ..config.presets import PAPER_STIFFNESSES
+    from ..studies.sensing import CASES
+
+    s = sub.add_parser("sensing", help=_STUDIES["sensing"],
                        description="the paper's cases with ideal vs realistic sensing (docs/sensing.md)")
     add_common(s, duration=0.5)
     s.add_argument("--stiffness", type=float, nargs="+", default=list(PAPER_STIFFNESSES[:1]),
                    help="joint stiffness values [N m/rad] (default 10000; the paper also uses 1000)")
     s.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES, help="cases to run (default a b c)")
     s.add_argument("--seed", type=int, default=0, help="noise seed of the realistic sensors (default 0)")
-    e = sub.add_parser("embedded", help="the paper's 18 runs with double vs single-precision controllers",
+
+
+def _add_embedded(sub):
+    e = sub.add_parser("embedded", help=_STUDIES["embedded"],
                        description="the paper's 18 runs with double vs single-precision (float build) controllers "
                                    "(docs/embedded.md)")
     add_common(e, duration=0.5)
-    w = sub.add_parser("switching", help="the paper's controllers at realistic switching rates, and FOC",
+
+
+def _add_switching(sub):
+    from ..config.presets import PAPER_STIFFNESSES
+    from ..studies import switching as _switching
+
+    w = sub.add_parser("switching", help=_STUDIES["switching"],
                        description="the paper's cases with the direct switching controllers sampled at 1 MHz, 100, "
                                    "50, 20 kHz and FOC at f_pwm = 10, 20, 40 kHz (docs/drives.md §6)")
     add_common(w, duration=0.3)
@@ -40,14 +74,13 @@ def add_arguments(p):
                    help="sample rates of the paper's controllers [Hz] (default 1e6 1e5 5e4 2e4)")
     w.add_argument("--foc-rates", type=float, nargs="+", default=list(_switching.FOC_RATES),
                    help="carrier frequencies of FOC [Hz] (default 1e4 2e4 4e4)")
-    _add_bandwidth(sub)
-    _add_arm(sub)
 
 
 def _add_bandwidth(sub):
+    from ..config.presets import PAPER_STIFFNESSES
     from ..studies import bandwidth as bw
 
-    b = sub.add_parser("bandwidth", help="torque bandwidth of each joint, every controller, both stiffnesses",
+    b = sub.add_parser("bandwidth", help=_STUDIES["bandwidth"],
                        description="closed-loop frequency response tau/tau_d of the paper's robot (docs/bandwidth.md)")
     add_common(b, sample_time=True)
     b.add_argument("--stiffness", type=float, nargs="+", default=list(PAPER_STIFFNESSES),
@@ -63,7 +96,7 @@ def _add_bandwidth(sub):
 def _add_arm(sub):
     from ..config.robots import ROBOTS
 
-    a = sub.add_parser("arm", help="joint-torque tracking on every joint of a serial robot under gravity",
+    a = sub.add_parser("arm", help=_STUDIES["arm"],
                        description="joint-torque tracking on every joint of a preset robot (docs/serial.md)")
     add_common(a, duration=0.3, sample_time=True)
     a.add_argument("--robot", default="panda", choices=sorted(ROBOTS), help="preset robot (default panda)")
@@ -85,6 +118,8 @@ def main(args) -> int:
         print(f"wrote {out['summary']} and {out['metrics']}", file=sys.stderr)
         return 0
     if args.study == "sensing":
+        from ..studies.sensing import sensing_study
+
         out = sensing_study(args.out, duration=args.duration, jobs=args.jobs, stiffness=args.stiffness,
                             cases=args.cases, seed=args.seed, progress=not args.no_progress)
         print(f"wrote {out['summary']}, {out['metrics']} and {len(out['figures'])} figures", file=sys.stderr)
@@ -100,6 +135,8 @@ def main(args) -> int:
               f"({out['wall']:.0f} s)", file=sys.stderr)
         return 0
     if args.study == "switching":
+        from ..studies import switching as _switching
+
         out = _switching.switching_study(args.out, duration=args.duration, stiffness=args.stiffness,
                                          cases=args.cases, jobs=args.jobs, progress=not args.no_progress,
                                          rates=args.rates, foc_rates=args.foc_rates)

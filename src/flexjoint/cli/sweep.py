@@ -8,7 +8,6 @@ import time
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..sweep import completed_run_ids, load_spec, run_sweep
 
 
 def add_arguments(p) -> None:
@@ -25,6 +24,8 @@ def add_arguments(p) -> None:
 
 
 def main(args) -> int:
+    from ..sweep import completed_run_ids, load_spec, run_sweep
+
     if args.batch_size is not None and args.batch_size < 1:
         raise ConfigError(f"--batch-size = {args.batch_size}: must be >= 1")
     spec = load_spec(args.spec)
