@@ -1,5 +1,6 @@
 # flexjoint: every target creates the local virtual environment if it is missing and installs the package
-# (with its C core, compiled by pip through scikit-build-core + CMake) before doing its job.
+# (with its C core, compiled by pip through scikit-build-core + CMake) before doing its job, but only when one of
+# the package's inputs changed since the last install (a stamp file in the environment records it).
 PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
@@ -12,22 +13,36 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
 
-# What the main job needs: the package and its run-time dependencies only.
-install-run: $(PY)
-	$(PY) -m pip install .
+# What an install is made from: when none of these changed since the stamp was written, `pip install` is skipped
+# (it took 24 s with nothing to do). The core that `make dev` copies into src/flexjoint is not an input.
+PKG_INPUTS := pyproject.toml CMakeLists.txt README.md $(shell find csrc src/flexjoint -type f \( -name '*.py' -o \
+  -name '*.c' -o -name '*.h' -o -name '*.txt' -o -name '*.cmake' \) -not -path 'src/flexjoint/include/*' \
+  -not -path '*/__pycache__/*' 2> /dev/null)
+RUN_STAMP := $(VENV)/.flexjoint-installed-run
+ALL_STAMP := $(VENV)/.flexjoint-installed-all
 
-# Everything: the package with the test tools (Pinocchio, import-linter), the sweep tools (Dask, Parquet) and the URDF tools (yourdfpy, example-robot-data).
-install: $(PY)
+# What the main job needs: the package and its run-time dependencies only.
+install-run: $(RUN_STAMP)
+$(RUN_STAMP): $(PKG_INPUTS) | $(PY)
+	$(PY) -m pip install .
+	@touch $@
+
+# Everything: the package with the test tools (Pinocchio, import-linter, hypothesis), the sweep tools (Dask,
+# Parquet) and the URDF tools (yourdfpy, example-robot-data). It is also what install-run installs.
+install: $(ALL_STAMP)
+$(ALL_STAMP): $(PKG_INPUTS) | $(PY)
 	$(PY) -m pip install ".[test,sweep,robots]"
+	@touch $@ $(RUN_STAMP)
 
 # The main job: reproduce the seed paper's study (figures, metrics table, report) into $(OUT)/.
 run: install-run
 	$(VENV)/bin/flexjoint reproduce --out $(OUT) --jobs $(JOBS)
 
-# The full test suite: the C core's own tests (CMake + ctest), the import contracts, then pytest.
+# The full test suite: the C core's own tests (CMake + ctest), the import contracts, then pytest (which includes a
+# short, deterministic run of the fuzz harnesses in tests/fuzz/); -rs lists every skipped test with its reason.
 test: install ctest
 	$(VENV)/bin/lint-imports
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -rs
 
 ctest:
 	cmake -S . -B build/ctest -DFJ_BUILD_TESTS=ON -DCMAKE_BUILD_TYPE=Release > /dev/null
@@ -56,6 +71,7 @@ bench: install
 	cmake --build build/bench -j $(JOBS) > /dev/null
 	build/bench/fj_bench
 	$(PY) bench/bench_engine.py
+	$(PY) bench/bench_startup.py
 	$(PY) bench/bench_serial.py
 	$(MAKE) -s pin-bench
 
