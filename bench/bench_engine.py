@@ -14,8 +14,12 @@ Measures, on the paper's robot (2 joints, RK4, switched inverter, closed loop, T
    on a 2 ms horizon (2 000 samples), extrapolated per sample. Its torque at 2 ms is compared with the engine's as a
    check that it computes the same thing.
 
-Prints every figure, the ratios, and whether each target of issue 4 is met (<= 250 ns per closed-loop step,
-the study in <= 2 s wall on 2 cores, >= 1000x faster than the baseline). No number here is asserted by the tests.
+Prints every figure and the ratios. Issue 4 set targets for these figures (<= 250 ns per closed-loop step, the
+study in <= 2 s wall on 2 cores, >= 1000x faster than the baseline); they were met then and are history now
+(docs/performance.md): the engine has since gained the wider finite checks, the sensing layer and the PWM drives,
+so the numbers are reported as measured, next to those old figures, without a verdict. The script fails only on
+a real error (an exception, a failed run of the study, or an engine and a baseline that disagree). No number here
+is asserted by the tests.
 """
 
 from __future__ import annotations
@@ -32,9 +36,10 @@ from scipy.integrate import solve_ivp
 import flexjoint as fj
 from flexjoint.config import presets
 
-TARGET_NS = 250.0
-TARGET_STUDY_S = 2.0
-TARGET_RATIO = 1000.0
+#: issue 4's figures, printed for comparison only (see the docstring)
+ISSUE4_NS = 250.0
+ISSUE4_STUDY_S = 2.0
+ISSUE4_RATIO = 1000.0
 
 
 # ----------------------------------------------------------------------------------------------- baseline (numpy)
@@ -122,10 +127,6 @@ def best_of(fn, reps):
     return best, out
 
 
-def verdict(ok):
-    return "MET" if ok else "NOT MET"
-
-
 def machine():
     model = "?"
     try:
@@ -151,9 +152,10 @@ def main():
     # 1. engine through the Python API
     api_ns = {}
     for ctrl in ("dsmc", "sme"):
-        sc = fj.paper_scenario("c", ctrl, stiffness=10000.0, duration=dur)
+        # the steady window inside each run (the default t_steady = 0.1 s is past the end of the short ones)
+        sc = fj.paper_scenario("c", ctrl, stiffness=10000.0, duration=dur, t_steady=dur / 2)
         n = sc.settings.n_samples
-        fj.simulate(sc.with_updates(settings=dict(sc.settings.model_dump(), duration=0.01)))  # warm-up
+        fj.simulate(sc.with_updates(settings=dict(sc.settings.model_dump(), duration=0.01, t_steady=0.005)))
         t, res = best_of(lambda: fj.simulate(sc), 3)
         api_ns[ctrl] = t / n * 1e9
         print(f"engine via flexjoint.simulate, case (c) {ctrl}: {api_ns[ctrl]:.1f} ns/step, "
@@ -169,6 +171,8 @@ def main():
         failed = [s.name for s, r in zip(scs, out) if isinstance(r, Exception)]
         print(f"18-run study via simulate_many(jobs=2): {study_s:.2f} s wall for {n_all:.3g} samples "
               f"({study_s / n_all * 2e9:.1f} ns/step per core)" + (f"; diverged: {failed}" if failed else ""))
+        if failed:
+            raise SystemExit(f"bench_engine: {len(failed)} run(s) of the study failed: {failed}")
 
     # 3. baseline
     n_base = 500 if args.quick else 2000
@@ -177,20 +181,21 @@ def main():
     base_ns = t_base / n_base * 1e9
     print(f"baseline numpy + solve_ivp per sample, DSMC case (c): {base_ns / 1e3:.1f} us/step "
           f"({n_base} samples in {t_base:.2f} s)")
-    chk = fj.simulate(fj.paper_scenario("c", "dsmc", duration=n_base * 1e-6, record_rate=1e6))
+    chk = fj.simulate(fj.paper_scenario("c", "dsmc", duration=n_base * 1e-6, record_rate=1e6, t_steady=0.0))
     tau_engine = chk.dataset.final_theta.values - chk.dataset.final_q.values
     tau_base = xb[4:6] - xb[0:2]
     print(f"  check: tau at {n_base * 1e-3:g} ms, engine {np.round(1e4 * tau_engine, 4)} N m, "
           f"baseline {np.round(1e4 * tau_base, 4)} N m")
+    if not np.allclose(1e4 * tau_engine, 1e4 * tau_base, rtol=1e-3, atol=1e-3):
+        raise SystemExit("bench_engine: the engine and the baseline disagree: they do not compute the same thing")
 
-    # ratios and targets
-    print("ratios and targets:")
+    # ratios, with issue 4's figures beside them (no verdict: see the docstring)
+    print("ratios (issue 4's figures, history, in brackets):")
     for ctrl, ns in api_ns.items():
-        print(f"  {ctrl}: {ns:.1f} ns/step (target <= {TARGET_NS:g}): {verdict(ns <= TARGET_NS)}; "
-              f"baseline / engine = {base_ns / ns:.0f}x (target >= {TARGET_RATIO:g}x): "
-              f"{verdict(base_ns / ns >= TARGET_RATIO)}")
+        print(f"  {ctrl}: {ns:.1f} ns/step [{ISSUE4_NS:g}]; baseline / engine = {base_ns / ns:.0f}x "
+              f"[{ISSUE4_RATIO:g}x]")
     if study_s is not None:
-        print(f"  study: {study_s:.2f} s (target <= {TARGET_STUDY_S:g} s): {verdict(study_s <= TARGET_STUDY_S)}")
+        print(f"  study: {study_s:.2f} s wall [{ISSUE4_STUDY_S:g} s]")
 
 
 if __name__ == "__main__":
