@@ -111,3 +111,28 @@ def test_study_titles_all_name_u0():
     for stem, (case, k, caption) in study.FIGURES.items():
         assert "U0 = " in caption, stem
         assert "stiffer supply" not in caption
+
+
+def test_a_run_of_seven_joints_is_plotted_as_a_grid(tmp_path):
+    """Result.plot() of a 7-joint run was one row of 28 panels, 3 850 x 1 000 px; it is two rows of four joints."""
+    links = "".join(f'<link name="l{i}"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" '
+                    f'iyz="0" izz="0.1"/></inertial></link>' for i in range(1, 8))
+    joints = "".join(f'<joint name="j{i}" type="revolute"><parent link="l{i - 1 if i > 1 else 0}"/><child '
+                     f'link="l{i}"/><origin xyz="0 0 0.1"/><axis xyz="0 {i % 2} {1 - i % 2}"/><limit effort="10" '
+                     f'velocity="2"/></joint>' for i in range(1, 8))
+    p = tmp_path / "seven.urdf"
+    p.write_text(f'<robot name="seven"><link name="l0"/>{links}{joints}</robot>')
+    arm = fj.Arm.from_urdf(p)
+    sc = fj.Scenario(plant=fj.Plant(arm=arm, joints=[fj.Joint() for _ in range(7)]),
+                     controllers=[fj.DSMC() for _ in range(7)], references=[fj.Step(amplitude=1.0)] * 7,
+                     settings=fj.Settings(duration=1e-3, t_steady=0.0))
+    fig = fj.simulate(sc).plot()
+    w, h = fig.get_size_inches()
+    assert w / h < 1.5  # a grid, not a strip (it was 38.5 x 10 in)
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(shown) == 28
+    titles = [ax.get_title() for ax in shown if ax.get_title()]
+    assert len(titles) == 7 and titles[0].startswith("joint 1") and titles[-1].startswith("joint 7")
+    rows = sorted({round(ax.get_position().y1, 2) for ax in shown if ax.get_title()})
+    assert len(rows) == 2  # joints 1-4 above, 5-7 below
+    fig.savefig(tmp_path / "seven.png")

@@ -131,3 +131,18 @@ def test_each_claim_has_a_small_table_of_its_runs():
     assert md.count("\n") == 1 + 6 and "| DSMC | 10000 | 2 | 0.246 | 0.2 | 2.1 |" in md  # delay 2.1 ms
     r, cols = report.claim_rows(df, 4)
     assert set(r["stiffness"]) == {10000.0, 1000.0} and "rise [ms]" in report._md_table(r, cols)
+
+
+def test_the_claim_count_is_said_in_plain_words():
+    """The summary said 'differs on 3', read as three claims; it names claim 3 and what it says."""
+    from flexjoint.studies.report import CLAIM_TEXT, Check, Claim, claims_sentence
+
+    def claim(n, ok):
+        return Claim(n, CLAIM_TEXT[n], checks=[Check("x", ok, "")])
+
+    one = claims_sentence([claim(n, n != 3) for n in range(1, 7)])
+    assert one.startswith("This simulation agrees with 5 of the paper's 6 claims; it differs on claim 3 (k = 10 000")
+    two = claims_sentence([claim(n, n not in (2, 5)) for n in range(1, 7)])
+    assert two == "This simulation agrees with 4 of the paper's 6 claims; it differs on claims 2 and 5."
+    assert claims_sentence([claim(n, True) for n in range(1, 7)]) == \
+        "This simulation agrees with 6 of the paper's 6 claims."

@@ -39,21 +39,34 @@ def _new_figure(figsize) -> Figure:
 
 
 # ---------------------------------------------------------------------------------------------- one run
+#: joints side by side in Result.plot(); more go to further rows
+GRID_COLUMNS = 4
+
+
 def plot_result(result, joints=None, figsize=None) -> Figure:
-    """One run: per joint (columns), the joint torque tau and its reference tau_d [N m]; the currents i_d, i_q and
-    the inner-loop reference i_q* [A]; the back-EMF lambda0 omega_e with the available voltage +-(4/3) U0 [V].
-    ``joints``: joint numbers to show (default all). Returns the Figure."""
+    """One run: per joint a column of four panels: the joint torque tau and its reference tau_d [N m]; the tracking
+    error on a log axis; the currents i_d, i_q and the inner-loop reference i_q* [A]; the back-EMF lambda0 omega_e
+    with the available voltage +-(4/3) U0 [V]. Up to :data:`GRID_COLUMNS` joints side by side; more are laid out
+    as a grid of such columns (7 joints: two rows of four). ``joints``: joint numbers to show (default all).
+    Returns the Figure."""
     ds = result.dataset
     sc = result.scenario
     joints = list(ds["joint"].values) if joints is None else list(joints)
     n = len(joints)
-    fig = _new_figure(figsize or (5.5 * n, 10.0))
-    axes = fig.subplots(4, n, sharex=True, squeeze=False)
+    cols = min(n, GRID_COLUMNS)
+    rows = -(-n // cols)
+    fig = _new_figure(figsize or ((5.5 * cols, 10.0) if rows == 1 else (4.5 * cols, 8.0 * rows)))
+    grid = fig.subplots(4 * rows, cols, sharex=True, squeeze=False)
+    for c in range(n, rows * cols):  # the empty places of the last row
+        for k in range(4):
+            grid[4 * (rows - 1) + k, c % cols].set_visible(False)
     t = ds["time"].values
     for c, joint in enumerate(joints):
         j = int(joint)
         jp = sc.plant.joints[j - 1]
         ctrl = sc.controllers[j - 1].type
+        axes = grid[4 * (c // cols): 4 * (c // cols) + 4, :]
+        c = c % cols
         ax = axes[0, c]
         ax.plot(t, ds["tau_ref"].sel(joint=j), **REF_STYLE)
         ax.plot(t, ds["tau"].sel(joint=j), color="#D55E00", lw=1.2, label=r"$\tau$")
@@ -81,7 +94,8 @@ def plot_result(result, joints=None, figsize=None) -> Figure:
         ax.set_ylabel("voltage [V]")
         ax.set_xlabel("time [s]")
         ax.legend(loc="best", fontsize=8)
-    for ax in axes.flat:
+        ax.tick_params(labelbottom=True)  # each column of panels has its time axis (shared x hides inner ones)
+    for ax in grid.flat:
         ax.grid(True, alpha=0.3)
     fig.suptitle(sc.name)
     return fig

@@ -357,14 +357,29 @@ def _limit_text(df: pd.DataFrame) -> List[str]:
 
 
 # ---------------------------------------------------------------------------------------------- summary
+def _and(items: Sequence[str]) -> str:
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def claims_sentence(cl: Sequence[Claim]) -> str:
+    """The claim count in plain words: 'This simulation agrees with 5 of the paper's 6 claims; it differs on
+    claim 3 (k = 10 000, large sine: ...).' ("differs on 3" read as three claims, not claim 3)."""
+    ok = [c for c in cl if c.verdict == "agrees"]
+    bad = [c for c in cl if c.verdict != "agrees"]
+    head = f"This simulation agrees with {len(ok)} of the paper's {len(cl)} claims"
+    if not bad:
+        return head + "."
+    if len(bad) == 1:
+        c = bad[0]
+        return f"{head}; it differs on claim {c.number} ({c.statement.rstrip('.')})."
+    return f"{head}; it differs on claims {_and([str(c.number) for c in bad])}."
+
+
 def summary(df: pd.DataFrame, cl: Sequence[Claim]) -> List[str]:
     """A few sentences generated from the numbers: claim count, where DSMC is best, SME's delays, PD's failures."""
     T = _Table(df)
     out = []
-    n_ok = sum(c.verdict == "agrees" for c in cl)
-    out.append(f"This simulation agrees with {n_ok} of the paper's 6 claims"
-               + (f" (differs on {', '.join(str(c.number) for c in cl if c.verdict != 'agrees')})."
-                  if n_ok < 6 else "."))
+    out.append(claims_sentence(cl))
     wins, total, where = 0, 0, []
     for case in ("a", "b", "c", "c600"):
         for k in (K_HI, K_LO):
