@@ -254,3 +254,18 @@ def test_some_runs_failing_is_a_warning(monkeypatch):
         fr = frequency_response(sc, frequencies=[10.0, 20.0])
     m = fr.dataset.magnitude_db.sel(pair="tau/tau_ref")
     assert np.all(np.isfinite(m.sel(joint=1).values)) and np.all(np.isnan(m.sel(joint=2).values))
+
+
+def test_an_amplitude_lost_in_rounding_is_an_error_not_a_nan_response():
+    """amplitude = 1e-300 ran and returned an all-NaN response without a word (found by the round-3 audit)."""
+    sc = fj.paper_scenario("a", "pd", duration=0.01)
+    with pytest.raises(fj.FlexjointError, match=r"2 of the 2 points .* have no estimate \(NaN\).*nothing was "
+                                                r"measured; raise the amplitude"):
+        frequency_response(sc, joint=1, frequencies=[10.0, 20.0], amplitude=1e-300)
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, True, 2**64])
+def test_bad_seeds_are_refused(seed):
+    """seed = -1 was numpy's 'ValueError: expected non-negative integer' traceback."""
+    with pytest.raises(fj.ConfigError, match=r"seed = .*allowed: an integer from 0 to 2\^63 - 1"):
+        frequency_response(fj.paper_scenario("a", "pd", duration=0.01), joint=1, frequencies=[10.0], seed=seed)

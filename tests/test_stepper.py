@@ -239,3 +239,14 @@ def test_result_warns_when_the_steady_window_was_not_reached():
         warnings.simplefilter("error")
         ds = sim.result().dataset
     assert np.all(np.isfinite(ds.rms_error_steady_full.values))
+
+
+def test_a_result_of_no_samples_is_refused():
+    """result() right after the construction or a reset was a ZeroDivisionError (found by the round-3 audit)."""
+    sim = fj.Simulator(fj.paper_scenario("a", "pd", duration=1e-4))
+    with pytest.raises(fj.FlexjointError, match=r"no sample has been stepped .*call step\(n\) first"):
+        sim.result()
+    sim.step(10)
+    sim.reset()
+    with pytest.raises(fj.FlexjointError, match=r"no sample has been stepped"):
+        sim.result()

@@ -253,6 +253,8 @@ def frequency_response(scenario: Scenario, joint=None, amplitude=1.0, bias=0.0, 
         raise ConfigError(f"excite = {excite!r}: unknown; allowed: 'tau_ref', 'u_q', 'u_d'")
     if start not in ("equilibrium", "scenario"):
         raise ConfigError(f"start = {start!r}: unknown; allowed: 'equilibrium', 'scenario'")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**63:
+        raise ConfigError(f"seed = {seed!r}: allowed: an integer from 0 to 2^63 - 1 (the multisine's random phases)")
     if isinstance(periods, bool) or not isinstance(periods, (int, np.integer)) or periods < 2:
         raise ConfigError(f"periods = {periods!r}: at least 2 whole periods are needed (the coherence compares them); "
                           "allowed: an integer >= 2")
@@ -415,6 +417,26 @@ def frequency_response(scenario: Scenario, joint=None, amplitude=1.0, bias=0.0, 
                       f"{r.scenario.name}: {type(e).__name__}: {str(e)[:300]}); all are listed in "
                       "dataset.attrs['failed']", UserWarning, stacklevel=2)
     ds = _estimate(runs, results, outs, ins, amps, joints, method)
+    # points of runs that ran but whose estimate is not finite: the input had no power at the line (an amplitude
+    # lost in rounding, an input signal the excitation does not move)
+    ran = np.zeros(ds.response.shape[1:], bool)  # (amplitude, frequency, joint)
+    for r, res in zip(runs, results):
+        if not isinstance(res, BaseException):
+            for f in r.freqs:
+                ran[amps.index(r.amplitude), int(np.argmin(np.abs(ds.frequency.values - f))),
+                    joints.index(r.joint)] = True
+    empty = ran[None, ...] & ~np.isfinite(ds.response.values)
+    if empty.any():
+        n_pts = int(ran.sum()) * len(outs)
+        what = (f"frequency_response: {int(empty.sum())} of the {n_pts} points of the runs that ran have no "
+                f"estimate (NaN): the input ({', '.join(ins)}) has no power at those lines; amplitude = "
+                f"{_short(amps)}")
+        if empty.sum() == n_pts:
+            raise FlexjointError(f"{what}: nothing was measured; raise the amplitude, or choose an input the "
+                                 "excitation moves")
+        import warnings
+
+        warnings.warn(what, UserWarning, stacklevel=2)
     ds.attrs.update(method=method, periods=periods, excite=excite, bias=biases, scenario=scenario.to_toml(),
                     scenario_name=scenario.name, controllers=",".join(c.type for c in scenario.controllers),
                     sample_time=T_s, seed=seed, start=start,
@@ -472,10 +494,12 @@ def _estimate(runs, results, outs, ins, amps, joints, method):
                 mask = np.zeros(len(pw), bool)
                 mask[1: top + 1] = True
                 mask[r.bins] = False
-                d = pw[mask].sum() / pw[r.bins].sum()
+                with np.errstate(invalid="ignore", divide="ignore"):  # no power at the lines: NaN, reported after
+                    d = pw[mask].sum() / pw[r.bins].sum()
             else:
                 harm = np.arange(2, min(11, len(pw)))
-                d = pw[harm].sum() / pw[1] if len(harm) else 0.0
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    d = pw[harm].sum() / pw[1] if len(harm) else 0.0
             for k, f in enumerate(r.freqs):
                 fi = fidx[float(f)]
                 H[ip, ia, fi, ij] = h[k]

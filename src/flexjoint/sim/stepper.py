@@ -175,6 +175,9 @@ class Simulator:
         Its arrays are its own: later steps or a reset do not change it. Warns (``UserWarning``) when no sample
         stepped so far lies in the steady window (``settings.t_steady`` not reached), whose metrics are then NaN."""
         b = self._b
+        if self.samples == 0:
+            raise FlexjointError("Simulator.result(): no sample has been stepped since the start or the last reset; "
+                                 "call step(n) first (a result covers the samples stepped)")
         rec = np.concatenate(self._chunks + [b.rec[: b.d.rec_count]]) if self._chunks else b.rec[: b.d.rec_count]
         view = _RunView(b, np.array(rec), self.samples)  # a copy: the buffer is rewritten by later steps
         res = Result(_dataset(view), self.scenario)
