@@ -201,3 +201,16 @@ def test_many_generated_axes_are_counted_before_their_values_are_built(tmp_path)
         assert tracemalloc.get_traced_memory()[1] < 2**26
     finally:
         tracemalloc.stop()
+
+
+@pytest.mark.parametrize("low, high", [(-1e308, 1e308), (2.0, 1.0)])
+def test_a_uniform_draw_needs_a_finite_width(tmp_path, low, high):
+    """low = -1e308, high = 1e308 was numpy's 'OverflowError: high - low range exceeds valid bounds' traceback
+    (found by the round-3 audit); low > high drew from a reversed interval."""
+    from flexjoint.sweep import parse_spec
+
+    spec = dict(name="x", metrics=["rms_error"], base=dict(preset="paper", case="a", controller="pd"),
+                montecarlo=dict(samples=3, param=[dict(path="plant.joints.*.k", distribution="uniform", low=low,
+                                                       high=high)]))
+    with pytest.raises(ConfigError, match=r"low = .*(allowed|need): low < high"):
+        parse_spec(spec, tmp_path)

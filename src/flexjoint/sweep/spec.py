@@ -296,6 +296,9 @@ def _parse_mc_param(p: dict, i: int) -> MCParam:
     high = float(_num(p["high"], f"{where}.high")) if "high" in p else None
     if low is not None and high is not None and low >= high:
         raise ConfigError(f"{where} ({path}): low = {low} >= high = {high}; need low < high")
+    if dist == "uniform" and not (args[0] < args[1] and math.isfinite(args[1] - args[0])):
+        raise ConfigError(f"{where} ({path}): uniform low = {args[0]:g}, high = {args[1]:g}; allowed: low < high with "
+                          "a finite width high - low")
     if dist == "normal" and args[1] <= 0:
         raise ConfigError(f"{where}.std = {args[1]}: must be > 0")
     if dist == "lognormal":
