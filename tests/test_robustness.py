@@ -212,5 +212,5 @@ def test_a_uniform_draw_needs_a_finite_width(tmp_path, low, high):
     spec = dict(name="x", metrics=["rms_error"], base=dict(preset="paper", case="a", controller="pd"),
                 montecarlo=dict(samples=3, param=[dict(path="plant.joints.*.k", distribution="uniform", low=low,
                                                        high=high)]))
-    with pytest.raises(ConfigError, match=r"low = .*(allowed|need): low < high"):
+    with pytest.raises(ConfigError, match=r"low = .*(allowed: |need )low < high"):
         parse_spec(spec, tmp_path)
