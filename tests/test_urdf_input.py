@@ -190,3 +190,15 @@ def test_a_joint_parameter_file_with_a_wrong_shape(tmp_path):
     p.write_text("[joint.panda_joint1]\nk = 1.0\n")
     with pytest.raises(fj.ConfigError, match=r"unknown top-level key\(s\) \['joint'\]"):
         fj.presets.arm("panda", joints=p)
+
+
+def test_a_non_ascii_attribute_name_is_not_read_by_a_recovering_parser(tmp_path, caplog):
+    """Found by fuzzing: `<limit uppeЍ="2" .../>` is well-formed, but the tree written back as ASCII was not, so
+    yourdfpy fell back to its recovering parser and the arm was half-read ('link l2 has no <inertial>')."""
+    import logging
+
+    text = two().replace('upper="1"', 'uppe\u040d="1"', 1)
+    with caplog.at_level(logging.INFO):
+        arm = fj.Arm.from_urdf(write(tmp_path, text))
+    assert "different parsing approach" not in caplog.text
+    assert arm.n == 2 and arm.upper[0] == math.inf and arm.upper[1] == 1.0  # the unknown attribute is ignored

@@ -9,6 +9,7 @@ Two drivers use them: ``tests/fuzz/test_fuzz.py`` (hypothesis, a short determini
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import tempfile
@@ -103,20 +104,38 @@ def _write(folder: Path, data) -> Path:
 _TMP = None
 
 
+class _Fallback(logging.Handler):
+    """Notes yourdfpy's 'Using different parsing approach' (its recovering parser, which half-reads a file)."""
+
+    seen = False
+
+    def emit(self, record):
+        if "different parsing approach" in record.getMessage():
+            _Fallback.seen = True
+
+
 def one_urdf(data: bytes) -> str:
-    """Read ``data`` as a URDF file with Arm.from_urdf; if accepted, build the arm in C (the core's checks)."""
+    """Read ``data`` as a URDF file with Arm.from_urdf; if accepted, build the arm in C (the core's checks). A
+    file yourdfpy had to read with its recovering parser is a finding, whatever the outcome."""
     import flexjoint as fj
 
     global _TMP
     if _TMP is None:
         _TMP = Path(tempfile.mkdtemp(prefix="fj-fuzz-urdf-"))
+        logging.getLogger("yourdfpy").addHandler(_Fallback())
+        logging.getLogger("yourdfpy").propagate = False  # its messages are counted here, not printed
     p = _write(_TMP, bytes(data))
+    _Fallback.seen = False
     try:
         arm = fj.Arm.from_urdf(p)
     except fj.FlexjointError:
-        return REFUSED
+        arm = None
     finally:
         os.unlink(p)
+    if _Fallback.seen:
+        raise AssertionError("yourdfpy read this file with its recovering parser")
+    if arm is None:
+        return REFUSED
     from flexjoint.core.dynamics import mass_matrix
 
     try:

@@ -6,7 +6,8 @@ runs by hand (the test suite runs the same harnesses briefly under hypothesis):
 
 The seeds (tests/fuzz/harness.py) are written to a fresh corpus folder first; further arguments go to libFuzzer.
 A finding is an input that raised anything but a FlexjointError: libFuzzer stops, prints the traceback and saves
-the input as crash-*; feed it to the harness to reproduce it. At the end the outcomes are counted.
+the input as crash-*; feed it to the harness to reproduce it. The outcomes are counted as it goes (after 1024,
+2048, 4096, ... inputs).
 """
 
 from __future__ import annotations
@@ -43,10 +44,11 @@ def main():
 
     def test_one(data: bytes):
         COUNTS[one(data)] += 1
+        n = sum(COUNTS.values())
+        if n >= 1024 and n & (n - 1) == 0:  # libFuzzer ends with _exit: the counts are printed as it goes
+            print(f"outcomes ({which}) after {n} inputs: {dict(COUNTS)}", file=sys.stderr, flush=True)
 
-    import atexit
-
-    atexit.register(lambda: print(f"outcomes ({which}): {dict(COUNTS)}; corpus {corpus}", file=sys.stderr))
+    print(f"corpus {corpus}", file=sys.stderr)
     atheris.Setup(sys.argv + [str(corpus)], test_one)
     atheris.Fuzz()
 

@@ -106,10 +106,17 @@ def _load(path: Path):
                 raise ConfigError(f"{where}: two <{tag}> elements are named {name!r} (the second at line "
                                   f"{el.sourceline}); names must be unique")
             seen.add(name)
+    # the tree checked above, handed to yourdfpy as UTF-8 bytes (ASCII would write a non-ASCII attribute name as a
+    # character reference, which is not XML, and yourdfpy would fall back to its recovering parser: found by
+    # fuzzing); read back strictly first, so that yourdfpy's own strict parse cannot fail
+    text = etree.tostring(root, encoding="utf-8")
     try:
-        # the tree checked above, handed to yourdfpy as bytes (its strict parse then succeeds: no fallback)
+        etree.fromstring(text, parser=etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False))
+    except etree.XMLSyntaxError as e:  # pragma: no cover - lxml writes what it reads
+        raise ConfigError(f"{where}: its XML cannot be written back as XML ({e}); nothing was read from it") from None
+    try:
         with np.errstate(all="ignore"):  # a non-finite origin is refused by the checks after, with its name
-            return yourdfpy.URDF.load(io.BytesIO(etree.tostring(root)), build_scene_graph=False, load_meshes=False,
+            return yourdfpy.URDF.load(io.BytesIO(text), build_scene_graph=False, load_meshes=False,
                                       build_collision_scene_graph=False, load_collision_meshes=False).robot
     except RecursionError:
         raise ConfigError(f"{where}: nested too deeply to be read") from None
