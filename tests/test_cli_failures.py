@@ -166,3 +166,108 @@ def test_run_says_when_it_creates_the_output_folder(files, capsys):
     tmp, sc, _ = files
     rc, err = _run(capsys, ["run", sc, "--out", tmp / "new" / "deep" / "r.nc", "--no-progress"])
     assert rc == 0 and "creating the folder" in err and (tmp / "new" / "deep" / "r.nc").exists()
+
+
+# ------------------------------------------------------------------------------------------------ round 3 (audit)
+def _special(tmp, kind):
+    """A path of the given kind in tmp: a FIFO, a character device (made with mknod, as /dev/null is: 1, 3;
+    root only), a socket, a symbolic link to a file, a dangling link."""
+    import socket
+    import stat
+
+    p = tmp / f"special-{kind}"
+    if kind == "fifo":
+        os.mkfifo(p)
+    elif kind == "chardev":
+        if os.geteuid() != 0:
+            pytest.skip("mknod of a character device needs root")
+        os.mknod(p, stat.S_IFCHR | 0o666, os.makedev(1, 3))
+    elif kind == "socket":
+        s = socket.socket(socket.AF_UNIX)
+        s.bind(str(p))
+        s.close()
+    elif kind == "symlink":
+        (tmp / "target.nc").write_text("precious")
+        p.symlink_to(tmp / "target.nc")
+    elif kind == "dangling":
+        p.symlink_to(tmp / "nowhere.nc")
+    return p
+
+
+@pytest.mark.parametrize("kind", ["fifo", "chardev", "socket", "symlink", "dangling"])
+def test_out_naming_a_device_fifo_socket_or_link_is_refused_and_left_alone(files, capsys, kind):
+    """`flexjoint run --out /dev/null` (as root) replaced /dev/null with a regular file, and so any device node,
+    FIFO, socket or symbolic link named by --out. Now refused before the run, the path left as it was."""
+    tmp, sc, _ = files
+    p = _special(tmp, kind)
+    before = os.lstat(p)
+    rc, err = _run(capsys, ["run", sc, "--out", p, "--no-progress"])
+    assert rc == 2 and f"--out {p}: is a" in err and ("regular file" in err or "symbolic link" in err), err
+    after = os.lstat(p)
+    assert (after.st_mode, after.st_ino) == (before.st_mode, before.st_ino)
+    if kind == "symlink":
+        assert (tmp / "target.nc").read_text() == "precious"
+
+
+@pytest.mark.parametrize("kind", ["fifo", "symlink"])
+def test_every_writer_refuses_to_replace_a_special_file(tmp_path, kind):
+    """The library's writers (Scenario.save, Result.to_netcdf, figures, ...) go through atomic_path, which refuses
+    too: the check is not only the command line's."""
+    p = _special(tmp_path, kind)
+    sc = fj.paper_scenario("a", "pd", duration=1e-4, t_steady=0.0)
+    with pytest.raises(fj.FlexjointError, match="regular file|symbolic link"):
+        sc.save(p)
+    with pytest.raises(fj.FlexjointError, match="regular file|symbolic link"):
+        fj.simulate(sc).to_netcdf(p)
+    assert os.path.islink(p) == (kind == "symlink")
+    assert sorted(x.name for x in tmp_path.iterdir() if x.name.startswith(".")) == []  # no temporary file left
+
+
+def test_reproduce_refuses_a_link_in_its_folder(tmp_path):
+    """reproduce moves its files into --out: a symbolic link there named like one of them is not replaced."""
+    from flexjoint.studies.paper import _install
+
+    stage, final = tmp_path / "stage", tmp_path / "final"
+    stage.mkdir()
+    final.mkdir()
+    (stage / "metrics.csv").write_text("new")
+    (tmp_path / "elsewhere.csv").write_text("keep")
+    (final / "metrics.csv").symlink_to(tmp_path / "elsewhere.csv")
+    with pytest.raises(fj.FlexjointError, match="symbolic link"):
+        _install(stage, final, {"metrics.csv": stage / "metrics.csv"})
+    assert os.path.islink(final / "metrics.csv") and (tmp_path / "elsewhere.csv").read_text() == "keep"
+
+
+def test_a_cluster_left_without_workers_stops_the_sweep_with_a_message(files, capsys, monkeypatch):
+    """With the only worker gone the scheduler waits for one forever, and so did the sweep. It now stops after
+    NO_WORKER_TIMEOUT s without a worker, keeps the finished batches, and a rerun with a worker completes it."""
+    distributed = pytest.importorskip("distributed")
+    tmp, _, spec = files
+    import flexjoint.sweep.execute as ex
+
+    monkeypatch.setattr(ex, "NO_WORKER_TIMEOUT", 2.0)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        real = ex._write_part
+        calls = []
+
+        def scale_down_after_first(*a, **k):
+            out = real(*a, **k)
+            calls.append(1)
+            if len(calls) == 1:
+                cluster.scale(0)  # the only worker goes away
+            return out
+
+        monkeypatch.setattr(ex, "_write_part", scale_down_after_first)
+        rc, err = _run(capsys, ["sweep", spec, "--out", tmp / "o", "--scheduler", cluster.scheduler_address,
+                                "--batch-size", "1", "--no-progress", "--no-plots"])
+        assert rc == 2 and "no worker for 2 s" in err and "run the same command again" in err, err
+        from flexjoint.sweep import completed_run_ids
+
+        n_done = len(completed_run_ids(tmp / "o"))
+        assert 1 <= n_done < 4
+        monkeypatch.setattr(ex, "_write_part", real)
+        cluster.scale(1)
+        rc, err = _run(capsys, ["sweep", spec, "--out", tmp / "o", "--scheduler", cluster.scheduler_address,
+                                "--no-progress", "--no-plots"])
+    assert rc == 0 and f"{4 - n_done} new, {n_done} already there" in err

@@ -107,6 +107,62 @@ def _connect(scheduler):
                              "running and the address right (e.g. tcp://host:8786)? nothing was written") from None
 
 
+#: seconds a sweep waits while the cluster has no worker at all before it stops with a message (the scheduler
+#: itself would wait for a worker forever)
+NO_WORKER_TIMEOUT = 60.0
+#: seconds between the checks for finished batches and for workers
+_POLL = 1.0
+
+
+class _Watch:
+    """Waits on a cluster's futures, and raises FlexjointError when the cluster has had no worker for
+    NO_WORKER_TIMEOUT seconds (a result held by a worker that goes away is lost and recomputed, which with no
+    worker left never happens)."""
+
+    def __init__(self, client, out_dir: Path):
+        self.client, self.out_dir, self.since = client, out_dir, None
+
+    def _check(self, n_left: int) -> None:
+        try:
+            n_workers = len(self.client.scheduler_info().get("workers", {}))
+        except Exception:  # noqa: BLE001 - the scheduler itself is gone: the same outcome, no worker
+            n_workers = 0
+        if n_workers:
+            self.since = None
+            return
+        self.since = self.since or time.monotonic()
+        if time.monotonic() - self.since >= NO_WORKER_TIMEOUT:
+            raise FlexjointError(f"the cluster has had no worker for {NO_WORKER_TIMEOUT:g} s with {n_left} batches "
+                                 f"still to run; the finished batches are saved in {self.out_dir}: start workers "
+                                 "and run the same command again to do the rest")
+
+    def completed(self, pending: set):
+        """Yield the futures of ``pending`` as they finish (futures added to the set meanwhile are waited for
+        too)."""
+        from distributed import wait
+
+        while pending:
+            try:
+                done, _ = wait(list(pending), timeout=_POLL, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                done = set()
+            if not done:
+                self._check(len(pending))
+                continue
+            self.since = None
+            for f in done:
+                pending.discard(f)
+                yield f
+
+    def result(self, fut, n_left: int):
+        """``fut.result()``, waiting in steps so that a cluster without workers is noticed."""
+        while True:
+            try:
+                return fut.result(timeout=_POLL)
+            except TimeoutError:
+                self._check(n_left)
+
+
 def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_size, on_batch):
     out_dir = Path(out_dir)
     runs = spec.runs
@@ -181,21 +237,21 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_s
     args = (spec.metrics, record, spec.keep_timeseries, spec.use_run_metrics)
     try:
         if client is not None:
-            from distributed import as_completed
-
             gen = batches()
             futs = [client.submit(run_batch, b, *args, pure=False) for b in itertools.islice(gen, in_flight)]
             n_sub, lost = len(futs), []
             try:
                 # a batch whose worker died (KilledWorker) or failed is counted; the others are still collected
-                ac = as_completed(futs)
-                for fut in ac:
+                pending, watch = set(futs), _Watch(client, out_dir)
+                for fut in watch.completed(pending):
                     for b in itertools.islice(gen, 1):
                         futs.append(client.submit(run_batch, b, *args, pure=False))
-                        ac.add(futs[-1])
+                        pending.add(futs[-1])
                         n_sub += 1
                     try:
-                        res = fut.result()
+                        res = watch.result(fut, len(pending) + 1)
+                    except FlexjointError:
+                        raise
                     except Exception as e:  # noqa: BLE001 - reported below, after the finished batches are kept
                         lost.append(e)
                         continue
