@@ -120,6 +120,8 @@ def as_serial(sc: fj.Scenario, urdf) -> fj.Scenario:
     arm = fj.Arm.from_urdf(urdf, gravity=[0.0, -sc.plant.arm.g, 0.0], eps_c=sc.plant.arm.eps_c)
     data = sc.to_dict()
     data["plant"]["arm"] = arm.model_dump()
+    # the planar arm's start (its defaults), not a serial arm's static equilibrium at a pose inside its limits
+    data["initial"] = dict(data.get("initial", {}), equilibrium=False)
     return fj.Scenario.build(data)
 
 

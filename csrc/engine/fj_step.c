@@ -22,6 +22,7 @@
 #include "fj_engine_impl.h"
 #include "fj_integrator_impl.h"
 #include "fj_record_impl.h"
+#include <stdint.h>
 #include <string.h>
 
 /* ------------------------------------------------------------------ the stages of one joint at t_k */
@@ -371,7 +372,9 @@ fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
     if (!m || !d) return FJ_EARG;
     if (m->magic != FJ_MAGIC || d->magic != FJ_MAGIC) return FJ_EINIT;
     if (n_samples < 0) return fj_err_set(&d->err, "n_samples", ">= 0", (double)n_samples);
-    if (!fj_model_sane(m, &d->err)) return FJ_EARG;
+    if (!fj_model_sane(m, &d->err) || !fj_data_sane(d, &d->err)) return FJ_EARG;
+    if (n_samples > INT64_MAX - d->k)
+        return fj_err_set(&d->err, "n_samples", "<= INT64_MAX - k (the sample count)", (double)n_samples);
     /* an outer loop: its updates between pieces of the n-joint path */
     if (m->outer.kind != FJ_OUTER_NONE) return run_outer(m, d, n_samples);
     /* the planar fast path: the planar two-link arm with undamped joints and no ideal torque source, unless the

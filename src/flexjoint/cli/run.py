@@ -39,13 +39,9 @@ def main(args) -> int:
         raise FlexjointError(f"{long}; pass --yes to run it anyway")
     import warnings
 
-    with warnings.catch_warnings():  # the notes above were printed already; the rating's below
+    with warnings.catch_warnings():  # the notes above were printed already; the plausibility findings below
         warnings.simplefilter("ignore", UserWarning)
         res = simulate(sc, progress=not args.no_progress)
-    from ..sim.result import rating_notes
-
-    for note in rating_notes(res.dataset, res.scenario):  # a run past its current rating never passes silently
-        print(f"flexjoint run: warning: {note}", file=sys.stderr)
     from pathlib import Path
 
     parent = Path(args.out).parent
@@ -59,4 +55,7 @@ def main(args) -> int:
     except OSError as e:
         raise FlexjointError(f"cannot write {args.out}: {e}") from e
     print(f"wrote {path} ({res.dataset.sizes['time']} records, {sc.settings.n_samples} samples)", file=sys.stderr)
+    for finding in res.dataset.attrs.get("plausibility", "ok").splitlines():
+        if finding != "ok":
+            print(f"flexjoint run: warning: {finding}", file=sys.stderr)
     return 0

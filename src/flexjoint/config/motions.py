@@ -331,11 +331,16 @@ def hold_table(q0: Sequence[float]) -> np.ndarray:
 
 
 def default_pose(lower, upper) -> List[float]:
-    """A pose inside every joint's limits: 0 where 0 is inside them (or there are none), else the middle."""
+    """A pose inside every joint's limits: 0 where 0 is inside them (or there are none: None or +-inf), else the
+    middle, else 0.5 rad inside the one limit there is."""
     out = []
     for lo, hi in zip(lower, upper):
+        lo = lo if lo is not None and math.isfinite(lo) else None
+        hi = hi if hi is not None and math.isfinite(hi) else None
         if (lo is None or lo <= 0.0) and (hi is None or hi >= 0.0):
             out.append(0.0)
+        elif lo is not None and hi is not None:
+            out.append(0.5 * (lo + hi))
         else:
-            out.append(0.5 * ((lo if lo is not None else hi) + (hi if hi is not None else lo)))
+            out.append(lo + 0.5 if lo is not None else hi - 0.5)
     return out

@@ -9,11 +9,11 @@ rejects unknown fields, NaN and Inf.
 
 from __future__ import annotations
 
+import math
 from typing import List, Literal, Optional, Union
 
 import numpy as np
-
-from pydantic import Discriminator, Field, Tag, ValidationInfo, model_validator
+from pydantic import AllowInfNan, Discriminator, Field, Tag, ValidationInfo, field_validator, model_validator
 from typing_extensions import Annotated
 
 from . import paper
@@ -38,7 +38,7 @@ class Arm(_Strict):
     Angles are measured from the horizontal; q = (-pi/2, 0) hangs straight down.
     """
 
-    kind: str = Field("planar2", description="arm kind; only 'planar2' exists")
+    kind: str = Field("planar2", description="arm kind: 'planar2' (a serial arm is a SerialArm, kind 'serial')")
     M1: float = Field(paper.M1, gt=0, description="point mass at the end of link 1 [kg]")
     M2: float = Field(paper.M2, gt=0, description="point mass at the end of link 2 [kg]")
     L1: float = Field(paper.L1, gt=0, description="length of link 1 [m]")
@@ -58,12 +58,26 @@ class Arm(_Strict):
         """The serial arm of a URDF (:func:`flexjoint.config.urdf.parse_urdf`): revolute and continuous joints,
         fixed joints and the joints in ``lock`` (names, or a dict name -> position) folded into their parent link.
         ``fields`` set the other :class:`SerialArm` fields (gravity, base_xyz, base_rpy, eps_c, algo)."""
+        from .scenario import validate
         from .urdf import parse_urdf
+        from ..errors import ConfigError
 
-        return SerialArm(**parse_urdf(path, lock), urdf=str(path), **fields)
+        data = parse_urdf(path, lock)
+        clash = sorted(set(fields) & (set(data) | {"urdf"}))
+        if clash:
+            raise ConfigError(f"Arm.from_urdf(): {', '.join(clash)} come from the URDF; allowed keyword fields: "
+                              "gravity, base_xyz, base_rpy, eps_c, algo, align_axes, name")
+        try:
+            return validate(SerialArm, dict(data, urdf=str(path), **fields))
+        except ConfigError as e:
+            raise ConfigError(str(e).replace("invalid scenario:", f"invalid serial arm from URDF {str(path)!r}:", 1)) \
+                from None
 
 
 Vec3 = List[float]
+#: a joint limit: a number, +-inf where there is none (a continuous joint's position, a limit the URDF does not
+#: give); NaN is refused by SerialArm's check
+Limit = Annotated[float, AllowInfNan(True)]
 
 
 class SerialArm(_Strict):
@@ -71,7 +85,8 @@ class SerialArm(_Strict):
     :meth:`Arm.from_urdf`. Per joint i: the joint frame in the parent body's frame at q_i = 0 (``R0`` row-major,
     ``p0`` [m]), the unit ``axis`` in the joint frame, the body's ``mass`` [kg], ``com`` [m] and ``inertia`` about
     the com (xx, xy, xz, yy, yz, zz) [kg m^2] in the body frame, and the URDF's limits (``lower``, ``upper`` [rad],
-    ``velocity`` [rad/s], ``effort`` [N m]; None where the URDF gives none), kept for sizing and diagnostics.
+    ``velocity`` [rad/s], ``effort`` [N m]; -inf / inf where the URDF gives none, and for the position of a
+    continuous joint), kept for sizing and diagnostics.
 
     ============  ======  ==============  ==================================================================
     field         unit    default         meaning
@@ -96,10 +111,10 @@ class SerialArm(_Strict):
     mass: List[float]
     com: List[Vec3]
     inertia: List[List[float]]
-    lower: List[Optional[float]]
-    upper: List[Optional[float]]
-    velocity: List[Optional[float]]
-    effort: List[Optional[float]]
+    lower: List[Limit]
+    upper: List[Limit]
+    velocity: List[Limit]
+    effort: List[Limit]
     continuous: List[bool]
     gravity: Vec3 = Field(default_factory=lambda: [0.0, 0.0, -9.81])
     base_xyz: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
@@ -107,6 +122,15 @@ class SerialArm(_Strict):
     eps_c: float = Field(0.01, gt=0, description="Coulomb friction smoothing rate [rad/s]")
     algo: Literal["aba", "crba"] = "aba"
     align_axes: bool = True
+
+    @field_validator("lower", "upper", "velocity", "effort", mode="before")
+    @classmethod
+    def _no_limit_is_inf(cls, v, info):
+        # None (no limit; what older versions kept, which TOML cannot write) is an infinite limit
+        if isinstance(v, (list, tuple)):
+            none = -math.inf if info.field_name == "lower" else math.inf
+            return [none if x is None else x for x in v]
+        return v
 
     @model_validator(mode="after")
     def _shapes(self):
@@ -121,6 +145,17 @@ class SerialArm(_Strict):
         for name in ("gravity", "base_xyz", "base_rpy"):
             if len(getattr(self, name)) != 3:
                 raise ValueError(f"arm.{name}: allowed: 3 numbers")
+        for i, jn in enumerate(self.joint_names):
+            for name in ("lower", "upper", "velocity", "effort"):
+                v = getattr(self, name)[i]
+                if math.isnan(v) or (name in ("velocity", "effort") and v < 0):
+                    raise ValueError(f"arm.{name}[{i}] ({jn}) = {v!r}; allowed: a number"
+                                     f"{' >= 0' if name in ('velocity', 'effort') else ''}, inf for no limit")
+            if self.lower[i] > self.upper[i]:
+                raise ValueError(f"arm.lower[{i}] = {self.lower[i]!r} > arm.upper[{i}] = {self.upper[i]!r} ({jn}); "
+                                 "allowed: lower <= upper")
+        if len(set(self.joint_names)) != n:
+            raise ValueError(f"arm.joint_names = {self.joint_names}: a name appears twice; allowed: unique names")
         return self
 
     @property
@@ -158,6 +193,37 @@ class SerialArm(_Strict):
         return dict(R0=R0.reshape(n, 9), p0=p0, axis=ax, mass=np.array(self.mass, dtype=float), com=com,
                     inertia=np.array([[M[0, 0], M[0, 1], M[0, 2], M[1, 1], M[1, 2], M[2, 2]] for M in I]),
                     gravity=np.array(self.gravity, dtype=float))
+
+
+class ExternalArm(_Strict):
+    """The link side of another model: a co-simulation host's multibody model (the drive mode of an exported FMU,
+    docs/fmi.md), or a prescribed link motion. The arm has no dynamics of its own: over a run (or, in an FMU, over
+    each communication step) the link accelerations are held, q_ddot = ``q_ddot``, so the links move as
+    q(t) = q0 + q_dot0 t + (1/2) q_ddot t^2 from the initial state, whatever torque the joints apply; with the
+    defaults (``q_ddot`` zero, ``initial.q_dot`` zero) the links are blocked, the locked-output test bench of a drive.
+
+    ===========  =======  ========  =======  =============================================================
+    field        unit     default   allowed  meaning
+    ===========  =======  ========  =======  =============================================================
+    ``n``        -        2         1 .. 12  number of joints (one ``plant.joints`` entry each)
+    ``q_ddot``   rad/s^2  zeros     finite   the held link accelerations, one per joint
+    ===========  =======  ========  =======  =============================================================
+
+    Link friction belongs to the other model: the joints' ``k_v`` and ``k_c`` must be 0 with this arm.
+    """
+
+    kind: Literal["external"] = "external"
+    n: int = Field(2, ge=1, le=12, description="number of joints")
+    q_ddot: Optional[List[float]] = Field(None, description="held link accelerations [rad/s^2] (default: zeros)")
+
+    @model_validator(mode="after")
+    def _length(self):
+        if self.q_ddot is not None and len(self.q_ddot) != self.n:
+            raise ValueError(f"arm.q_ddot: {len(self.q_ddot)} entries; allowed: {self.n} (one per joint)")
+        return self
+
+    def accelerations(self) -> List[float]:
+        return list(self.q_ddot) if self.q_ddot is not None else [0.0] * self.n
 
 
 class Motor(_Strict):
@@ -296,19 +362,21 @@ class Joint(_Strict):
 
 def _arm_tag(v) -> str:
     kind = v.get("kind", "planar2") if isinstance(v, dict) else getattr(v, "kind", "planar2")
-    return "serial" if kind == "serial" else "planar2"
+    return kind if kind in ("serial", "external") else "planar2"
 
 
-#: the arm of a plant: the planar two-link arm or a serial arm, chosen by ``kind``
-AnyArm = Annotated[Union[Annotated[Arm, Tag("planar2")], Annotated[SerialArm, Tag("serial")]],
+#: the arm of a plant: the planar two-link arm, a serial arm or the link side of another model, chosen by ``kind``
+AnyArm = Annotated[Union[Annotated[Arm, Tag("planar2")], Annotated[SerialArm, Tag("serial")],
+                         Annotated[ExternalArm, Tag("external")]],
                    Discriminator(_arm_tag)]
 #: the tags of AnyArm (error locations drop them)
-ARM_TAGS = {"planar2": Arm, "serial": SerialArm}
+ARM_TAGS = {"planar2": Arm, "serial": SerialArm, "external": ExternalArm}
 
 
 class Plant(_Strict):
-    """The robot: an arm and one elastic joint + PMSM + inverter per link (two for the planar arm). Default: the
-    seed paper's robot (``Arm()`` and two ``Joint()``, every default of theirs the paper's).
+    """The robot: an arm and one elastic joint + PMSM + inverter per link (two for the planar arm, ``arm.n`` for a
+    serial or an external arm). Default: the seed paper's robot (``Arm()`` and two ``Joint()``, every default of
+    theirs the paper's).
 
     A serial arm may be given by its URDF: ``[plant.arm]`` with ``urdf = "robot.urdf"`` (relative to the scenario
     file's folder), ``lock = [...]`` (joints frozen at 0, or a table name -> position) and any other
@@ -346,6 +414,16 @@ class Plant(_Strict):
 
     @model_validator(mode="after")
     def _two_joints(self):
+        if isinstance(self.arm, ExternalArm):
+            if len(self.joints) != self.arm.n:
+                raise ValueError(f"plant.joints has {len(self.joints)} entries; the external arm has n = "
+                                 f"{self.arm.n} joints")
+            for j, jp in enumerate(self.joints):
+                for name in ("k_v", "k_c"):
+                    if getattr(jp, name) != 0.0:
+                        raise ValueError(f"plant.joints[{j}].{name} = {getattr(jp, name)!r}: allowed: 0 with an "
+                                         "external arm (link friction is part of the other model)")
+            return self
         if isinstance(self.arm, SerialArm):
             if len(self.joints) != self.arm.n:
                 raise ValueError(f"plant.joints has {len(self.joints)} entries; the serial arm {self.arm.name!r} has "

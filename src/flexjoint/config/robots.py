@@ -80,12 +80,26 @@ def shipped_urdfs() -> Dict[str, Path]:
 
 
 def _overrides(joints: Union[None, str, Path, Mapping]) -> dict:
+    """The per-joint overrides as a dict joint name -> dict of Joint fields, checked for shape."""
     if joints is None:
         return {}
+    where = "joints"
     if isinstance(joints, (str, Path)):
         data, _ = read_toml(joints, "joint parameter file")
+        unknown = sorted(set(data) - {"joints"})
+        if unknown:
+            raise ConfigError(f"joint parameter file {str(joints)!r}: unknown top-level key(s) {unknown}; allowed: "
+                              "[joints.<joint name>] tables")
+        where = f"joint parameter file {str(joints)!r}: joints"
         joints = data.get("joints", {})
-    return dict(joints)
+    if not isinstance(joints, Mapping):
+        raise ConfigError(f"{where} = {joints!r}; allowed: a table of [joints.<joint name>] tables (a dict joint "
+                          "name -> fields)")
+    for name, fields in joints.items():
+        if not isinstance(fields, Mapping):
+            raise ConfigError(f"{where}.{name} = {fields!r}; allowed: a table of Joint fields (k, J, gamma, motor, "
+                              "inverter, ...)")
+    return {str(k): dict(v) for k, v in joints.items()}
 
 
 def plant_from_urdf(path, lock: Union[None, Sequence[str], Mapping[str, float]] = None,
@@ -100,22 +114,31 @@ def plant_from_urdf(path, lock: Union[None, Sequence[str], Mapping[str, float]] 
     unknown = set(over) - set(arm.joint_names)
     if unknown:
         raise ConfigError(f"joint parameters for {sorted(unknown)}: no such movable joint; joints: {arm.joint_names}")
+    from .scenario import validate
+
     js = []
     for i, name in enumerate(arm.joint_names):
-        base = size_joint(arm.effort[i], arm.velocity[i], name).model_dump(exclude_none=True)
-        ov = dict(over.get(name, {}))
-        if "sheet" in ov:  # a drive set: the sheet replaces the sized one and what it sets
+        fields = dict(over.get(name, {}))
+        # a joint given in full (its sizing fields all overridden) needs no URDF limits
+        if {"k", "J", "gamma", "k_omega", "k_v", "k_c", "motor", "inverter"} <= set(fields):
+            base = Joint().model_dump(exclude_none=True)
+        else:
+            base = size_joint(arm.effort[i], arm.velocity[i], name).model_dump(exclude_none=True)
+        if "sheet" in fields:  # a drive set: the sheet replaces the sized one and what it sets
             base.pop("sheet", None)
             for key in ("J", "gamma", "motor"):
                 base.pop(key, None)
             base["inverter"] = {k: v for k, v in base["inverter"].items() if k not in ("U0", "i_peak")}
-        elif any(k in ov for k in _SHEET_SETS) or any(k in ov.get(g, {}) for g, ks in _SHEET_SETS_IN.items()
-                                                    for k in ks):
+        elif any(k in fields for k in _SHEET_SETS) or any(k in fields.get(g, {}) for g, ks in _SHEET_SETS_IN.items()
+                                                        for k in ks):
             base.pop("sheet", None)
-        for k, v in ov.items():
-            base[k] = dict(base[k], **v) if isinstance(v, dict) and isinstance(base.get(k), dict) else v
-        js.append(Joint(**base))
-    return Plant(arm=arm, joints=js)
+        for k, v in fields.items():
+            base[k] = dict(base[k], **v) if isinstance(v, Mapping) and isinstance(base.get(k), dict) else v
+        try:
+            js.append(validate(Joint, base))
+        except ConfigError as e:
+            raise ConfigError(str(e).replace("invalid scenario:", f"joint parameters of {name!r}:", 1)) from None
+    return validate(Plant, dict(arm=arm, joints=js))
 
 
 #: the Joint fields a data sheet sets (DriveSheet.joint_fields), at the top and inside motor and inverter

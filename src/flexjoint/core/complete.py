@@ -16,6 +16,7 @@ what they need from the plant (k_t, the mass matrix, g(q)) comes from the C core
 
 from __future__ import annotations
 
+import math
 from typing import List, Optional, Sequence
 
 import numpy as np
@@ -75,7 +76,7 @@ def joint_data(plant: Plant, q0: Sequence[float]) -> List[tuning.JointData]:
     for j, jp in enumerate(plant.joints):
         effort = plant.arm.effort[j] if isinstance(plant.arm, SerialArm) else None
         gk = jp.gamma * k_t[j]
-        if effort is not None and effort > 0:
+        if effort is not None and math.isfinite(effort) and effort > 0:
             i_max = effort / gk
         elif jp.inverter.i_peak > 0:
             i_max = jp.inverter.i_peak / PEAK_HEADROOM
@@ -83,7 +84,8 @@ def joint_data(plant: Plant, q0: Sequence[float]) -> List[tuning.JointData]:
             i_max = 60.0
         out.append(tuning.JointData(k=jp.k, J=jp.J, gamma=jp.gamma, k_t=k_t[j], R=jp.motor.R, L=jp.motor.L,
                                     U0=jp.inverter.U0, i_max=i_max, m_link=float(M[j, j]),
-                                    effort=effort if effort else i_max * gk))
+                                    effort=effort if effort is not None and math.isfinite(effort) and effort > 0
+                                    else i_max * gk))
     return out
 
 

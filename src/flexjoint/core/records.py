@@ -17,7 +17,7 @@ from ._core import ffi
 from .build import STATE_NAMES, _Built
 from .enums import REC_VARS
 
-__all__ = ["RunOutputs", "run_outputs", "recorded_rows", "samples_done", "REC_VARS", "STATE_NAMES"]
+__all__ = ["RunOutputs", "run_outputs", "recorded_rows", "rows_in_buffer", "samples_done", "REC_VARS", "STATE_NAMES"]
 
 #: the energy accumulators that follow the 6 n physical states in the state vector (docs/model.md §1)
 ENERGY_NAMES = ("energy_in", "energy_loss")
@@ -67,6 +67,11 @@ def _accumulators(acc, n: int) -> Dict[str, np.ndarray]:
 def samples_done(b: _Built) -> int:
     """Samples stepped since the last reset (``fj_data.k``)."""
     return int(b.d.k)
+
+
+def rows_in_buffer(b: _Built) -> int:
+    """Record rows written so far into the current record buffer (``fj_data.rec_count``)."""
+    return int(b.d.rec_count)
 
 
 def recorded_rows(b: _Built) -> np.ndarray:

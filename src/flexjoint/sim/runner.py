@@ -18,12 +18,8 @@ from ..config.scenario import Scenario
 from ..core.build import _Built
 from ..core.complete import complete
 from ..core.records import run_outputs
-from .result import Result, _dataset, rating_notes
-
-
-class RatingWarning(UserWarning):
-    """A run whose phase currents passed an inverter's rated peak (docs/task.md §4); the result has the details
-    (``fault``, ``fault_time``, ``over_rating_samples`` per joint)."""
+from .plausibility import RatingWarning, check  # noqa: F401 (RatingWarning: part of this module's API)
+from .result import Result, _dataset
 
 
 #: simulate() warns (and ``flexjoint run`` asks for --yes) when a run is estimated to take longer than this [s]
@@ -51,6 +47,13 @@ def estimate_run_time(scenario: Scenario, samples: int = 20_000) -> float:
     return dt / k * b.n_samples
 
 
+def record_bytes(rows: int, n_joints: int) -> int:
+    """Memory of ``rows`` record rows of a run of ``n_joints`` joints [bytes] (every recorded variable, double)."""
+    from ..core.build import NREC
+
+    return int(rows) * NREC * int(n_joints) * 8
+
+
 def _human(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h" if seconds >= 3600 else f"{seconds / 60:.0f} min"
 
@@ -68,11 +71,14 @@ def long_run_warning(scenario: Scenario) -> Optional[str]:
             "settings.sample_time if that is not intended")
 
 
-def _steady_note(scenario: Scenario) -> Optional[str]:
+def _steady_note(scenario: Scenario, end: Optional[float] = None, what: str = "duration") -> Optional[str]:
+    """The warning of an empty steady window: ``settings.t_steady`` not before the end of the run (``end``,
+    default ``settings.duration``; ``what`` names it in the sentence)."""
     st = scenario.settings
-    if st.t_steady >= st.duration:
-        return (f"settings.t_steady = {st.t_steady:g} s is not before the end of the run (duration = "
-                f"{st.duration:g} s): the steady-window metrics (rms_error_steady_full, max_error_steady_full, "
+    end = st.duration if end is None else end
+    if st.t_steady >= end:
+        return (f"settings.t_steady = {st.t_steady:g} s is not before the end of the run ({what} = "
+                f"{end:g} s): the steady-window metrics (rms_error_steady_full, max_error_steady_full, "
                 "rms_error_steady, max_error_steady) are empty (NaN)")
     return None
 
@@ -102,10 +108,7 @@ def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False,
             b.run(bar.update)
     else:
         b.run(progress if callable(progress) else None)
-    res = Result(_dataset(run_outputs(b), scenario), scenario)
-    for note in rating_notes(res.dataset, scenario):  # a run past its current rating never passes silently
-        warnings.warn(f"scenario {scenario.name!r}: {note}", RatingWarning, stacklevel=2)
-    return res
+    return check(Result(_dataset(run_outputs(b), scenario), scenario))
 
 
 def simulate_many(scenarios: Sequence[Scenario], jobs: Optional[int] = None, progress: bool = False,
