@@ -130,6 +130,13 @@ endif()
 file(GLOB FJ_PUBLIC_HEADERS CONFIGURE_DEPENDS csrc/base/*.h csrc/ctrl/*.h csrc/dyn/*.h csrc/plant/*.h
   csrc/sense/*.h csrc/engine/drives/*.h csrc/include/*.h)
 list(FILTER FJ_PUBLIC_HEADERS EXCLUDE REGEX "_impl\\.h$")
+# csrc/ctrl/fjc_user.h, the user-controller interface (docs/your-controller.md), is for C compilers, not the loader:
+# it goes with the whole controller library (headers, internal ones included, and sources) into include/ctrl/, what
+# a user controller is compiled against at run time and what `flexjoint embedded` cross-compiles; the QEMU
+# runner's files go into include/embedded/.
+list(FILTER FJ_PUBLIC_HEADERS EXCLUDE REGEX "/fjc_user\\.h$")
+file(GLOB FJ_CTRL_FILES CONFIGURE_DEPENDS csrc/ctrl/*.h csrc/ctrl/*.c)
+set(FJ_EMBEDDED_FILES embedded/startup.c embedded/mps2.ld embedded/fjc_systick.h embedded/fjc_user_runner.c)
 
 option(FJ_BUILD_TESTS "Build the standalone C tests" OFF)
 option(FJ_BUILD_BENCH "Build the C benchmark" OFF)
@@ -138,6 +145,8 @@ option(FJ_BUILD_BENCH "Build the C benchmark" OFF)
 # scikit-build-core, and by `make dev` into src/ (cmake --install build/dev --prefix src).
 install(TARGETS flexjoint LIBRARY DESTINATION flexjoint RUNTIME DESTINATION flexjoint)
 install(FILES ${FJ_PUBLIC_HEADERS} DESTINATION flexjoint/include)
+install(FILES ${FJ_CTRL_FILES} DESTINATION flexjoint/include/ctrl)
+install(FILES ${FJ_EMBEDDED_FILES} DESTINATION flexjoint/include/embedded)
 
 if(FJ_BUILD_TESTS)
   enable_testing()

@@ -23,7 +23,7 @@ all: $(foreach t,$(TARGETS),$(OUT)/$(t)/fjc_runner.elf $(foreach z,$(SIZES),$(OU
 define target
 $(OUT)/$(1)/%.o: $(SRC)/%.c $(wildcard $(SRC)/*.h) | $(OUT)/$(1)
 	@$(CC) $(COMMON) $(FLAGS_$(1)) -c $$< -o $$@
-$(OUT)/$(1)/fjc_runner.o: fjc_runner.c $(wildcard $(SRC)/*.h) | $(OUT)/$(1)
+$(OUT)/$(1)/fjc_runner.o: fjc_runner.c fjc_systick.h $(wildcard $(SRC)/*.h) | $(OUT)/$(1)
 	@$(CC) $(COMMON) $(FLAGS_$(1)) -DFJC_RUNNER_MCU -c $$< -o $$@
 $(OUT)/$(1)/startup.o: startup.c | $(OUT)/$(1)
 	@$(CC) $(COMMON) $(FLAGS_$(1)) -c $$< -o $$@

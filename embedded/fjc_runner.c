@@ -34,29 +34,7 @@
 #define PRECISION "double"
 #endif
 
-/* ------------------------------------------------------------------ timing (MCU only) */
-#ifdef FJC_RUNNER_MCU
-#define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
-#define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
-#define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
-static void tick_start(void) {
-    SYST_RVR = 0x00FFFFFFu;
-    SYST_CVR = 0u;
-    SYST_CSR = 5u; /* enable, processor clock, no interrupt */
-}
-static uint32_t tick_now(void) { return SYST_CVR; }
-/* elapsed SysTick ticks from a to b (24-bit down counter; the timed loops stay well below one wrap) */
-static uint32_t tick_diff(uint32_t a, uint32_t b) { return (a - b) & 0x00FFFFFFu; }
-/* 2 n + 1 instructions (subs + bne per iteration, the mov): calibrates instructions per tick under -icount */
-static void __attribute__((noinline)) known_loop(uint32_t n) {
-    __asm volatile("mov r0, %0\n1: subs r0, r0, #1\n bne 1b\n" : : "r"(n) : "r0", "cc");
-}
-#else
-static void tick_start(void) {}
-static uint32_t tick_now(void) { return 0u; }
-static uint32_t tick_diff(uint32_t a, uint32_t b) { return a - b; }
-static void known_loop(uint32_t n) { (void)n; }
-#endif
+#include "fjc_systick.h" /* timing (MCU only) */
 
 /* ------------------------------------------------------------------ the controllers behind one signature */
 typedef struct {

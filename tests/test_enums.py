@@ -76,7 +76,8 @@ def test_status_names_are_the_header_constants():
 def test_the_drive_table_and_the_drive_classes_name_the_same_kinds():
     """Every kind of the C drive table has one config class and every config class a kind; their single-precision
     twins agree; a kind with parameters names a params struct cffi knows."""
-    classes = {c.model_fields["type"].default: c for c in controllers.DRIVES}
+    # a class runs as its type, or as one kind per output (c: c_switch, c_dq, c_duty; external: ...)
+    classes = {k: c for c in controllers.DRIVES for k in (c.c_kinds or (c.model_fields["type"].default,))}
     assert set(classes) == set(DRIVE_KINDS), set(classes) ^ set(DRIVE_KINDS)
     for name, kind in DRIVE_KINDS.items():
         assert classes[name].float_twin == kind.twin, name

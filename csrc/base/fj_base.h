@@ -9,10 +9,11 @@
 #define FJ_MAX_JOINTS 12
 
 /* the storage of one joint's drive slot [8-byte words]: its parameters, derived coefficients and state (fj.h:
- * fj_drive_params, fj_drive_coeffs, fj_drive_state; each drive kind checks at compile time that its structs fit) */
+ * fj_drive_params, fj_drive_coeffs, fj_drive_state; each drive kind checks at compile time that its structs fit; a
+ * user controller's state struct lives in the state, FJ_DRIVE_STATE_WORDS - 2 words of it: fj_drive_user.h) */
 #define FJ_DRIVE_PARAMS_WORDS 40
 #define FJ_DRIVE_COEFFS_WORDS 32
-#define FJ_DRIVE_STATE_WORDS 16
+#define FJ_DRIVE_STATE_WORDS 64
 
 /* Status of a simulator call. FJ_OK and FJ_EARG coincide with the controller library's FJC_OK, FJC_EARG. */
 typedef enum {

@@ -258,13 +258,41 @@ static fj_status run_split_generic(const fj_model *m, fj_data *d, int64_t n_samp
     return run_loop(m, d, n_samples, m->n, 0, 1);
 }
 
+/* the planar fast path: the planar two-link arm with undamped joints, unless the n-joint path is asked for */
+static int fast_path(const fj_model *m) {
+    return m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO && !m->plant.c.damped;
+}
+
 fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
     if (!m || !d) return FJ_EARG;
     if (m->magic != FJ_MAGIC || d->magic != FJ_MAGIC) return FJ_EINIT;
     if (n_samples < 0) return fj_err_set(&d->err, "n_samples", ">= 0", (double)n_samples);
     if (!fj_model_sane(m, &d->err)) return FJ_EARG;
-    /* the planar fast path: the planar two-link arm with undamped joints, unless the n-joint path is asked for */
-    const int fast = m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO && !m->plant.c.damped;
+    const int fast = fast_path(m);
     if (m->split) return fast ? run_split_planar2(m, d, n_samples) : run_split_generic(m, d, n_samples);
     return fast ? run_planar2(m, d, n_samples) : run_generic(m, d, n_samples);
+}
+
+/* ------------------------------------------------------------------ what the drives see at the next sample */
+/* The sense stage of the next sample t_k = d->k T_s, as run_loop computes it (the same inline functions on the same
+ * state, so the same bits; the sensing layer caches its reading of sample k, so fj_step then sees this one). */
+fj_status fj_sense_now(const fj_model *m, fj_data *d, fjc_meas *meas, int n_meas) {
+    if (!m || !d || !meas) return FJ_EARG;
+    if (m->magic != FJ_MAGIC || d->magic != FJ_MAGIC) return FJ_EINIT;
+    if (!fj_model_sane(m, &d->err)) return FJ_EARG;
+    const int n = m->n;
+    if (n_meas < n) return fj_err_set(&d->err, "n_meas (must be >= the model's joints)", NULL, n_meas);
+    const int fast = fast_path(m);
+    const double t = (double)d->k * m->T_s;
+    double sq[FJ_MAX_JOINTS], cq[FJ_MAX_JOINTS], th[FJ_MAX_JOINTS], k1[FJ_MAX_STATE];
+    if (fast) fj_start_deriv(&m->plant.c, &m->plant.arm, d->x, sq, cq, th, k1, 2, 1);
+    else fj_start_deriv(&m->plant.c, &m->plant.arm, d->x, sq, cq, th, k1, n, 0);
+    for (int j = 0; j < n; ++j) {
+        fjc_ref ref;
+        fjc_meas truth;
+        fj_ref_eval_impl(&m->ref[j], t, &d->ref_ext[j], &ref);
+        if (fast) stage_sense(m, d, j, k1, &ref, 1, &truth, &meas[j]);
+        else stage_sense(m, d, j, k1, &ref, 0, &truth, &meas[j]);
+    }
+    return FJ_OK;
 }

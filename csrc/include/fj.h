@@ -194,6 +194,11 @@ fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0
  * d->ref_ext (and the record buffer) changed between calls. Stops early with FJ_ENONFINITE (d->fail_*).
  * @pre fj_data_reset(m, d) succeeded. */
 fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples);
+/* The measurement (with its reference) each joint's drive sees at the next sample t_k = d->k T_s, computed as
+ * fj_step's sense stage computes it, bit for bit (the sensing layer's reading of that sample is then the one fj_step
+ * uses): meas[j] for j < n. For a caller that computes a drive's command between fj_step calls (the external drives
+ * of engine/drives/fj_drive_external.h, flexjoint's Python controllers). @pre fj_data_reset(m, d); n_meas >= n. */
+fj_status fj_sense_now(const fj_model *m, fj_data *d, fjc_meas *meas, int n_meas);
 
 /* The drive table: number of kinds; of kind i: its name (NULL if out of range), its fj_drive_output, whether it
  * tracks tau_d, whether it has sliding surfaces, the C type of its params (NULL: none), its single-precision twin

@@ -10,20 +10,21 @@ Quick start::
 
 from ._version import __version__  # noqa: E402
 
-from .errors import ConfigError, FlexjointError, SimulationDiverged  # noqa: E402
+from .errors import ConfigError, ControllerError, FlexjointError, SimulationDiverged  # noqa: E402
 from .config import (  # noqa: E402
     DRIVE_CLASSES, Arm, InitialState, Inverter, Joint, Motor, Plant, Samples, Scenario, Settings, Sine, Step,
     from_callable, paper_plant, paper_scenario,
 )
-from .sim import Result, Simulator, simulate, simulate_many  # noqa: E402
+from .sim import ControllerEnv, Measurement, PyController, Result, Simulator, simulate, simulate_many  # noqa: E402
 
 # every drive configuration class (PD, DSMC, SME, FOC, ...): generated from the drive classes, not listed here
 globals().update(DRIVE_CLASSES)
 
 __all__ = [
-    "__version__", "ConfigError", "FlexjointError", "SimulationDiverged", "Arm", "InitialState", "Inverter",
+    "__version__", "ConfigError", "ControllerError", "FlexjointError", "SimulationDiverged", "Arm", "InitialState", "Inverter",
     "Joint", "Motor", "Plant", "Settings", "Samples", "Sine", "Step", "from_callable", "Scenario", "paper_plant",
-    "paper_scenario", "Result", "Simulator", "simulate", "simulate_many", *DRIVE_CLASSES,
+    "paper_scenario", "Result", "Simulator", "simulate", "simulate_many", "PyController", "Measurement", "ControllerEnv",
+    *DRIVE_CLASSES,
 ]
 
 

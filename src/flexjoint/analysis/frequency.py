@@ -251,7 +251,7 @@ def frequency_response(scenario: Scenario, joint=None, amplitude=1.0, bias=0.0, 
         c = scenario.controllers[j]
         peak = max(amps) + abs(biases[j])
         if excite == "tau_ref":
-            if not drive_kind(c.type).tracks_tau:
+            if not drive_kind(c.c_kind).tracks_tau:
                 raise ConfigError(f"controllers[{j}].type = {c.type!r}: the {c.type} drive does not track tau_d (it "
                                   "ignores the torque reference), so a tau_ref excitation has no response to measure; "
                                   "allowed: a drive that tracks tau_d, or excite 'u_q' or 'u_d' of an open_dq drive")

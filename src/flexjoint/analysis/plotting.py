@@ -91,7 +91,7 @@ def _carrier(result, joint: int) -> str:
     """' (20 kHz)' for a run whose drive on ``joint`` sets duties on a PWM carrier (its inverter's f_pwm), else ''."""
     from ..sim.drives import drive_pwm
 
-    if not drive_pwm(result.scenario.controllers[joint - 1].type):
+    if not drive_pwm(result.scenario.controllers[joint - 1].c_kind):
         return ""
     return f" ({result.scenario.plant.joints[joint - 1].inverter.f_pwm / 1e3:g} kHz)"
 

@@ -11,10 +11,14 @@ at its inverter's update period). Defaults are the seed paper's gains (docs/cont
 
 from __future__ import annotations
 
+import functools
 import math
-from typing import Annotated, ClassVar, Dict, List, Literal, Optional, Union
+import os
+import re
+from pathlib import Path
+from typing import Annotated, Any, ClassVar, Dict, List, Literal, Optional, Union
 
-from pydantic import Field, create_model, model_validator
+from pydantic import Field, PrivateAttr, create_model, model_validator
 
 from ._base import _Strict
 
@@ -30,6 +34,14 @@ class Drive(_Strict):
 
     #: the name of the single-precision twin kind (a class is generated for it), or None
     float_twin: ClassVar[Optional[str]] = None
+    #: the C drive kinds this class runs as (default: its ``type``); see :attr:`c_kind`
+    c_kinds: ClassVar[Optional[tuple]] = None
+
+    @property
+    def c_kind(self) -> str:
+        """The C drive kind (the drive table's name) this configuration runs as: its ``type``, or, for a class with
+        one kind per output (``c``, ``external``), the kind of its output."""
+        return self.type
 
     @classmethod
     def __pydantic_init_subclass__(cls, **kwargs):
@@ -302,6 +314,185 @@ def _check_table(rows, width, name, shape):
         if rows[i][0] < rows[i - 1][0]:
             raise ValueError(f"{name}[{i}] time {rows[i][0]} is before the previous row's {rows[i - 1][0]}; "
                              "times must be ascending")
+
+
+#: the output kinds of a user controller (fjc_user_output of csrc/ctrl/fjc_user.h) and of an external drive, by name
+USER_OUTPUTS = {"FJC_USER_SWITCH": "switch", "FJC_USER_DQ": "dq", "FJC_USER_DUTY": "duty"}
+_DECLARATION = re.compile(r"^[ \t]*FJC_USER_CONTROLLER[ \t]*\([ \t]*([A-Za-z_]\w*)[ \t]*,[ \t]*(\w+)[ \t]*\)", re.M)
+
+
+def user_declaration(code: str, label: str = "the controller") -> tuple:
+    """The name and output kind (``"switch"``, ``"dq"``, ``"duty"``) a user controller's C text declares with its
+    line ``FJC_USER_CONTROLLER(name, output);`` (csrc/ctrl/fjc_user.h); ValueError naming what is wrong."""
+    text = re.sub(r"/\*.*?\*/", lambda m: "\n" * m.group(0).count("\n"), code, flags=re.S)
+    text = re.sub(r"//[^\n]*", "", text)
+    found = _DECLARATION.findall(text)
+    if not found:
+        raise ValueError(f"{label}: no line FJC_USER_CONTROLLER(name, output); found: a controller file declares "
+                         "its name and output kind with it after its definitions, e.g. FJC_USER_CONTROLLER(pi, "
+                         "FJC_USER_DQ); (csrc/ctrl/fjc_user.h, docs/your-controller.md)")
+    if len(found) > 1:
+        raise ValueError(f"{label}: {len(found)} FJC_USER_CONTROLLER lines ({', '.join(n for n, _ in found)}); a "
+                         "file holds one controller")
+    name, out = found[0]
+    if out not in USER_OUTPUTS:
+        raise ValueError(f"{label}: FJC_USER_CONTROLLER({name}, {out}): unknown output kind {out!r}; allowed: "
+                         f"{', '.join(USER_OUTPUTS)}")
+    return name, USER_OUTPUTS[out]
+
+
+@functools.lru_cache(maxsize=256)
+def _read_source(path: str, mtime_ns: int, size: int) -> str:
+    with open(path, encoding="utf-8") as f:
+        return f.read()
+
+
+def read_source(path: str | os.PathLike) -> str:
+    """The text of the C file ``path`` (cached by path, modification time and size); ValueError if it cannot be
+    read."""
+    p = Path(path)
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        raise ValueError(f"source = {str(path)!r}: no such file") from None
+    except OSError as e:
+        raise ValueError(f"source = {str(path)!r}: cannot read it ({e.strerror or e})") from None
+    if not p.is_file():
+        raise ValueError(f"source = {str(path)!r}: not a file; give the controller's C file")
+    try:
+        return _read_source(str(p), st.st_mtime_ns, st.st_size)
+    except UnicodeDecodeError as e:
+        raise ValueError(f"source = {str(path)!r}: not a UTF-8 text file ({e.reason} at byte {e.start})") from None
+    except OSError as e:
+        raise ValueError(f"source = {str(path)!r}: cannot read it ({e.strerror or e})") from None
+
+
+def resolve_sources(data, base_dir) -> object:
+    """``data`` (a scenario, sweep spec or controller table as plain data) with the relative ``source`` path of
+    every C controller table (``type = "c"``) made absolute against ``base_dir``: a scenario file's paths are
+    relative to its own folder. Other values are returned as they are."""
+    if isinstance(data, dict):
+        out = {k: resolve_sources(v, base_dir) for k, v in data.items()}
+        src = out.get("source")
+        if out.get("type") == "c" and isinstance(src, str) and src and not Path(src).is_absolute():
+            out["source"] = str(Path(base_dir) / src)
+        return out
+    if isinstance(data, list):
+        return [resolve_sources(v, base_dir) for v in data]
+    return data
+
+
+def _param_value(v, where: str):
+    """A parameter value: a finite number, or a (nested) list of them; ValueError otherwise."""
+    if isinstance(v, (list, tuple)):
+        if not v:
+            raise ValueError(f"{where} = []: an array parameter needs its values")
+        return [_param_value(x, f"{where}[{i}]") for i, x in enumerate(v)]
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ValueError(f"{where} = {v!r}: must be a number (or a list of numbers for an array field)")
+    if not math.isfinite(v):
+        raise ValueError(f"{where} = {v!r}: NaN and Inf are not allowed; allowed: a finite number")
+    return float(v)
+
+
+class CController(Drive):
+    """A controller of your own, in C (docs/your-controller.md): one C99 file written to the interface of
+    ``csrc/ctrl/fjc_user.h``, compiled at run time with the machine's C compiler (cached by content) and run as this
+    joint's drive, at full speed in the switched simulation.
+
+    ==============  ====  =========  ================  ======================================================
+    field           unit  default    allowed           meaning
+    ==============  ====  =========  ================  ======================================================
+    ``source``      -     -          a C file          the controller's file; in a TOML file relative to the
+                                                       file's folder, from Python relative to the working folder
+    ``code``        -     the file's                   its text; read from ``source`` when the scenario is
+                          text                         built, and carried with the scenario from then on (a
+                                                       saved scenario, a result's attributes, a sweep's
+                                                       workers); given alone, the controller needs no file
+    ``params``      -     -          every field       the values of its params struct, by field name (a list
+                                                       for an array field); every field, no other
+    ``period``      s     every      a whole multiple  it steps at every period and its output is held in
+                          update     of the update     between (the update period is the sample time, or a
+                                     period            PWM inverter's 1/(updates f_pwm))
+    ``precision``   -     double     double, float     float: its float build (-DFJC_SINGLE_PRECISION), the
+                                                       code an MCU with a single-precision FPU runs
+    ==============  ====  =========  ================  ======================================================
+
+    The output kind (switch states, dq voltages or leg duties) is the one its ``FJC_USER_CONTROLLER`` line
+    declares; a duty controller needs a PWM inverter (``plant.joints[j].inverter``).
+    """
+
+    type: Literal["c"] = "c"
+    #: the C drive kinds a controller of this class runs as: one per output kind
+    c_kinds: ClassVar[tuple] = ("c_switch", "c_dq", "c_duty")
+    source: Optional[str] = Field(None, description="the controller's C file (relative to the scenario file)")
+    code: Optional[str] = Field(None, description="the controller's C text (default: read from source)")
+    params: Dict[str, Any] = Field(default_factory=dict, description="values of its params struct, by field")
+    period: Optional[float] = Field(None, gt=0, description="its period [s] (default: every update of its drive)")
+    precision: Literal["double", "float"] = Field("double", description="double, or its float build")
+    _name: str = PrivateAttr("")
+    _output: str = PrivateAttr("")
+
+    @model_validator(mode="after")
+    def _read(self):
+        if self.code is None:
+            if not self.source:
+                raise ValueError("give source (the controller's C file) or code (its text)")
+            src = Path(self.source)
+            if not src.is_absolute():
+                src = Path.cwd() / src
+            text = read_source(src)
+            object.__setattr__(self, "source", str(src))
+            object.__setattr__(self, "code", text)
+        self._name, self._output = user_declaration(self.code, self.label)
+        object.__setattr__(self, "params", {str(k): _param_value(v, f"params.{k}") for k, v in self.params.items()})
+        return self
+
+    @property
+    def label(self) -> str:
+        """How messages name the controller's file: its source path, or ``<code>``."""
+        return self.source or "<code>"
+
+    @property
+    def name(self) -> str:
+        """The controller's name (its ``FJC_USER_CONTROLLER`` line)."""
+        return self._name
+
+    @property
+    def output(self) -> str:
+        """Its output kind: ``"switch"``, ``"dq"`` or ``"duty"``."""
+        return self._output
+
+    @property
+    def c_kind(self) -> str:
+        return f"c_{self._output}"
+
+
+class External(Drive):
+    """A drive whose command the caller sets between steps: the joint of a Python controller
+    (:class:`flexjoint.PyController` given to :class:`flexjoint.Simulator`, docs/your-controller.md §6). The
+    Simulator puts one in the scenario for every joint it runs a Python controller on; ``simulate`` refuses it (it
+    has no controller to call).
+
+    ==========  ====  ======  ===================  ============================================
+    field       unit  default allowed              meaning
+    ==========  ====  ======  ===================  ============================================
+    ``output``  -     dq      switch, dq, duty     what the controller commands
+    ``period``  s     every   a whole multiple of  how often the controller is called
+                      update  the update period
+    ``name``    -     python                       the controller's name (in messages, results)
+    ==========  ====  ======  ===================  ============================================
+    """
+
+    type: Literal["external"] = "external"
+    c_kinds: ClassVar[tuple] = ("external_switch", "external_dq", "external_duty")
+    output: Literal["switch", "dq", "duty"] = Field("dq", description="the command's kind")
+    period: Optional[float] = Field(None, gt=0, description="the controller's period [s] (default: every update)")
+    name: str = Field("python", description="the controller's name")
+
+    @property
+    def c_kind(self) -> str:
+        return f"external_{self.output}"
 
 
 # ---- every drive class defined above this line joins the Controller union below (docs/developing.md) ----

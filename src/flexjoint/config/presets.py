@@ -92,26 +92,41 @@ def paper_plant(stiffness: float = PAPER_STIFFNESSES[0], supply_voltage: float =
     return validate(Plant, dict(joints=[joint, dict(joint)]), source="paper_plant()")
 
 
-def paper_scenario(case: str, controller: str, stiffness: float = PAPER_STIFFNESSES[0],
+def paper_scenario(case: str, controller, stiffness: float = PAPER_STIFFNESSES[0],
                    supply_voltage: float = PAPER_U0,
                    duration: float = paper.DURATION, sample_time: float = paper.SAMPLE_TIME, **settings) -> Scenario:
     """One run of the paper's study: ``case`` in 'a', 'b', 'c' (step 10 N m, 10 sin(8 pi t), 100 sin(8 pi t)),
-    ``controller`` in 'pd', 'dsmc', 'sme' with the paper's gains (not retuned for other stiffnesses), or the baseline
-    'foc' (:data:`FOC_BASELINE`)."""
+    ``controller`` in 'pd', 'dsmc', 'sme' with the paper's gains (not retuned for other stiffnesses), the baseline
+    'foc' (:data:`FOC_BASELINE`), or a controller table of one's own (a dict or a drive config such as a
+    :class:`~flexjoint.config.controllers.CController`: ``{"type": "c", "source": "pi.c", "params": {...}}``) on
+    both joints."""
     if case not in CASES:
         raise ConfigError(f"case = {case!r}: unknown; allowed: {', '.join(repr(c) for c in CASES)}")
-    if controller not in CONTROLLERS and controller not in BASELINES:
+    table = None
+    if hasattr(controller, "model_dump"):
+        table = controller.model_dump(exclude_none=True)
+    elif isinstance(controller, dict):
+        table = dict(controller)
+    elif controller not in CONTROLLERS and controller not in BASELINES:
         raise ConfigError(f"controller = {controller!r}: unknown; allowed: "
-                          f"{', '.join(repr(c) for c in (*CONTROLLERS, *BASELINES))}")
+                          f"{', '.join(repr(c) for c in (*CONTROLLERS, *BASELINES))}, or a controller table")
     stiffness = positive("stiffness", stiffness, "N m/rad")
     supply_voltage = positive("supply_voltage", supply_voltage, "V")
     ref = CASES[case]
+    if table is not None:
+        label = str(table.get("type", "?"))
+        tables = [dict(table) for _ in range(2)]
+        inverter = None
+    else:
+        label = controller
+        tables = [dict(BASELINES.get(controller, dict(type=controller))) for _ in range(2)]
+        inverter = BASELINE_INVERTERS.get(controller)
     data = dict(
-        name=f"paper-{case}-{controller}-k{stiffness:g}-U{supply_voltage:g}",
-        description=f"Xiong et al. 2019 study: case ({case}), {controller.upper()}, k = {stiffness:g} N m/rad, "
+        name=f"paper-{case}-{label}-k{stiffness:g}-U{supply_voltage:g}",
+        description=f"Xiong et al. 2019 study: case ({case}), {label.upper()}, k = {stiffness:g} N m/rad, "
                     f"U0 = {supply_voltage:g} V",
-        plant=paper_plant(stiffness, supply_voltage, BASELINE_INVERTERS.get(controller)).model_dump(),
-        controllers=[dict(BASELINES.get(controller, dict(type=controller))) for _ in range(2)],
+        plant=paper_plant(stiffness, supply_voltage, inverter).model_dump(),
+        controllers=tables,
         references=[dict(ref), dict(ref)],
         settings=dict(duration=duration, sample_time=sample_time, **settings),
     )

@@ -15,7 +15,7 @@ import tomli_w
 from pydantic import Field, ValidationError, model_validator
 
 from ._toml import read_toml
-from .controllers import Controller
+from .controllers import Controller, resolve_sources
 from .._atomic import atomic_write_text
 from ..errors import ConfigError
 from ._base import _Strict
@@ -70,7 +70,8 @@ class Scenario(_Strict):
         """Read a scenario from a TOML file."""
         p = Path(path)
         data, _ = read_toml(p, "scenario file")
-        return validate(cls, data, source=str(p))
+        # a C controller's source is relative to the scenario file's folder
+        return validate(cls, resolve_sources(data, p.resolve().parent), source=str(p))
 
     @classmethod
     def from_toml(cls, text: str) -> "Scenario":

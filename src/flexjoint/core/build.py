@@ -10,11 +10,13 @@ and one reference per joint, the sensing of each joint), lets ``fj_model_init`` 
 
 from __future__ import annotations
 
+import math
+import struct
 from typing import Callable, Optional
 
 import numpy as np
 
-from ..config.controllers import FOC, SME
+from ..config.controllers import FOC, SME, CController, External
 from ..config.plant import Plant, SerialArm
 from ..config.presets import sme_nominal_planar2
 from ..config.scenario import Scenario
@@ -209,6 +211,8 @@ class _Built:
         n = sc.plant.n
         self.n = n
         self.keep = []
+        self.users = {}  # joint -> the compiled C controller it runs (usercode.Compiled)
+        self._meas = None
         m = ffi.new("fj_model *")
         d = ffi.new("fj_data *")
         s = sc.settings
@@ -240,6 +244,7 @@ class _Built:
             d.rec_capacity = self.n_rec
         st = lib.fj_model_init(m, d)
         if st != lib.FJ_OK:
+            self._user_rejected(d.err)
             _raise_rejected(d.err, st)
         self.m, self.d = m, d
         self.x0 = np.asarray(sc.initial.vector(n), dtype=float)
@@ -258,8 +263,12 @@ class _Built:
         non-finite."""
         st = lib.fj_step(self.m, self.d, k)
         if st == lib.FJ_ENONFINITE:
+            who = ""
+            if self.d.fail_src == lib.FJ_FAIL_OUT:
+                who = "; ".join(self.controller_label(j) for j in range(self.n) if not self._output_finite(j))
             raise SimulationDiverged(self.d.fail_t, self.state_dict(self.d.fail_x),
-                                     self.state_dict(self.d.fail_x_prev), _FAIL_SOURCE.get(self.d.fail_src, "state"))
+                                     self.state_dict(self.d.fail_x_prev), _FAIL_SOURCE.get(self.d.fail_src, "state"),
+                                     who)
         if st != lib.FJ_OK:  # pragma: no cover
             raise FlexjointError(f"core returned status {st} ({STATUS.get(st, 'unknown')})")
 
@@ -267,11 +276,56 @@ class _Built:
         """Fill drive slot ``j`` from the controller config ``c``: its table index by name, then the members of its
         params struct, the C type the drive table names for the kind (``c_params()``, or the resolver of
         :data:`RESOLVE` where plant data is needed). A list of rows becomes a table pointer plus ``n_<name>``, kept
-        alive with this object."""
-        slot.kind = drive_kind(c.type)
+        alive with this object. A C controller (``type = "c"``) is compiled or taken from the cache
+        (:mod:`.usercode`), its params and coeffs structs are memory kept alive with this object."""
+        slot.kind = drive_kind(c.c_kind)
+        if isinstance(c, CController):
+            self._set_user(slot, c, j)
+            return
         params = RESOLVE[c.type](c, self.sc.plant, j, k_t) if c.type in RESOLVE else c.c_params()
         if params:
             self._fill(drive_params(slot, c.type), params)
+
+    def _set_user(self, slot, c, j) -> None:
+        from . import usercode
+
+        where = f"controllers[{j}]"
+        ctl = usercode.load(c.code, c.label, c.precision,
+                            check=lambda fields: usercode.check_params(fields, c.params, c.name, c.label, where))
+        pb = ctl.params_buffer(c.params, where)
+        cb = ctl.coeffs_buffer()
+        self.keep += [ctl, pb, cb]
+        self.users[j] = ctl
+        p = ffi.cast("fj_drive_user_params *", ffi.addressof(slot, "p"))
+        p.entry = ctl.entry
+        p.params = pb
+        p.coeffs = cb
+        p.period = c.period or 0.0
+
+    def _user_rejected(self, err) -> None:
+        """A C controller's own init refused its parameters (fj_drive_user.c): say so with the values given."""
+        import re
+
+        from ..errors import ControllerError
+
+        field = ffi.string(err.field).decode()
+        m = re.match(r"ctrl\[(\d+)\]\.c_\w+\.params \(rejected by ", field)
+        if not m:
+            return
+        j = int(m.group(1))
+        c = self.sc.controllers[j]
+        vals = ", ".join(f"{k} = {v!r}" for k, v in c.params.items())
+        raise ControllerError(f"controllers[{j}] ({c.label}): {c.name}_init rejected its parameters (it returned "
+                              f"FJC_EARG): {vals or 'no parameters'}; see the ranges its init checks")
+
+    def controller_label(self, j: int) -> str:
+        """How messages name joint ``j``'s controller (0-based j): "joint 1: c controller 'pi' (pi.c)"."""
+        c = self.sc.controllers[j]
+        if isinstance(c, CController):
+            return f"joint {j + 1}: c controller {c.name!r} ({c.label})"
+        if isinstance(c, External):
+            return f"joint {j + 1}: Python controller {c.name!r}"
+        return f"joint {j + 1}: {c.type} controller"
 
     def _fill(self, target, params: dict) -> None:
         for k, v in params.items():
@@ -285,6 +339,11 @@ class _Built:
                 setattr(target, f"n_{k}", tab.shape[0])
             else:
                 setattr(target, k, v)
+
+    def _output_finite(self, j: int) -> bool:
+        o, c = self.d.out[j], self.d.cmd[j]
+        vals = [o.sigma_d, o.sigma_q, o.i_q_ref, o.aux, c.u_d, c.u_q, *[c.duty[i] for i in range(3)]]
+        return all(math.isfinite(v) for v in vals)
 
     def _set_ref(self, r, ref):
         r.kind = code("reference", ref.type)
@@ -305,6 +364,35 @@ class _Built:
         self.m.ref[j].kind = lib.FJ_REF_EXTERNAL
         e = self.d.ref_ext[j]
         e.tau_d, e.tau_d_dot, e.tau_d_ddot, e.tau_d_dddot = tau_d, tau_d_dot, tau_d_ddot, tau_d_dddot
+
+    # ------------------------------------------------------------------ external drives (Python controllers)
+    def sense_now(self) -> list:
+        """What each joint's drive sees at the next sample (``fj_sense_now``): per joint the 12 values of
+        ``fjc_meas`` (tau, tau_dot, tau_ddot, i_d, i_q, theta_e, cos_e, sin_e, tau_d, tau_d_dot, tau_d_ddot,
+        tau_d_dddot), as plain floats."""
+        if self._meas is None:
+            self._meas = ffi.new("fjc_meas[]", self.n)
+        st = lib.fj_sense_now(self.m, self.d, self._meas, self.n)
+        if st != lib.FJ_OK:  # pragma: no cover - the model and data are the ones this object built
+            _raise_rejected(self.d.err, st, "stepping state")
+        flat = struct.unpack_from(f"{12 * self.n}d", ffi.buffer(self._meas))
+        return [flat[12 * j:12 * j + 12] for j in range(self.n)]
+
+    def update_samples(self, j: int) -> int:
+        """Samples per update of joint ``j``'s drive: a PWM inverter's update period, else 1."""
+        return max(1, int(self.m.inv_c[j].n_u))
+
+    def update_period(self, j: int) -> float:
+        """Joint ``j``'s drive update period T_u [s] (fj_inverter_coeffs.T_u)."""
+        return float(self.m.inv_c[j].T_u)
+
+    def derived_constants(self, j: int) -> dict:
+        """Joint ``j``'s ``k_t`` and ``u_max`` as fj_model_init derived them."""
+        return dict(k_t=float(self.m.plant.k_t[j]), u_max=float(self.m.plant.u_max[j]))
+
+    def external_command(self, j: int):
+        """The command of joint ``j``'s external drive (``fj_drive_external_state``, written between steps)."""
+        return ffi.cast("fj_drive_external_state *", ffi.addressof(self.d.drive[j]))
 
     def restore_references(self) -> None:
         """The scenario's references again on every joint."""

@@ -134,10 +134,10 @@ def _dataset(out: RunOutputs, sc: Scenario) -> xr.Dataset:
     ns = max(out.n_samples, 1)
     a = out.accumulators
     duration = out.n_samples * T_s
-    switched = np.array([drive_switches(sc.controllers[j].type) for j in range(n)])
+    switched = np.array([drive_switches(sc.controllers[j].c_kind) for j in range(n)])
     # drives with switching instants: phase switch states or a PWM carrier (their transitions are counted)
-    counted = switched | np.array([drive_pwm(sc.controllers[j].type) for j in range(n)])
-    closed = np.array([drive_sliding(sc.controllers[j].type) for j in range(n)])
+    counted = switched | np.array([drive_pwm(sc.controllers[j].c_kind) for j in range(n)])
+    closed = np.array([drive_sliding(sc.controllers[j].c_kind) for j in range(n)])
     # updates of each drive: every sample, or a PWM drive's at its inverter's update instants (samples 0, n_u, ...)
     n_upd = np.maximum(1, -(-out.n_samples // out.derived["update_every"]))
     nan = np.full(n, np.nan)

@@ -17,6 +17,7 @@ from .. import _checks
 from ..config.scenario import Scenario
 from ..core.build import _Built
 from ..core.records import run_outputs
+from ..errors import ConfigError
 from .result import Result, _dataset
 
 
@@ -75,12 +76,24 @@ class _Cancelled(Exception):
     """Raised inside a worker of simulate_many when the batch is being abandoned (Ctrl-C or another run's error)."""
 
 
+def prepare(scenario: Scenario) -> None:
+    """Build the scenario's C model without running it: its C controllers compiled (or taken from the cache) and
+    their parameters checked, every field validated by the core. Raises what :func:`simulate` would raise before
+    its first sample (a sweep checks its runs' controllers so before it writes anything)."""
+    _Built(scenario.validated(), record=False)
+
+
 def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False, record: bool = True) -> Result:
     """Run one scenario. ``progress``: True for a tqdm bar on stderr, or a callable receiving the number of
     samples just done. Raises :class:`~flexjoint.errors.SimulationDiverged` if the state goes non-finite."""
     if not isinstance(scenario, Scenario):
         raise TypeError(f"simulate() takes a flexjoint.Scenario, not {type(scenario).__name__}")
     scenario = scenario.validated()  # lists changed in place since construction are checked here
+    for j, c in enumerate(scenario.controllers):
+        if c.type == "external":
+            raise ConfigError(f"controllers[{j}] is an external drive: its command comes from a Python controller, "
+                              "which simulate() has none of; run it with flexjoint.Simulator(scenario, "
+                              f"controllers={{{j + 1}: flexjoint.PyController(...)}}) (docs/your-controller.md)")
     import warnings
 
     for note in (_steady_note(scenario), long_run_warning(scenario)):

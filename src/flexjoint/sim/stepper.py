@@ -12,9 +12,26 @@ from ..config.scenario import Scenario
 from ..core.build import _Built
 from ..core.records import recorded_rows, run_outputs, samples_done
 from ..errors import ConfigError
+from .pycontrol import OUTPUT_SIZES, ControllerEnv, Measurement, PyController
 from .result import Result, _dataset
 
 __all__ = ["Simulator"]
+
+
+def _python_controllers(controllers, n: int) -> dict:
+    """``{joint (1-based): PyController}`` checked, as {0-based joint: PyController}."""
+    if controllers is None:
+        return {}
+    if not isinstance(controllers, dict):
+        raise ConfigError(f"Simulator(controllers={controllers!r}): give a dict {{joint (1-based): PyController}}")
+    out = {}
+    for joint, ctl in controllers.items():
+        if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)) or not 1 <= joint <= n:
+            raise ConfigError(f"Simulator(controllers=...): joint {joint!r}; allowed: 1 .. {n}")
+        if not isinstance(ctl, PyController):
+            raise ConfigError(f"Simulator(controllers=...): joint {joint}: {ctl!r} is not a flexjoint.PyController")
+        out[int(joint) - 1] = ctl
+    return out
 
 
 class Simulator:
@@ -32,6 +49,11 @@ class Simulator:
         The run; its ``settings.duration`` sizes the first record buffer (stepping beyond it is allowed).
     record : bool
         Keep the recorded time series (default True).
+    controllers : dict, optional
+        ``{joint (1-based): PyController}``: those joints run a Python controller (docs/your-controller.md §6):
+        their scenario controller is replaced by an ``external`` drive of the controller's output and period, and
+        :meth:`step` calls it at its period with the measurement the drive sees, applying its command until the
+        next call.
 
     Examples
     --------
@@ -42,12 +64,34 @@ class Simulator:
     >>> res = sim.result()
     """
 
-    def __init__(self, scenario: Scenario, record: bool = True):
+    def __init__(self, scenario: Scenario, record: bool = True, controllers: Optional[dict] = None):
         if not isinstance(scenario, Scenario):
             raise TypeError(f"Simulator() takes a flexjoint.Scenario, not {type(scenario).__name__}")
-        self.scenario = scenario = scenario.validated()  # lists changed in place are checked here
+        scenario = scenario.validated()  # lists changed in place are checked here
+        self._py = _python_controllers(controllers, scenario.plant.n)
+        if self._py:
+            ctrls = [c.model_dump(exclude_none=True) for c in scenario.controllers]
+            for j, ctl in self._py.items():
+                ctrls[j] = ctl.drive()
+            scenario = scenario.with_updates(controllers=ctrls)
+        for j, c in enumerate(scenario.controllers):
+            if c.type == "external" and j not in self._py:
+                raise ConfigError(f"controllers[{j}] is an external drive (its command comes from a Python "
+                                  f"controller); give one: Simulator(scenario, controllers={{{j + 1}: "
+                                  "PyController(...)}})")
+        self.scenario = scenario
         self._b = _Built(scenario, record=record)
         self._chunks = []
+        self._every = {j: self._samples_per_call(j, ctl) for j, ctl in self._py.items()}
+        self._cmd = {j: self._b.external_command(j) for j in self._py}
+        for j, ctl in self._py.items():
+            if ctl.init is not None:
+                try:
+                    ctl.init(self._env(j))
+                except Exception as e:
+                    e.add_note(f"in the init of Python controller {ctl.name!r} (joint {j + 1})")
+                    raise
+        self._reset_controllers()
 
     # ------------------------------------------------------------------ state
     @property
@@ -71,14 +115,17 @@ class Simulator:
 
     # ------------------------------------------------------------------ stepping
     def reset(self) -> None:
-        """Back to the scenario's initial state and references; the records so far are dropped."""
+        """Back to the scenario's initial state and references; the records so far are dropped. Python
+        controllers get their reset call again."""
         self._b.restore_references()
         self._b.reset()
         self._chunks = []
+        self._reset_controllers()
 
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` samples (an integer >= 0). Raises :class:`~flexjoint.errors.SimulationDiverged` with the
-        time and state where the run went non-finite."""
+        """Advance ``n`` samples (an integer >= 0), calling the Python controllers at their periods. Raises
+        :class:`~flexjoint.errors.SimulationDiverged` with the time and state where the run went non-finite (or a
+        Python controller returned a non-finite command)."""
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ConfigError(f"Simulator.step(n): n = {n!r}; allowed: an integer >= 0 (samples)")
         n = int(n)
@@ -88,7 +135,108 @@ class Simulator:
         done = self._b.ensure_record_room((n + every - 1) // every + 1)
         if done is not None:
             self._chunks.append(done)
-        self._b.advance(n)
+        if not self._py:
+            self._b.advance(n)
+            return
+        k = self.samples
+        end = k + n
+        while k < end:
+            due = [j for j, e in self._every.items() if k % e == 0]
+            if due:
+                self._call(due, k)
+            nxt = min(min((k // e + 1) * e for e in self._every.values()), end)
+            self._b.advance(nxt - k)
+            k = nxt
+
+    def measurement(self, joint: int) -> Measurement:
+        """What joint ``joint`` (1-based)'s drive sees at the next sample: the sensing layer's measurement with its
+        reference (the values a controller's step would get now)."""
+        if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)) or not 1 <= joint <= self.n_joints:
+            raise ConfigError(f"Simulator.measurement: joint = {joint!r}; allowed: 1 .. {self.n_joints}")
+        return Measurement._make(self._b.sense_now()[int(joint) - 1])
+
+    # ------------------------------------------------------------------ Python controllers
+    def _samples_per_call(self, j: int, ctl: PyController) -> int:
+        """Samples between calls of joint j's Python controller: its period in drive updates times the samples per
+        update."""
+        n_u = self._b.update_samples(j)
+        if ctl.period is None:
+            return n_u
+        T_u = self._b.update_period(j)
+        k = round(ctl.period / T_u)
+        if k < 1 or abs(ctl.period - k * T_u) > 1e-9 * ctl.period:
+            raise ConfigError(f"PyController {ctl.name!r} (joint {j + 1}): period = {ctl.period!r} s; allowed: a "
+                              f"whole multiple of its drive's update period T_u = {T_u:.6g} s")
+        return k * n_u
+
+    def _env(self, j: int) -> ControllerEnv:
+        """Joint j's ControllerEnv, each value as the core computes a C controller's (fj_drive_user.c)."""
+        jp = self.scenario.plant.joints[j]
+        T_u = self._b.update_period(j)
+        T_s = float(self._every[j] // self._b.update_samples(j)) * T_u
+        d = self._b.derived_constants(j)
+        return ControllerEnv(T_s=T_s, T_u=T_u, U0=jp.inverter.U0, u_max=d["u_max"], f_pwm=jp.inverter.f_pwm,
+                             R=jp.motor.R, L=jp.motor.L, lambda0=jp.motor.lambda0, P=jp.motor.P, k_t=d["k_t"],
+                             k=jp.k, J=jp.J, gamma=jp.gamma)
+
+    def _reset_controllers(self) -> None:
+        if not self._py:
+            return
+        meas = self._b.sense_now()
+        for j, ctl in self._py.items():
+            if ctl.reset is not None:
+                try:
+                    ctl.reset(Measurement._make(meas[j]))
+                except Exception as e:
+                    e.add_note(f"in the reset of Python controller {ctl.name!r} (joint {j + 1})")
+                    raise
+
+    def _call(self, due, k: int) -> None:
+        meas = self._b.sense_now()
+        for j in due:
+            ctl = self._py[j]
+            try:
+                out = ctl.step(Measurement._make(meas[j]))
+            except Exception as e:
+                e.add_note(f"in Python controller {ctl.name!r} (joint {j + 1}) at t = "
+                           f"{k * self.scenario.settings.sample_time:.9g} s")
+                raise
+            self._set_command(j, ctl, out, k)
+
+    def _set_command(self, j: int, ctl: PyController, out, k: int) -> None:
+        size = OUTPUT_SIZES[ctl.output]
+        try:
+            vals = [float(v) for v in out]
+        except TypeError:
+            raise ConfigError(f"Python controller {ctl.name!r} (joint {j + 1}) returned {out!r}; allowed: a "
+                              f"sequence of {size} numbers for output {ctl.output!r}, optionally followed by up "
+                              "to 4 diagnostics (sigma_d, sigma_q, i_q_ref, aux)") from None
+        if not size <= len(vals) <= size + 4:
+            raise ConfigError(f"Python controller {ctl.name!r} (joint {j + 1}) returned {len(vals)} values; "
+                              f"allowed: {size} for output {ctl.output!r} (+ up to 4 diagnostics)")
+        if not all(math.isfinite(v) for v in vals):
+            from ..errors import SimulationDiverged
+
+            st = self._b.state
+            raise SimulationDiverged(k * self.scenario.settings.sample_time, st, st, "controller output",
+                                     f"joint {j + 1}: Python controller {ctl.name!r} returned {tuple(vals)}")
+        c = self._cmd[j]
+        if ctl.output == "dq":
+            c.u_d, c.u_q = vals[0], vals[1]
+        elif ctl.output == "switch":
+            for i in range(3):
+                if vals[i] not in (1.0, -1.0):
+                    raise ConfigError(f"Python controller {ctl.name!r} (joint {j + 1}) returned switch state "
+                                      f"s{i + 1} = {vals[i]!r}; allowed: +1 or -1")
+                c.s[i] = int(vals[i])
+        else:
+            for i in range(3):
+                if not 0.0 <= vals[i] <= 1.0:
+                    raise ConfigError(f"Python controller {ctl.name!r} (joint {j + 1}) returned duty d{i + 1} = "
+                                      f"{vals[i]!r}; allowed: 0 <= duty <= 1")
+                c.duty[i] = vals[i]
+        diag = vals[size:] + [0.0] * (4 - (len(vals) - size))
+        c.sigma_d, c.sigma_q, c.i_q_ref, c.aux = diag
 
     def set_reference(self, joint: int, tau_d: float, tau_d_dot: float = 0.0, tau_d_ddot: float = 0.0,
                       tau_d_dddot: float = 0.0) -> None:

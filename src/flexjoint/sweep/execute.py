@@ -75,6 +75,7 @@ def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progres
     if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1):
         raise ConfigError(f"batch_size = {batch_size!r}: must be an integer >= 1")
     check_destination(out_dir, kind="folder", what="--out")
+    check_controllers(spec)
     client = _connect(scheduler)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -83,6 +84,35 @@ def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progres
     finally:
         if client is not None and client is not scheduler:
             client.close()
+
+
+def check_controllers(spec: SweepSpec) -> None:
+    """Compile the sweep's C controllers and check their parameters before anything is written: the runs with a
+    distinct set of C controllers (file, precision, parameter names) are built once each (every run of a sweep
+    planned whole, the sampled runs of a lazily planned one); a ConfigError names the run."""
+    from ..sim.runner import prepare
+    from .plan import EAGER_RUNS, SAMPLE_RUNS
+
+    runs = spec.runs
+    n = len(runs)
+    idx = range(n) if n <= EAGER_RUNS else sorted({0, n - 1, *(int(i) for i in _spread(n, SAMPLE_RUNS))})
+    seen = set()
+    for i in idx:
+        sc = runs[i].scenario
+        sig = tuple((c.code, c.precision, tuple(sorted(c.params))) for c in sc.controllers if c.type == "c")
+        if not sig or sig in seen:
+            continue
+        seen.add(sig)
+        try:
+            prepare(sc)
+        except ConfigError as e:
+            raise type(e)(f"sweep run {i} ({sc.name}): {e}") from None
+
+
+def _spread(n: int, k: int):
+    import numpy as np
+
+    return np.linspace(0, n - 1, k).astype(np.int64).tolist()
 
 
 #: seconds to wait for a dask scheduler before giving up (dask's own default is 30 s)

@@ -58,6 +58,18 @@ def check_path(path: str, where: str = "path") -> None:
     for seg in segs:
         tp = _unwrap(tp)
         here = ".".join(done) or "the scenario"
+        if typing.get_origin(tp) in (dict, Dict):
+            # a table of free keys (a C controller's params): any name; what it must be is checked when it runs
+            if not seg.isidentifier():
+                raise ConfigError(f"{where} = {path!r}: segment {seg!r} is not valid; {here} is a table: use a "
+                                  "field name")
+            args = typing.get_args(tp)
+            tp = args[1] if len(args) == 2 else Any
+            done.append(seg)
+            continue
+        if tp is Any:
+            done.append(seg)
+            continue
         if typing.get_origin(tp) in (list, List):
             if seg == "*" or (seg.isdigit()):
                 tp = typing.get_args(tp)[0]

@@ -195,10 +195,15 @@ def _ref_amplitude(ref) -> float:
     return float(np.max(np.abs(ref.values)))
 
 
+def _controller_label(c) -> str:
+    """A run's ``controller`` column: the type, and for a C controller its name (``c:pi``)."""
+    return f"c:{c.name}" if c.type == "c" else c.type
+
+
 def _task(run: Run, spec: SweepSpec) -> dict:
     """What a worker needs for one run (plain data: it crosses process boundaries under dask)."""
     row = dict(run_id=run.run_id, index=run.index, grid_index=run.grid_index, mc_index=run.mc_index, seed=run.seed,
-               controller=",".join(sorted({c.type for c in run.scenario.controllers})),
+               controller=",".join(sorted({_controller_label(c) for c in run.scenario.controllers})),
                case=_run_case(run.scenario, run.params))
     for a in spec.axes:
         v = run.params[a.path]

@@ -11,6 +11,7 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
+from ..config.controllers import resolve_sources
 from ..config.settings import Settings
 from ..config.presets import CASES, SCENARIO_PRESETS
 from ..config.scenario import Scenario
@@ -328,6 +329,8 @@ def read_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepSp
     if not isinstance(data, dict):
         raise ConfigError("sweep spec must be a table")
     _check_keys(data, _TOP_KEYS, "spec")
+    # a C controller's source, in the base or in an axis value, is relative to the spec's folder
+    data = resolve_sources(data, Path(base_dir).resolve())
     base = _parse_base(data.get("base"), Path(base_dir))
 
     axes_raw = data.get("axis", [])
