@@ -8,6 +8,7 @@
     flexjoint study switching --out DIR             the paper's controllers at realistic switching rates, and FOC
     flexjoint study arm --robot panda --out DIR     torque tracking on every joint of a serial robot
     flexjoint vectors --out DIR                     golden vectors of the controllers (tests/vectors)
+    flexjoint embedded --controller F --scenario S --out DIR   a user controller on emulated MCUs
     flexjoint sweep SPEC.toml --out DIR             parameter sweeps / Monte Carlo
 """
 
@@ -18,7 +19,7 @@ import sys
 
 from .._version import __version__
 from ..errors import FlexjointError
-from . import reproduce, run, study, sweep, vectors
+from . import embedded, reproduce, run, study, sweep, vectors
 
 # command -> (module providing add_arguments(parser) and main(args) -> int, help)
 _COMMANDS = {
@@ -29,6 +30,7 @@ _COMMANDS = {
                      "bandwidth: torque frequency response; switching: realistic switching rates and FOC; arm: a "
                      "serial robot)"),
     "vectors": (vectors, "write the controllers' golden vectors (inputs and outputs of closed-loop runs)"),
+    "embedded": (embedded, "a user controller's C file on emulated MCUs: golden vectors, QEMU replay, cost"),
 }
 
 

@@ -394,6 +394,44 @@ class _Built:
         """The command of joint ``j``'s external drive (``fj_drive_external_state``, written between steps)."""
         return ffi.cast("fj_drive_external_state *", ffi.addressof(self.d.drive[j]))
 
+    def trace_user(self, j: int, n_steps: int) -> dict:
+        """Joint ``j``'s C controller step by step from the initial state: for each of its first ``n_steps`` steps
+        (fewer if the run ends first) the 12 values of the measurement it saw, the 13 outputs of its fjc_user_out
+        (s1, s2, s3, clipped, u_d, u_q, duty1..3, sigma_d, sigma_q, i_q_ref, aux; for a switch controller u_d ..
+        duty3 are 0, for a dq controller the duties 0.5 and so on: what the engine took) and its state struct's
+        bytes after the step; with the env its init got (13 values) and its params as the simulator wrote them."""
+        ctl = self.users.get(j)
+        if ctl is None:
+            raise FlexjointError(f"joint {j + 1} runs no C controller")
+        self.reset()
+        p = ffi.cast("fj_drive_user_params *", ffi.addressof(self.m.drive[j], "p"))
+        st = ffi.cast("fj_drive_user_state *", ffi.addressof(self.d.drive[j]))
+        every = int(p.every) * self.update_samples(j)
+        jp, inv = self.m.plant.joint[j], self.m.plant.inverter[j]
+        env = [p.T_s, self.update_period(j), inv.U0, self.m.plant.u_max[j], inv.f_pwm, jp.R, jp.L, jp.lambda0, jp.P,
+               self.m.plant.k_t[j], jp.k, jp.J, jp.gamma]
+        nb = int(ctl.entry.state_bytes)
+        params = list(ffi.unpack(ffi.cast("double *" if ctl.precision == "double" else "float *", p.params),
+                                 ctl.n_params))
+        ins, outs, states = [], [], []
+        k = 0
+        while len(ins) < n_steps and k < self.n_samples:
+            meas = self.sense_now()[j]
+            calls = st.calls
+            self.advance(every)
+            k += every
+            if st.calls != calls + 1:  # pragma: no cover - the engine's own timing
+                raise FlexjointError(f"joint {j + 1}: its controller stepped {st.calls - calls} times in {every} "
+                                     "samples")
+            o, c = self.d.out[j], self.d.cmd[j]
+            ins.append(meas)
+            outs.append([o.s[0], o.s[1], o.s[2], c.clipped, c.u_d, c.u_q, c.duty[0], c.duty[1], c.duty[2],
+                         o.sigma_d, o.sigma_q, o.i_q_ref, o.aux])
+            states.append(bytes(ffi.buffer(st.user, nb)))
+        self.reset()
+        return dict(inputs=np.array(ins, dtype=float), outputs=np.array(outs, dtype=float), states=states,
+                    env=[float(v) for v in env], params=[float(v) for v in params], samples_per_step=every)
+
     def restore_references(self) -> None:
         """The scenario's references again on every joint."""
         for j in range(self.n):

@@ -155,6 +155,21 @@ class Simulator:
             raise ConfigError(f"Simulator.measurement: joint = {joint!r}; allowed: 1 .. {self.n_joints}")
         return Measurement._make(self._b.sense_now()[int(joint) - 1])
 
+    def trace_controller(self, joint: int, steps: int) -> dict:
+        """Joint ``joint`` (1-based)'s C controller over its first ``steps`` steps of the run from the initial state
+        (the Simulator is reset before and after): per step what it saw (``inputs``: n x 12, the fields of
+        :class:`Measurement`), what the engine took from it (``outputs``: n x 13, s1, s2, s3, clipped, u_d, u_q,
+        duty1..3, sigma_d, sigma_q, i_q_ref, aux) and its state struct's bytes (``states``), with the ``env`` its
+        init got and its ``params`` as written: the golden vectors of ``flexjoint embedded --controller``."""
+        if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)) or not 1 <= joint <= self.n_joints:
+            raise ConfigError(f"Simulator.trace_controller: joint = {joint!r}; allowed: 1 .. {self.n_joints}")
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+            raise ConfigError(f"Simulator.trace_controller: steps = {steps!r}; allowed: an integer >= 1")
+        self._chunks = []
+        out = self._b.trace_user(int(joint) - 1, int(steps))
+        self._chunks = []
+        return out
+
     # ------------------------------------------------------------------ Python controllers
     def _samples_per_call(self, j: int, ctl: PyController) -> int:
         """Samples between calls of joint j's Python controller: its period in drive updates times the samples per
