@@ -136,6 +136,12 @@ def test_the_dsmc_rewritten_as_a_user_file_is_the_builtin_bit_for_bit():
         assert np.array_equal(builtin.dataset[k].values, user.dataset[k].values)
 
 
+def test_the_pd_cascade_rewritten_as_a_user_file_is_the_builtin_bit_for_bit():
+    sc = short("c", "pd", duration=0.01)
+    c = dict(type="c", source=str(EXAMPLES / "pd_c.c"), params=dict(k_p=4.0, k_d=0.05, i_max=60.0))
+    assert same(fj.simulate(sc), fj.simulate(sc.with_updates(controllers=[c, c]))) == 0.0
+
+
 def test_same_bits_on_the_n_joint_path_and_with_realistic_sensing():
     """The drive sees exactly what a built-in sees: through sensor noise, quantization, a Levant differentiator and
     a delay, on the planar arm's n-joint path."""
