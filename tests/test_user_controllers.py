@@ -635,3 +635,33 @@ def test_a_sweep_axis_over_a_c_controllers_parameter(tmp_path):
     df = run_sweep(parse_spec(spec, tmp_path), tmp_path / "out", jobs=1, progress=False)
     assert sorted(df["controllers.*.params.k_p"]) == [0.5, 1.0] and (df.status == "ok").all()
     assert df["rms_error_steady.j1"].nunique() == 2
+
+
+# ---------------------------------------------------------------------------------------------- the other entry points
+def test_simulate_many_runs_c_controllers_in_threads():
+    scs = [short("a", duration=0.002).with_updates(controllers=[c, c]) for c in
+           (dsmc_c(), pi_c(), dict(type="c", source=str(EXAMPLES / "pd_c.c"), params=dict(k_p=4.0, k_d=0.05,
+                                                                                         i_max=60.0)))]
+    many = fj.simulate_many(scs, jobs=3)
+    for sc, r in zip(scs, many):
+        assert same(fj.simulate(sc), r) == 0.0
+
+
+def test_the_bandwidth_study_takes_a_c_controller(tmp_path):
+    from flexjoint.studies.bandwidth import bandwidth_study
+
+    pi = fj.Scenario.load(EXAMPLES / "pi_torque.toml").controllers[0]
+    res = bandwidth_study(tmp_path / "bw", stiffness=[10000.0], amplitudes=[10.0], frequencies=[4.0, 40.0],
+                          periods=2, controllers=["dsmc", pi], progress=False)
+    assert list(dict.fromkeys(res.table.controller)) == ["dsmc", "c:pi"]
+    assert "| 10000 | c:pi | 1 |" in (tmp_path / "bw" / "summary.md").read_text()
+    assert res.verdicts == {}  # the paper's claims need PD, DSMC and SME
+
+
+def test_frequency_response_of_a_c_controller():
+    from flexjoint.analysis.frequency import frequency_response
+
+    sc = fj.Scenario.load(EXAMPLES / "pi_torque.toml")
+    fr = frequency_response(sc, joint=1, amplitude=5.0, frequencies=[4.0, 8.0], periods=2, progress=False)
+    h = fr.dataset.response.sel(pair="tau/tau_ref").values
+    assert np.all(np.abs(np.abs(h) - 1.0) < 0.2)  # it tracks at 4 and 8 Hz

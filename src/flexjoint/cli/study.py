@@ -58,6 +58,9 @@ def _add_bandwidth(sub):
                    help=f"frequencies [Hz] (default {len(bw.FREQUENCIES)} points from {bw.FREQUENCIES[0]:g} to "
                         f"{bw.FREQUENCIES[-1]:g} Hz)")
     b.add_argument("--periods", type=int, default=bw.PERIODS, help=f"analysed periods (default {bw.PERIODS})")
+    b.add_argument("--controllers", nargs="+", default=list(bw.CONTROLLERS), metavar="CONTROLLER",
+                   help="the paper's controllers by name (default pd dsmc sme), or scenario files whose joint-1 "
+                        "controller is one's own (a C controller, docs/your-controller.md)")
 
 
 def _add_arm(sub):
@@ -67,6 +70,15 @@ def _add_arm(sub):
                        description="joint-torque tracking on every joint of a preset robot (docs/serial.md)")
     add_common(a, duration=0.3, sample_time=True)
     a.add_argument("--robot", default="panda", choices=sorted(ROBOTS), help="preset robot (default panda)")
+
+
+def _controller_arg(c: str):
+    """A controller name, or the joint-1 controller of a scenario file (a path ending in .toml)."""
+    if not c.endswith(".toml"):
+        return c
+    from ..config.scenario import Scenario
+
+    return Scenario.load(c).controllers[0]
 
 
 def main(args) -> int:
@@ -97,7 +109,8 @@ def _run(args):
 
         return bandwidth_study(args.out, stiffness=args.stiffness, amplitudes=args.amplitudes,
                                frequencies=args.frequencies or FREQUENCIES, periods=args.periods,
-                               sample_time=args.sample_time, jobs=args.jobs, progress=not args.no_progress)
+                               sample_time=args.sample_time, jobs=args.jobs, progress=not args.no_progress,
+                               controllers=[_controller_arg(c) for c in args.controllers])
     if args.study == "switching":
         return _switching.switching_study(args.out, duration=args.duration, stiffness=args.stiffness,
                                           cases=args.cases, jobs=args.jobs, progress=not args.no_progress,

@@ -30,6 +30,7 @@ from ..analysis.linear import linear_prediction
 from ..analysis.plotting import _new_figure, savefig_atomic
 from .. import _checks
 from ..config import presets
+from ..errors import ConfigError
 from ._common import StudyResult, check_choices, check_settings, out_folder
 from .report import DELAY_GROWTH, DELAY_VISIBLE, MUCH_BETTER
 
@@ -46,18 +47,22 @@ def bandwidth_study(out_dir, stiffness=presets.PAPER_STIFFNESSES, controllers=CO
                     frequencies=FREQUENCIES, periods=PERIODS, sample_time=1e-6, jobs=None,
                     progress=True) -> StudyResult:
     """Run the study and write its files into ``out_dir``; returns a :class:`~flexjoint.studies._common.
-    StudyResult` (the files, the table of bandwidth.csv, the verdicts of the speed claims)."""
+    StudyResult` (the files, the table of bandwidth.csv, the verdicts of the speed claims). ``controllers``: the
+    paper's by name, and controller tables of one's own (a dict or a drive config: a C controller,
+    docs/your-controller.md), each on both joints of the paper's robot; the paper's claims are checked when PD,
+    DSMC and SME are all among them."""
     check_settings(sample_time=sample_time, jobs=jobs)
     stiffness = _checks.positives("stiffness", stiffness, "N m/rad")
     amplitudes = _checks.positives("amplitudes", amplitudes, "N m")
     frequencies = _checks.positives("frequencies", frequencies, "Hz")
-    controllers = check_choices("controllers", controllers, CONTROLLERS)
+    tables = _controller_tables(controllers)
+    controllers = list(tables)
     out = out_folder(out_dir)
     t0 = time.perf_counter()
     rows, frs, sim_time = [], {}, 0.0
     for k in stiffness:
         for ctrl in controllers:
-            sc = presets.paper_scenario("a", ctrl, stiffness=k, sample_time=sample_time)
+            sc = presets.paper_scenario("a", tables[ctrl], stiffness=k, sample_time=sample_time)
             fr = frequency_response(sc, joint=None, amplitude=list(amplitudes), bias=0.0, frequencies=frequencies,
                                     method="stepped", periods=periods, jobs=jobs, progress=progress)
             frs[(float(k), ctrl)] = fr
@@ -103,19 +108,48 @@ def bandwidth_study(out_dir, stiffness=presets.PAPER_STIFFNESSES, controllers=CO
                 d = fr.dataset.sel(joint=[j])
                 pred = fr.prediction()
                 plot_bode(d, prediction=None if pred is None else pred.sel(joint=[j]), axes=axes[:, c:c + 1],
-                          title=f"{ctrl.upper()}, k = {k:g} N m/rad", label_prefix="")
+                          title=f"{_name(ctrl)}, k = {k:g} N m/rad", label_prefix="")
                 axes[0, c].set_ylim(-40, 15)
             fig.suptitle(f"tau / tau_d of joint {j} (stepped sine; amplitudes in N m; dashed: linear model of the PD "
                          "with an ideal current loop)", fontsize=9)
             name = f"bode_k{k:g}_joint{j}.png"
             files[name] = savefig_atomic(fig, out / name)
-    claims = check_claims(df, stiffness, amplitudes)
+    # the paper's speed claims compare its three controllers: checked when the study ran them
+    claims = check_claims(df, stiffness, amplitudes) if set(CONTROLLERS) <= set(controllers) else []
     files["summary.md"] = atomic_write_text(out / "summary.md", _summary(df, claims, stiffness, amplitudes,
-                                                                          frequencies, periods, sample_time, wall))
+                                                                          frequencies, periods, sample_time, wall,
+                                                                          controllers))
     # claim number ('1', '3a', ...) -> verdict, in the words of the summary
     verdicts = {claim.split(".", 1)[0]: _verdict(ok) for claim, ok, _ in claims}
     return StudyResult(files=files, table=df, verdicts=verdicts,
                        settings=dict(sample_time=sample_time, periods=periods, wall_time=wall))
+
+
+def _controller_tables(controllers) -> dict:
+    """label -> what paper_scenario takes: the paper's controllers by name ('pd', 'dsmc', 'sme'), and controller
+    tables of one's own (a dict or a drive config, e.g. a C controller), labelled by their type (``c:<name>`` for a
+    C controller, docs/your-controller.md)."""
+    from ..config.controllers import CController
+
+    items = [controllers] if isinstance(controllers, (str, dict)) else list(controllers)
+    if not items:
+        raise ConfigError(f"controllers = []: give at least one of {', '.join(map(repr, CONTROLLERS))} or a "
+                          "controller table")
+    out = {}
+    for c in items:
+        if isinstance(c, str):
+            check_choices("controllers", [c], CONTROLLERS)
+            label, table = c, c
+        else:
+            table = c.model_dump(exclude_none=True) if hasattr(c, "model_dump") else dict(c)
+            if table.get("type") == "c":
+                label = f"c:{CController.model_validate(table).name}"
+            else:
+                label = str(table.get("type"))
+        if label in out:
+            raise ConfigError(f"controllers: {label!r} given twice")
+        out[label] = table
+    return out
 
 
 def _bw(df, k, ctrl, j, a):
@@ -248,7 +282,13 @@ def _verdict(ok) -> str:
     return "undecided on this grid" if ok is None else ("agrees" if ok else "differs")
 
 
-def _summary(df, verdicts, stiffness, amplitudes, frequencies, periods, sample_time, wall) -> str:
+def _name(ctrl: str) -> str:
+    """How tables and figures name a controller: PD, DSMC, SME; c:pi as it is."""
+    return ctrl if ctrl.startswith("c:") else ctrl.upper()
+
+
+def _summary(df, verdicts, stiffness, amplitudes, frequencies, periods, sample_time, wall,
+             controllers=CONTROLLERS) -> str:
     L = ["# Torque bandwidth of the paper's robot", "",
          f"Stepped sine on tau_d of one joint at a time (the other holds 0), about tau_d = 0 at rest (hanging), "
          f"{len(frequencies)} frequencies from {min(frequencies):.3g} to {max(frequencies):.3g} Hz, {periods} periods "
@@ -258,7 +298,7 @@ def _summary(df, verdicts, stiffness, amplitudes, frequencies, periods, sample_t
          "| stiffness [N m/rad] | controller | joint | " + " | ".join(f"{a:g} N m" for a in amplitudes) +
          " | linear model (PD) |", "|---|---|---|" + "---|" * len(amplitudes) + "---|"]
     for k in stiffness:
-        for ctrl in CONTROLLERS:
+        for ctrl in controllers:
             for j in (1, 2):
                 cells = []
                 for a in amplitudes:
@@ -270,11 +310,13 @@ def _summary(df, verdicts, stiffness, amplitudes, frequencies, periods, sample_t
                     cells.append(f"{bw:.3g}" + (f" ({note})" if note else "") if not math.isnan(bw) else f"— ({note})")
                 r = df[(df.stiffness == float(k)) & (df.controller == ctrl) & (df.joint == j)]
                 lin = float(r.linear_bandwidth.iloc[0]) if len(r) else math.nan
-                L.append(f"| {k:g} | {ctrl.upper()} | {j} | " + " | ".join(cells) +
+                L.append(f"| {k:g} | {_name(ctrl)} | {j} | " + " | ".join(cells) +
                          f" | {'' if math.isnan(lin) else f'{lin:.4g}'} |")
     L += ["", "## The paper's speed claims against the bandwidths", "",
           "Each claim agrees when every comparison holds; 'undecided on this grid' when a comparison is between two "
-          "bandwidths limited by the coherence at the same grid point (they lie in the same grid interval).", ""]
+          "bandwidths limited by the coherence at the same grid point (they lie in the same grid interval)." if verdicts
+          else "Not checked: the claims compare the paper's PD, DSMC and SME, and this run did not include all three.",
+          ""]
     for claim, ok, nums in verdicts:
         verdict = _verdict(ok)
         L.append(f"- **{verdict}** — {claim}: {nums}.")
@@ -285,7 +327,7 @@ def _summary(df, verdicts, stiffness, amplitudes, frequencies, periods, sample_t
           "[ms] | phase delay at the lowest frequency [ms] | |1 - H| there | phase at bandwidth [deg] | peak [dB] "
           "at [Hz] |", "|---|---|---|---|---|---|---|---|---|"]
     for _, r in df.iterrows():
-        L.append(f"| {r.stiffness:g} | {r.controller.upper()} | {r.joint} | {r.amplitude:g} | {r.delay * 1e3:.3g} | "
+        L.append(f"| {r.stiffness:g} | {_name(r.controller)} | {r.joint} | {r.amplitude:g} | {r.delay * 1e3:.3g} | "
                  f"{r.delay_at_fmin * 1e3:.3g} | {r.error_at_fmin:.3g} | {r.phase_at_bandwidth:.3g} | "
                  f"{r.peak_db:.2g} at {r.peak_frequency:.3g} |")
     L += ["", "Figures: " + ", ".join(f"bode_k{k:g}_joint{j}.png" for k in stiffness for j in (1, 2)) + "."]

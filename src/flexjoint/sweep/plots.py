@@ -246,8 +246,8 @@ def write_plots(df, spec, out_dir, logy: Optional[bool] = None) -> List[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     written: List[Path] = []
     axes = [c for c in spec.axis_columns if c in df and df[c].nunique() > 1]
-    numeric = [c for c in axes if _numeric(df, c) and c != "controllers.*.type"]
-    cat = [c for c in axes if c not in numeric and c != "controllers.*.type"]
+    numeric = [c for c in axes if _numeric(df, c) and not _controller_axis(c)]
+    cat = [c for c in axes if c not in numeric and not _controller_axis(c)]
     x = numeric[0] if numeric else next((c for c in spec.mc_columns if c in df), None)
     row = cat[0] if cat else None
     by = "controller"
@@ -262,7 +262,7 @@ def write_plots(df, spec, out_dir, logy: Optional[bool] = None) -> List[Path]:
                                                           threshold=spec.success_abs if is_s else None,
                                                           crossings=xc),
                                      out_dir / f"{m}_vs_{_safe(x)}.png"))
-    others = [c for c in axes if c != "controllers.*.type"]
+    others = [c for c in axes if not _controller_axis(c)]
     if len(others) >= 2:
         xa, ya, facet = others[0] if others[0] in numeric else others[1], None, "controller"
         ya = others[1] if xa == others[0] else others[0]
@@ -275,6 +275,14 @@ def write_plots(df, spec, out_dir, logy: Optional[bool] = None) -> List[Path]:
             written.append(_save(plot_heatmap(df, m, xa, ya, facet=facet), out_dir / f"map_{m}.png"))
         written.append(_save(plot_success_map(df, spec, xa, ya, facet=facet), out_dir / "map_tracks_within.png"))
     return written
+
+
+def _controller_axis(col: str) -> bool:
+    """An axis that chooses the controller (its type, or the whole controller table of a joint or of every joint):
+    the plots show it through the runs' ``controller`` column."""
+    import re
+
+    return col == "controllers.*.type" or re.fullmatch(r"controllers\.(\*|\d+)", col) is not None
 
 
 def _safe(col: str) -> str:
