@@ -236,7 +236,8 @@ def test_a_period_holds_the_output_between_steps():
 
 def test_a_period_must_be_a_whole_number_of_updates():
     sc = fj.Scenario.load(EXAMPLES / "pi_torque.toml")
-    with pytest.raises(fj.ConfigError, match=r"period .*whole multiple of the update period"):
+    with pytest.raises(fj.ControllerError, match=r"controllers\[0\]\.period = 2\.5e-06 s: allowed: 0 or a whole "
+                                                 r"multiple of the update period"):
         fj.simulate(sc.with_updates(controllers=[pi_c(period=2.5e-6)] * 2))
     with pytest.raises(fj.ConfigError, match="whole multiple"):
         fj.Simulator(sc, controllers={1: fj.PyController(lambda m: (0.0, 0.0), period=1.5e-6)})

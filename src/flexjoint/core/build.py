@@ -309,6 +309,9 @@ class _Built:
         from ..errors import ControllerError
 
         field = ffi.string(err.field).decode()
+        p = re.match(r"ctrl\[(\d+)\]\.(?:c|external)_\w+\.period \(must be (.*)\)$", field)
+        if p:
+            raise ControllerError(f"controllers[{p.group(1)}].period = {err.value!r} s: allowed: {p.group(2)}")
         m = re.match(r"ctrl\[(\d+)\]\.c_\w+\.params \(rejected by ", field)
         if not m:
             return
