@@ -666,3 +666,54 @@ def test_frequency_response_of_a_c_controller():
     fr = frequency_response(sc, joint=1, amplitude=5.0, frequencies=[4.0, 8.0], periods=2, progress=False)
     h = fr.dataset.response.sel(pair="tau/tau_ref").values
     assert np.all(np.abs(np.abs(h) - 1.0) < 0.2)  # it tracks at 4 and 8 Hz
+
+
+DUTY = """#include "fjc_user.h"
+typedef struct { fjc_real g; } du_params;
+typedef struct { fjc_real g; } du_coeffs;
+typedef struct { fjc_real n; } du_state;
+fjc_status du_init(const du_params *p, du_coeffs *c, const fjc_user_env *env) {
+    (void)env;
+    c->g = p->g;
+    return FJC_OK;
+}
+void du_reset(const du_params *p, const du_coeffs *c, du_state *s, const fjc_meas *in0) {
+    (void)p, (void)c, (void)in0;
+    s->n = FJC_R(0.0);
+}
+void du_step(const du_params *p, const du_coeffs *c, du_state *s, const fjc_meas *in, fjc_user_out *out) {
+    (void)p;
+    s->n += FJC_R(1.0);
+    out->duty[0] = FJC_R(0.6) - c->g * in->i_q;
+    out->duty[1] = FJC_R(0.4);
+    out->duty[2] = FJC_R(0.5);
+    out->aux = s->n;
+}
+FJC_USER_CONTROLLER(du, FJC_USER_DUTY);
+"""
+
+
+def test_a_duty_controller_on_a_pwm_inverter_in_c_and_in_python(tmp_path):
+    src = user_file(tmp_path, DUTY)
+    c = dict(type="c", source=str(src), params=dict(g=0.01), period=50e-6)
+    sc = short(duration=0.004).with_updates(controllers=[c, c])
+    assert sc.controllers[0].c_kind == "c_duty"
+    r = fj.simulate(sc)
+    assert np.all(np.diff(r.dataset.aux.values[::50, 0]) == 1.0)  # one step every 50 us (two carrier updates)
+    assert r.dataset.n_transitions.values[0] > 0
+
+    class Du:
+        def reset(self, m):
+            self.n = 0.0
+
+        def step(self, m):
+            self.n += 1.0
+            return 0.6 - 0.01 * m.i_q, 0.4, 0.5, 0.0, 0.0, 0.0, self.n
+
+    ctls = {}
+    for j in (1, 2):
+        d = Du()
+        ctls[j] = fj.PyController(d.step, output="duty", period=50e-6, reset=d.reset)
+    sim = fj.Simulator(sc, controllers=ctls)
+    sim.step(sc.settings.n_samples)
+    assert same(r, sim.result(), ["i_q", "i_d", "tau", "u_q", "aux", "v_phase"]) == 0.0
