@@ -87,15 +87,17 @@ def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progres
 
 
 def check_controllers(spec: SweepSpec) -> None:
-    """Compile the sweep's C controllers and check their parameters before anything is written: the runs with a
-    distinct set of C controllers (file, precision, parameter names) are built once each (every run of a sweep
-    planned whole, the sampled runs of a lazily planned one); a ConfigError names the run."""
+    """Compile the sweep's C controllers and check their parameters before anything is written, when the base or an
+    axis has one: of a sweep planned whole (its runs are built already) each run with a distinct set of C
+    controllers (file, precision, parameter names) is built into a C model once; of a lazily planned one the first
+    and the last run. A ConfigError names the run."""
     from ..sim.runner import prepare
-    from .plan import EAGER_RUNS, SAMPLE_RUNS
 
+    if not _has_c(spec.base.to_dict()) and not any(_has_c(a.values) for a in spec.axes):
+        return
     runs = spec.runs
     n = len(runs)
-    idx = range(n) if n <= EAGER_RUNS else sorted({0, n - 1, *(int(i) for i in _spread(n, SAMPLE_RUNS))})
+    idx = range(n) if getattr(runs, "_cache", None) is not None or isinstance(runs, list) else sorted({0, n - 1})
     seen = set()
     for i in idx:
         sc = runs[i].scenario
@@ -109,10 +111,13 @@ def check_controllers(spec: SweepSpec) -> None:
             raise type(e)(f"sweep run {i} ({sc.name}): {e}") from None
 
 
-def _spread(n: int, k: int):
-    import numpy as np
-
-    return np.linspace(0, n - 1, k).astype(np.int64).tolist()
+def _has_c(data) -> bool:
+    """Some controller table in ``data`` (plain data) is a C controller (``type = "c"``)."""
+    if isinstance(data, dict):
+        return data.get("type") == "c" or any(_has_c(v) for v in data.values())
+    if isinstance(data, list):
+        return any(_has_c(v) for v in data)
+    return False
 
 
 #: seconds to wait for a dask scheduler before giving up (dask's own default is 30 s)
