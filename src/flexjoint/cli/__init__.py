@@ -8,6 +8,7 @@
     flexjoint study switching --out DIR             the paper's controllers at realistic switching rates, and FOC
     flexjoint study arm --robot panda --out DIR     torque tracking on every joint of a serial robot
     flexjoint vectors --out DIR                     golden vectors of the controllers (tests/vectors)
+    flexjoint embedded --controller F --scenario S --out DIR   a user controller on emulated MCUs
     flexjoint sweep SPEC.toml --out DIR             parameter sweeps / Monte Carlo
     flexjoint export fmu SCENARIO.toml --out X.fmu  a Co-Simulation FMU (FMI 3.0 / 2.0) of the scenario
 """
@@ -33,6 +34,7 @@ _COMMANDS = {
                         "serial robot)"),
     "vectors": (".vectors", "write the controllers' golden vectors (inputs and outputs of closed-loop runs)"),
     "export": (".export", "export a scenario for other tools (fmu: a Co-Simulation FMU, FMI 3.0 or 2.0)"),
+    "embedded": (".embedded", "a user controller's C file on emulated MCUs: golden vectors, QEMU replay, cost"),
 }
 
 

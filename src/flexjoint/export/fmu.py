@@ -186,6 +186,12 @@ def export_fmu(scenario: Scenario, path, fmi: int = 3, mode: str = "torque", ref
         raise TypeError(f"export_fmu() takes a flexjoint.Scenario, not {type(scenario).__name__}")
     if fmi not in (2, 3) or isinstance(fmi, bool):
         raise ConfigError(f"fmi = {fmi!r}: allowed: 3 (FMI 3.0) or 2 (FMI 2.0)")
+    for j, c in enumerate(scenario.controllers):
+        if c.type in ("c", "external"):
+            what = ("a C controller compiled at run time (its library is not built into the FMU)" if c.type == "c"
+                    else "an external drive (its command comes from a Python controller)")
+            raise ConfigError(f"controllers[{j}].type = {c.type!r}: {what}; allowed in an FMU: the built-in drive "
+                              "kinds")
     if mode not in MODES:
         raise ConfigError(f"mode = {mode!r}: allowed: {', '.join(repr(m) for m in MODES)}")
     if references not in REFERENCES:

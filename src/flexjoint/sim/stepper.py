@@ -16,6 +16,7 @@ from ..core.build import CHUNK, MAX_RECORD_BYTES, NREC, _Built
 from ..core.records import recorded_rows, rows_in_buffer, run_outputs, samples_done
 from ..errors import ConfigError, FlexjointError
 from .plausibility import check
+from .pycontrol import OUTPUT_SIZES, ControllerEnv, Measurement, PyController
 from .result import Result, _dataset
 from .runner import _steady_note
 
@@ -41,6 +42,22 @@ def _serialised(method):
     return wrapper
 
 
+def _python_controllers(controllers, n: int) -> dict:
+    """``{joint (1-based): PyController}`` checked, as {0-based joint: PyController}."""
+    if controllers is None:
+        return {}
+    if not isinstance(controllers, dict):
+        raise ConfigError(f"Simulator(controllers={controllers!r}): give a dict {{joint (1-based): PyController}}")
+    out = {}
+    for joint, ctl in controllers.items():
+        if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)) or not 1 <= joint <= n:
+            raise ConfigError(f"Simulator(controllers=...): joint {joint!r}; allowed: 1 .. {n}")
+        if not isinstance(ctl, PyController):
+            raise ConfigError(f"Simulator(controllers=...): joint {joint}: {ctl!r} is not a flexjoint.PyController")
+        out[int(joint) - 1] = ctl
+    return out
+
+
 class Simulator:
     """A scenario's run, stepped in pieces.
 
@@ -56,6 +73,11 @@ class Simulator:
         The run; its ``settings.duration`` sizes the first record buffer (stepping beyond it is allowed).
     record : bool
         Keep the recorded time series (default True).
+    controllers : dict, optional
+        ``{joint (1-based): PyController}``: those joints run a Python controller (docs/your-controller.md §6):
+        their scenario controller is replaced by an ``external`` drive of the controller's output and period, and
+        :meth:`step` calls it at its period with the measurement the drive sees, applying its command until the
+        next call.
 
     Examples
     --------
@@ -70,14 +92,35 @@ class Simulator:
     Simulator holds C state and cannot be copied or pickled; build another from ``sim.scenario``.
     """
 
-    def __init__(self, scenario: Scenario, record: bool = True):
+    def __init__(self, scenario: Scenario, record: bool = True, controllers: Optional[dict] = None):
         if not isinstance(scenario, Scenario):
             raise TypeError(f"Simulator() takes a flexjoint.Scenario, not {type(scenario).__name__}")
         self._lock = threading.RLock()
-        self.scenario = scenario = scenario.validated()  # lists changed in place are checked here
+        scenario = scenario.validated()  # lists changed in place are checked here
+        self._py = _python_controllers(controllers, scenario.plant.n)
+        if self._py:
+            ctrls = [c.model_dump(exclude_none=True) for c in scenario.controllers]
+            for j, ctl in self._py.items():
+                ctrls[j] = ctl.drive()
+            scenario = scenario.with_updates(controllers=ctrls)
+        for j, c in enumerate(scenario.controllers):
+            if c.type == "external" and j not in self._py:
+                raise ConfigError(f"controllers[{j}] is an external drive (its command comes from a Python "
+                                  f"controller); give one: Simulator(scenario, controllers={{{j + 1}: "
+                                  "PyController(...)}})")
+        self.scenario = scenario
         self._b = _Built(scenario, record=record)
         self._chunks = []
         self._rows_before = 0  # record rows in self._chunks
+        self._every = {j: self._samples_per_call(j, ctl) for j, ctl in self._py.items()}
+        for j, ctl in self._py.items():
+            if ctl.init is not None:
+                try:
+                    ctl.init(self._env(j))
+                except Exception as e:
+                    e.add_note(f"in the init of Python controller {ctl.name!r} (joint {j + 1})")
+                    raise
+        self._reset_controllers()
 
     # a copy would share (copy.copy) or fail to copy (deepcopy, pickle) the C model and data: refuse, clearly
     def _no_copy(self, *args):
@@ -110,19 +153,22 @@ class Simulator:
     # ------------------------------------------------------------------ stepping
     @_serialised
     def reset(self) -> None:
-        """Back to the scenario's initial state and references; the records so far are dropped."""
+        """Back to the scenario's initial state and references; the records so far are dropped. Python
+        controllers get their reset call again."""
         self._b.restore_references()
         self._b.reset()
         self._chunks = []
         self._rows_before = 0
+        self._reset_controllers()
 
     @_serialised
     def step(self, n: int = 1) -> None:
         """Advance ``n`` samples (an integer >= 0), in C calls of at most ``CHUNK`` samples (Ctrl-C stops between
-        them, with the samples done so far kept). The records of a run are capped as ``simulate``'s are
-        (``MAX_RECORD_BYTES``): a step that would record beyond the cap is refused before it starts (build the
-        Simulator with ``record=False`` to step without recording). Raises
-        :class:`~flexjoint.errors.SimulationDiverged` with the time and state where the run went non-finite."""
+        them, with the samples done so far kept), calling the Python controllers at their periods. The records of a
+        run are capped as ``simulate``'s are (``MAX_RECORD_BYTES``): a step that would record beyond the cap is
+        refused before it starts (build the Simulator with ``record=False`` to step without recording). Raises
+        :class:`~flexjoint.errors.SimulationDiverged` with the time and state where the run went non-finite (or a
+        Python controller returned a non-finite command)."""
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ConfigError(f"Simulator.step(n): n = {n!r}; allowed: an integer >= 0 (samples)")
         n = int(n)
@@ -143,6 +189,23 @@ class Simulator:
                     f"({nbytes / 2**30:.3g} GiB at record_rate = {b.sc.settings.record_rate:g} Hz); allowed at most "
                     f"{MAX_RECORD_BYTES / 2**30:g} GiB of records per run, i.e. about {room} more samples: step "
                     "less, lower settings.record_rate, or build the Simulator with record=False")
+        if not self._py:
+            self._advance(n)
+            return
+        k = self.samples
+        end = k + n
+        while k < end:
+            due = [j for j, e in self._every.items() if k % e == 0]
+            if due:
+                self._call(due, k)
+            nxt = min(min((k // e + 1) * e for e in self._every.values()), end)
+            self._advance(nxt - k)
+            k = nxt
+
+    def _advance(self, n: int) -> None:
+        """n samples in C calls of at most CHUNK samples, with room for their records."""
+        b = self._b
+        every = b.sc.settings.record_every
         left = n
         while left > 0:
             c = min(CHUNK, left)
@@ -153,6 +216,108 @@ class Simulator:
                 self._rows_before += done.shape[0]
             b.advance(c)
             left -= c
+
+    @_serialised
+    def measurement(self, joint: int) -> Measurement:
+        """What joint ``joint`` (1-based)'s drive sees at the next sample: the sensing layer's measurement with its
+        reference (the values a controller's step would get now)."""
+        if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)) or not 1 <= joint <= self.n_joints:
+            raise ConfigError(f"Simulator.measurement: joint = {joint!r}; allowed: 1 .. {self.n_joints}")
+        return Measurement._make(self._b.sense_now()[int(joint) - 1])
+
+    @_serialised
+    def trace_controller(self, joint: int, steps: int) -> dict:
+        """Joint ``joint`` (1-based)'s C controller over its first ``steps`` steps of the run from the initial state
+        (the Simulator is reset before and after): per step what it saw (``inputs``: n x 12, the fields of
+        :class:`Measurement`), what the engine took from it (``outputs``: n x 13, s1, s2, s3, clipped, u_d, u_q,
+        duty1..3, sigma_d, sigma_q, i_q_ref, aux) and its state struct's bytes (``states``), with the ``env`` its
+        init got and its ``params`` as written: the golden vectors of ``flexjoint embedded --controller``."""
+        if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)) or not 1 <= joint <= self.n_joints:
+            raise ConfigError(f"Simulator.trace_controller: joint = {joint!r}; allowed: 1 .. {self.n_joints}")
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+            raise ConfigError(f"Simulator.trace_controller: steps = {steps!r}; allowed: an integer >= 1")
+        self._chunks, self._rows_before = [], 0
+        out = self._b.trace_user(int(joint) - 1, int(steps))
+        self._chunks, self._rows_before = [], 0
+        return out
+
+    # ------------------------------------------------------------------ Python controllers
+    def _samples_per_call(self, j: int, ctl: PyController) -> int:
+        """Samples between calls of joint j's Python controller: its period in drive updates times the samples per
+        update."""
+        n_u = self._b.update_samples(j)
+        if ctl.period is None:
+            return n_u
+        T_u = self._b.update_period(j)
+        k = round(ctl.period / T_u)
+        if k < 1 or abs(ctl.period - k * T_u) > 1e-9 * ctl.period:
+            raise ConfigError(f"PyController {ctl.name!r} (joint {j + 1}): period = {ctl.period!r} s; allowed: a "
+                              f"whole multiple of its drive's update period T_u = {T_u:.6g} s")
+        return k * n_u
+
+    def _env(self, j: int) -> ControllerEnv:
+        """Joint j's ControllerEnv, each value as the core computes a C controller's (fj_drive_user.c)."""
+        jp = self.scenario.plant.joints[j]
+        T_u = self._b.update_period(j)
+        T_s = float(self._every[j] // self._b.update_samples(j)) * T_u
+        d = self._b.derived_constants(j)
+        return ControllerEnv(T_s=T_s, T_u=T_u, U0=jp.inverter.U0, u_max=d["u_max"], f_pwm=jp.inverter.f_pwm,
+                             R=jp.motor.R, L=jp.motor.L, lambda0=jp.motor.lambda0, P=jp.motor.P, k_t=d["k_t"],
+                             k=jp.k, J=jp.J, gamma=jp.gamma)
+
+    def _reset_controllers(self) -> None:
+        if not self._py:
+            return
+        meas = self._b.sense_now()
+        for j, ctl in self._py.items():
+            if ctl.reset is not None:
+                try:
+                    ctl.reset(Measurement._make(meas[j]))
+                except Exception as e:
+                    e.add_note(f"in the reset of Python controller {ctl.name!r} (joint {j + 1})")
+                    raise
+
+    def _call(self, due, k: int) -> None:
+        meas = self._b.sense_now()
+        for j in due:
+            ctl = self._py[j]
+            try:
+                out = ctl.step(Measurement._make(meas[j]))
+            except Exception as e:
+                e.add_note(f"in Python controller {ctl.name!r} (joint {j + 1}) at t = "
+                           f"{k * self.scenario.settings.sample_time:.9g} s")
+                raise
+            self._set_command(j, ctl, out, k)
+
+    def _set_command(self, j: int, ctl: PyController, out, k: int) -> None:
+        size = OUTPUT_SIZES[ctl.output]
+        try:
+            vals = [float(v) for v in out]
+        except TypeError:
+            raise ConfigError(f"Python controller {ctl.name!r} (joint {j + 1}) returned {out!r}; allowed: a "
+                              f"sequence of {size} numbers for output {ctl.output!r}, optionally followed by up "
+                              "to 4 diagnostics (sigma_d, sigma_q, i_q_ref, aux)") from None
+        if not size <= len(vals) <= size + 4:
+            raise ConfigError(f"Python controller {ctl.name!r} (joint {j + 1}) returned {len(vals)} values; "
+                              f"allowed: {size} for output {ctl.output!r} (+ up to 4 diagnostics)")
+        if not all(math.isfinite(v) for v in vals):
+            from ..errors import SimulationDiverged
+
+            st = self._b.state
+            raise SimulationDiverged(k * self.scenario.settings.sample_time, st, st, "controller output",
+                                     f"joint {j + 1}: Python controller {ctl.name!r} returned {tuple(vals)}")
+        if ctl.output == "switch":
+            for i in range(3):
+                if vals[i] not in (1.0, -1.0):
+                    raise ConfigError(f"Python controller {ctl.name!r} (joint {j + 1}) returned switch state "
+                                      f"s{i + 1} = {vals[i]!r}; allowed: +1 or -1")
+        elif ctl.output == "duty":
+            for i in range(3):
+                if not 0.0 <= vals[i] <= 1.0:
+                    raise ConfigError(f"Python controller {ctl.name!r} (joint {j + 1}) returned duty d{i + 1} = "
+                                      f"{vals[i]!r}; allowed: 0 <= duty <= 1")
+        diag = vals[size:] + [0.0] * (4 - (len(vals) - size))
+        self._b.set_external_command(j, ctl.output, vals[:size], diag)
 
     def set_reference(self, joint: int, tau_d: float, tau_d_dot: float = 0.0, tau_d_ddot: float = 0.0,
                       tau_d_dddot: float = 0.0) -> None:
