@@ -743,3 +743,15 @@ def test_exporting_without_the_core_sources_names_the_fix(monkeypatch, tmp_path)
     monkeypatch.setattr(image, "INCLUDE_DIR", tmp_path / "include")
     with pytest.raises(FlexjointError, match=r"the C sources of the core are not installed .*make dev"):
         fj.export_fmu(step_scenario(), tmp_path / "x.fmu")
+
+
+def test_a_scenario_with_a_user_or_python_controller_is_refused_by_name(tmp_path):
+    """A C controller compiled at run time or an external (Python) drive has no place in an FMU yet: refused
+    before anything is written, naming the joint (it was a KeyError traceback)."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    sc = fj.Scenario.load(root / "examples" / "controllers" / "pi_torque.toml")
+    with pytest.raises(ConfigError, match=r"controllers\[0\]\.type = 'c': a C controller compiled at run time"):
+        fj.export_fmu(sc, tmp_path / "pi.fmu")
+    assert not list(tmp_path.iterdir())

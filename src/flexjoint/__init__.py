@@ -14,21 +14,21 @@ the drive classes of :mod:`flexjoint.config.controllers` (``DRIVE_CLASSES``).
 """
 
 from ._version import __version__  # noqa: E402
-from .errors import ConfigError, FlexjointError, SimulationDiverged  # noqa: E402
+from .errors import ConfigError, ControllerError, FlexjointError, SimulationDiverged  # noqa: E402
 
 #: top-level name -> the module that defines it, imported on first access
 _NAMES = {
     **dict.fromkeys(["Arm", "InitialState", "Inverter", "Joint", "Motor", "Plant", "Samples", "Scenario", "Settings",
                      "Sine", "Step", "from_callable", "paper_plant", "paper_scenario"], ".config"),
-    **dict.fromkeys(["RatingWarning", "Result", "Simulator", "complete", "simulate", "simulate_many", "tune"],
-                    ".sim"),
+    **dict.fromkeys(["RatingWarning", "Result", "Simulator", "complete", "simulate", "simulate_many", "tune",
+                     "PyController", "Measurement", "ControllerEnv"], ".sim"),
     "export_fmu": ".export",  # the FMU exporter (docs/fmi.md)
 }
 #: submodules reachable as attributes (fj.dynamics, fj.presets, ...)
 _SUBMODULES = ("analysis", "cli", "config", "core", "dynamics", "errors", "export", "presets", "sim", "studies",
                "sweep")
 #: the names that need no import to list
-_EAGER = ["__version__", "ConfigError", "FlexjointError", "SimulationDiverged"]
+_EAGER = ["__version__", "ConfigError", "ControllerError", "FlexjointError", "SimulationDiverged"]
 
 
 def _drive_classes() -> dict:

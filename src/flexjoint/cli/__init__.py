@@ -10,6 +10,7 @@
     flexjoint drives --robot panda                  the drives sized from a URDF's limits, as data sheets
     flexjoint urdfs                                 the URDFs the robots extra installs
     flexjoint vectors --out DIR                     golden vectors of the controllers (tests/vectors)
+    flexjoint embedded --controller F --scenario S --out DIR   a user controller on emulated MCUs
     flexjoint sweep SPEC.toml --out DIR             parameter sweeps / Monte Carlo
     flexjoint export fmu SCENARIO.toml --out X.fmu  a Co-Simulation FMU (FMI 3.0 / 2.0) of the scenario
 """
@@ -37,6 +38,7 @@ _COMMANDS = {
     "urdfs": (".urdfs", "list the URDFs the robots extra installs (for study arm --urdf)"),
     "vectors": (".vectors", "write the controllers' golden vectors (inputs and outputs of closed-loop runs)"),
     "export": (".export", "export a scenario for other tools (fmu: a Co-Simulation FMU, FMI 3.0 or 2.0)"),
+    "embedded": (".embedded", "a user controller's C file on emulated MCUs: golden vectors, QEMU replay, cost"),
 }
 
 

@@ -10,11 +10,13 @@ and one reference per joint, the sensing of each joint), lets ``fj_model_init`` 
 
 from __future__ import annotations
 
+import math
+import struct
 from typing import Callable, Optional
 
 import numpy as np
 
-from ..config.controllers import FOC, SME
+from ..config.controllers import FOC, SME, CController, External
 from ..config.plant import Arm, ExternalArm, Plant, SerialArm
 from ..config.presets import sme_nominal_planar2
 from ..config.scenario import Scenario
@@ -247,6 +249,8 @@ class _Built:
         n = sc.plant.n
         self.n = n
         self.keep = []
+        self.users = {}  # joint -> the compiled C controller it runs (usercode.Compiled)
+        self._meas = None
         m = ffi.new("fj_model *")
         d = ffi.new("fj_data *")
         s = sc.settings
@@ -281,6 +285,7 @@ class _Built:
             d.rec_capacity = self.n_rec
         st = lib.fj_model_init(m, d)
         if st != lib.FJ_OK:
+            self._user_rejected(d.err)
             _raise_rejected(d.err, st)
         self.m, self.d = m, d
         self.x0 = np.asarray(sc.initial.vector(n), dtype=float)
@@ -299,8 +304,12 @@ class _Built:
         non-finite."""
         st = lib.fj_step(self.m, self.d, k)
         if st == lib.FJ_ENONFINITE:
+            who = ""
+            if self.d.fail_src == lib.FJ_FAIL_OUT:
+                who = "; ".join(self.controller_label(j) for j in range(self.n) if not self._output_finite(j))
             raise SimulationDiverged(self.d.fail_t, self.state_dict(self.d.fail_x),
-                                     self.state_dict(self.d.fail_x_prev), _FAIL_SOURCE.get(self.d.fail_src, "state"))
+                                     self.state_dict(self.d.fail_x_prev), _FAIL_SOURCE.get(self.d.fail_src, "state"),
+                                     who)
         if st != lib.FJ_OK:
             # the model or the data was changed after fj_model_init in a way the core refuses (it names the field)
             raise FlexjointError(f"the core refused to step (status {st}, {STATUS.get(st, 'unknown')}): "
@@ -310,11 +319,59 @@ class _Built:
         """Fill drive slot ``j`` from the controller config ``c``: its table index by name, then the members of its
         params struct, the C type the drive table names for the kind (``c_params()``, or the resolver of
         :data:`RESOLVE` where plant data is needed). A list of rows becomes a table pointer plus ``n_<name>``, kept
-        alive with this object."""
-        slot.kind = drive_kind(c.type)
+        alive with this object. A C controller (``type = "c"``) is compiled or taken from the cache
+        (:mod:`.usercode`), its params and coeffs structs are memory kept alive with this object."""
+        slot.kind = drive_kind(c.c_kind)
+        if isinstance(c, CController):
+            self._set_user(slot, c, j)
+            return
         params = RESOLVE[c.type](c, self.sc.plant, j, k_t) if c.type in RESOLVE else c.c_params()
         if params:
             self._fill(drive_params(slot, c.type), params)
+
+    def _set_user(self, slot, c, j) -> None:
+        from . import usercode
+
+        where = f"controllers[{j}]"
+        ctl = usercode.load(c.code, c.label, c.precision,
+                            check=lambda fields: usercode.check_params(fields, c.params, c.name, c.label, where))
+        pb = ctl.params_buffer(c.params, where)
+        cb = ctl.coeffs_buffer()
+        self.keep += [ctl, pb, cb]
+        self.users[j] = ctl
+        p = ffi.cast("fj_drive_user_params *", ffi.addressof(slot, "p"))
+        p.entry = ctl.entry
+        p.params = pb
+        p.coeffs = cb
+        p.period = c.period or 0.0
+
+    def _user_rejected(self, err) -> None:
+        """A C controller's own init refused its parameters (fj_drive_user.c): say so with the values given."""
+        import re
+
+        from ..errors import ControllerError
+
+        field = ffi.string(err.field).decode()
+        p = re.match(r"ctrl\[(\d+)\]\.(?:c|external)_\w+\.period \(must be (.*)\)$", field)
+        if p:
+            raise ControllerError(f"controllers[{p.group(1)}].period = {err.value!r} s: allowed: {p.group(2)}")
+        m = re.match(r"ctrl\[(\d+)\]\.c_\w+\.params \(rejected by ", field)
+        if not m:
+            return
+        j = int(m.group(1))
+        c = self.sc.controllers[j]
+        vals = ", ".join(f"{k} = {v!r}" for k, v in c.params.items())
+        raise ControllerError(f"controllers[{j}] ({c.label}): {c.name}_init rejected its parameters (it returned "
+                              f"FJC_EARG): {vals or 'no parameters'}; see the ranges its init checks")
+
+    def controller_label(self, j: int) -> str:
+        """How messages name joint ``j``'s controller (0-based j): "joint 1: c controller 'pi' (pi.c)"."""
+        c = self.sc.controllers[j]
+        if isinstance(c, CController):
+            return f"joint {j + 1}: c controller {c.name!r} ({c.label})"
+        if isinstance(c, External):
+            return f"joint {j + 1}: Python controller {c.name!r}"
+        return f"joint {j + 1}: {c.type} controller"
 
     def _fill(self, target, params: dict) -> None:
         for k, v in params.items():
@@ -328,6 +385,11 @@ class _Built:
                 setattr(target, f"n_{k}", tab.shape[0])
             else:
                 setattr(target, k, v)
+
+    def _output_finite(self, j: int) -> bool:
+        o, c = self.d.out[j], self.d.cmd[j]
+        vals = [o.sigma_d, o.sigma_q, o.i_q_ref, o.aux, c.u_d, c.u_q, *[c.duty[i] for i in range(3)]]
+        return all(math.isfinite(v) for v in vals)
 
     def _set_ref(self, r, ref):
         if ref is None:  # under an outer loop (fj_model_init makes it the loop's external reference)
@@ -352,6 +414,84 @@ class _Built:
         self.m.ref[j].kind = lib.FJ_REF_EXTERNAL
         e = self.d.ref_ext[j]
         e.tau_d, e.tau_d_dot, e.tau_d_ddot, e.tau_d_dddot = tau_d, tau_d_dot, tau_d_ddot, tau_d_dddot
+
+    # ------------------------------------------------------------------ external drives (Python controllers)
+    def sense_now(self) -> list:
+        """What each joint's drive sees at the next sample (``fj_sense_now``): per joint the 12 values of
+        ``fjc_meas`` (tau, tau_dot, tau_ddot, i_d, i_q, theta_e, cos_e, sin_e, tau_d, tau_d_dot, tau_d_ddot,
+        tau_d_dddot), as plain floats."""
+        if self._meas is None:
+            self._meas = ffi.new("fjc_meas[]", self.n)
+        st = lib.fj_sense_now(self.m, self.d, self._meas, self.n)
+        if st != lib.FJ_OK:  # pragma: no cover - the model and data are the ones this object built
+            _raise_rejected(self.d.err, st, "stepping state")
+        flat = struct.unpack_from(f"{12 * self.n}d", ffi.buffer(self._meas))
+        return [flat[12 * j:12 * j + 12] for j in range(self.n)]
+
+    def update_samples(self, j: int) -> int:
+        """Samples per update of joint ``j``'s drive: a PWM inverter's update period, else 1."""
+        return max(1, int(self.m.inv_c[j].n_u))
+
+    def update_period(self, j: int) -> float:
+        """Joint ``j``'s drive update period T_u [s] (fj_inverter_coeffs.T_u)."""
+        return float(self.m.inv_c[j].T_u)
+
+    def derived_constants(self, j: int) -> dict:
+        """Joint ``j``'s ``k_t`` and ``u_max`` as fj_model_init derived them."""
+        return dict(k_t=float(self.m.plant.k_t[j]), u_max=float(self.m.plant.u_max[j]))
+
+    def set_external_command(self, j: int, output: str, command, diagnostics) -> None:
+        """Joint ``j``'s external drive applies ``command`` from the next sample on (``fj_drive_external_state``,
+        written between steps): ``output`` 'dq' (u_d, u_q [V]), 'switch' (s1, s2, s3 in {-1, +1}) or 'duty' (three
+        leg duties), with the four diagnostics sigma_d, sigma_q, i_q_ref, aux."""
+        c = ffi.cast("fj_drive_external_state *", ffi.addressof(self.d.drive[j]))
+        if output == "dq":
+            c.u_d, c.u_q = command[0], command[1]
+        elif output == "switch":
+            for i in range(3):
+                c.s[i] = int(command[i])
+        else:
+            for i in range(3):
+                c.duty[i] = command[i]
+        c.sigma_d, c.sigma_q, c.i_q_ref, c.aux = diagnostics
+
+    def trace_user(self, j: int, n_steps: int) -> dict:
+        """Joint ``j``'s C controller step by step from the initial state: for each of its first ``n_steps`` steps
+        (fewer if the run ends first) the 12 values of the measurement it saw, the 13 outputs of its fjc_user_out
+        (s1, s2, s3, clipped, u_d, u_q, duty1..3, sigma_d, sigma_q, i_q_ref, aux; for a switch controller u_d ..
+        duty3 are 0, for a dq controller the duties 0.5 and so on: what the engine took) and its state struct's
+        bytes after the step; with the env its init got (13 values) and its params as the simulator wrote them."""
+        ctl = self.users.get(j)
+        if ctl is None:
+            raise FlexjointError(f"joint {j + 1} runs no C controller")
+        self.reset()
+        p = ffi.cast("fj_drive_user_params *", ffi.addressof(self.m.drive[j], "p"))
+        st = ffi.cast("fj_drive_user_state *", ffi.addressof(self.d.drive[j]))
+        every = int(p.every) * self.update_samples(j)
+        jp, inv = self.m.plant.joint[j], self.m.plant.inverter[j]
+        env = [p.T_s, self.update_period(j), inv.U0, self.m.plant.u_max[j], inv.f_pwm, jp.R, jp.L, jp.lambda0, jp.P,
+               self.m.plant.k_t[j], jp.k, jp.J, jp.gamma]
+        nb = int(ctl.entry.state_bytes)
+        params = list(ffi.unpack(ffi.cast("double *" if ctl.precision == "double" else "float *", p.params),
+                                 ctl.n_params))
+        ins, outs, states = [], [], []
+        k = 0
+        while len(ins) < n_steps and k < self.n_samples:
+            meas = self.sense_now()[j]
+            calls = st.calls
+            self.advance(every)
+            k += every
+            if st.calls != calls + 1:  # pragma: no cover - the engine's own timing
+                raise FlexjointError(f"joint {j + 1}: its controller stepped {st.calls - calls} times in {every} "
+                                     "samples")
+            o, c = self.d.out[j], self.d.cmd[j]
+            ins.append(meas)
+            outs.append([o.s[0], o.s[1], o.s[2], c.clipped, c.u_d, c.u_q, c.duty[0], c.duty[1], c.duty[2],
+                         o.sigma_d, o.sigma_q, o.i_q_ref, o.aux])
+            states.append(bytes(ffi.buffer(st.user, nb)))
+        self.reset()
+        return dict(inputs=np.array(ins, dtype=float), outputs=np.array(outs, dtype=float), states=states,
+                    env=[float(v) for v in env], params=[float(v) for v in params], samples_per_step=every)
 
     def restore_references(self) -> None:
         """The scenario's references again on every joint (under an outer loop: its output)."""

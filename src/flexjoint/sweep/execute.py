@@ -75,6 +75,7 @@ def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progres
     if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1):
         raise ConfigError(f"batch_size = {batch_size!r}: must be an integer >= 1")
     check_destination(out_dir, kind="folder", what="--out")
+    check_controllers(spec)
     client = _connect(scheduler)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -83,6 +84,40 @@ def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progres
     finally:
         if client is not None and client is not scheduler:
             client.close()
+
+
+def check_controllers(spec: SweepSpec) -> None:
+    """Compile the sweep's C controllers and check their parameters before anything is written, when the base or an
+    axis has one: of a sweep planned whole (its runs are built already) each run with a distinct set of C
+    controllers (file, precision, parameter names) is built into a C model once; of a lazily planned one the first
+    and the last run. A ConfigError names the run."""
+    from ..sim.runner import prepare
+
+    if not _has_c(spec.base.to_dict()) and not any(_has_c(a.values) for a in spec.axes):
+        return
+    runs = spec.runs
+    n = len(runs)
+    idx = range(n) if getattr(runs, "_cache", None) is not None or isinstance(runs, list) else sorted({0, n - 1})
+    seen = set()
+    for i in idx:
+        sc = runs[i].scenario
+        sig = tuple((c.code, c.precision, tuple(sorted(c.params))) for c in sc.controllers if c.type == "c")
+        if not sig or sig in seen:
+            continue
+        seen.add(sig)
+        try:
+            prepare(sc)
+        except ConfigError as e:
+            raise type(e)(f"sweep run {i} ({sc.name}): {e}") from None
+
+
+def _has_c(data) -> bool:
+    """Some controller table in ``data`` (plain data) is a C controller (``type = "c"``)."""
+    if isinstance(data, dict):
+        return data.get("type") == "c" or any(_has_c(v) for v in data.values())
+    if isinstance(data, list):
+        return any(_has_c(v) for v in data)
+    return False
 
 
 #: seconds to wait for a dask scheduler before giving up (dask's own default is 30 s)
