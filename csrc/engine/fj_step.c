@@ -19,184 +19,9 @@
  * The loop is one always-inlined template, compiled for the planar two-link arm's fast path (n = 2, trig and
  * friction shared between the RK4 stages) and for any arm through the arm table, each with and without split
  * samples; fj_step picks one instance per call (per piece between the outer loop's updates). */
-#include "fj_engine_impl.h"
-#include "fj_integrator_impl.h"
-#include "fj_record_impl.h"
+#include "fj_stages_impl.h"
 #include <stdint.h>
 #include <string.h>
-
-/* ------------------------------------------------------------------ the stages of one joint at t_k */
-/* sense: the true signals at t_k drive the plant's Park transform, the accumulators and the records; the drive sees
- * them through the sensing layer (identical under FJ_SENSE_IDEAL), with its reference */
-static inline FJ_ALWAYS_INLINE void stage_sense(const fj_model *m, fj_data *d, int j, const double *dx,
-                                                const fjc_ref *ref, const int planar2, fjc_meas *truth,
-                                                fjc_meas *meas) {
-    fj_measure_ideal_impl(&m->plant, d->x, dx, j, truth, !planar2);
-    if (m->sensing[j].kind == FJ_SENSE_IDEAL) *meas = *truth; /* fj_sense's ideal path, without the call */
-    else fj_sense(&m->sensing[j], &m->plant, j, &d->sens[j], d->k, d->x, truth, meas);
-    meas->ref = *ref;
-}
-
-/* The inverter's over-current protection at t_k (fj_inverter_guard). A blocked sample: the drive does not run, the
- * inverter applies the zero vector (all lower switches on) in its own kind: switch states -1, dq voltages 0, or leg
- * duties 0, with its transitions and losses accounted. Returns 1 if blocked. Off the hot path. */
-static FJ_COLD int stage_guard(const fj_model *m, fj_data *d, int j, const fjc_meas *truth) {
-    const fj_inverter *ip = &m->plant.inverter[j];
-    const fj_inverter_coeffs *ic = &m->inv_c[j];
-    fj_inverter_state *is = &d->inv[j];
-    if (!fj_inverter_guard(ip, is, d->k, truth->cos_e, truth->sin_e, truth->i_d, truth->i_q)) return 0;
-    static const int8_t low[3] = {-1, -1, -1};
-    const double zero[3] = {0.0, 0.0, 0.0};
-    fj_inverter_out o;
-    switch (ic->kind) {
-    case FJ_INV_SWITCHED:
-        fj_inverter_switched(ip, ic, is, d->k, low, truth->cos_e, truth->sin_e, truth->i_d, truth->i_q, m->T_s,
-                             &d->u_d[j], &d->u_q[j], &o);
-        break;
-    case FJ_INV_AVERAGED:
-        fj_inverter_averaged(ip, ic, is, 0.0, 0.0, truth->cos_e, truth->sin_e, truth->i_d, truth->i_q, m->T_s,
-                             &d->u_d[j], &d->u_q[j], &o);
-        break;
-    default: /* FJ_INV_PWM, FJ_INV_PWM_AVERAGED: the duty registers at 0 from this sample's start */
-        fj_inverter_begin(ic, is, d->k);
-        fj_inverter_block_pwm(is);
-        fj_inverter_pwm(ip, ic, is, d->k, 0, zero, truth->cos_e, truth->sin_e, truth->i_d, truth->i_q, m->T_s,
-                        &d->u_d[j], &d->u_q[j], &o);
-        break;
-    }
-    fj_accum *a = &d->acc[j];
-    a->n_transitions += o.n_tr;
-    if (ic->loss_on) {
-        a->e_inv += o.e_loss;
-        a->e_inv_sw += o.e_sw;
-    }
-    return 1;
-}
-
-/* drive and inverter: the drive's update (every sample; a PWM inverter's at its update instants, where its duties
- * are taken), then the inverter's sample: the held (or mean) dq voltages, transitions, clipping and losses */
-static inline FJ_ALWAYS_INLINE void stage_drive_inverter(const fj_model *m, fj_data *d, const fj_drive_def *def,
-                                                         int j, double t, const fjc_meas *truth,
-                                                         const fjc_meas *meas, const int guard) {
-    const fj_inverter *ip = &m->plant.inverter[j];
-    const fj_inverter_coeffs *ic = &m->inv_c[j];
-    fj_inverter_state *is = &d->inv[j];
-    fj_accum *a = &d->acc[j];
-    fj_cmd *cmd = &d->cmd[j];
-    fj_inverter_out o;
-    /* the inverter's over-current protection, on the true phase currents at t_k (only with a rated peak current) */
-    if (guard && ic->guard && stage_guard(m, d, j, truth)) return;
-    switch (ic->kind) {
-    case FJ_INV_SWITCHED:
-        def->step(&m->drive[j].p, &m->drive_c[j], &d->drive[j], t, meas, &d->out[j], cmd);
-        fj_inverter_switched(ip, ic, is, d->k, d->out[j].s, truth->cos_e, truth->sin_e, truth->i_d, truth->i_q,
-                             m->T_s, &d->u_d[j], &d->u_q[j], &o);
-        break;
-    case FJ_INV_AVERAGED:
-        def->step(&m->drive[j].p, &m->drive_c[j], &d->drive[j], t, meas, &d->out[j], cmd);
-        fj_inverter_averaged(ip, ic, is, cmd->u_d, cmd->u_q, truth->cos_e, truth->sin_e, truth->i_d, truth->i_q,
-                             m->T_s, &d->u_d[j], &d->u_q[j], &o);
-        a->n_dq_clipped += o.clipped;
-        break;
-    default: { /* FJ_INV_PWM, FJ_INV_PWM_AVERAGED */
-        const int update = fj_inverter_begin(ic, is, d->k);
-        if (update) {
-            def->step(&m->drive[j].p, &m->drive_c[j], &d->drive[j], t, meas, &d->out[j], cmd);
-            a->n_dq_clipped += cmd->clipped;
-        }
-        fj_inverter_pwm(ip, ic, is, d->k, update, cmd->duty, truth->cos_e, truth->sin_e, truth->i_d, truth->i_q,
-                        m->T_s, &d->u_d[j], &d->u_q[j], &o);
-        break;
-    }
-    }
-    a->n_transitions += o.n_tr;
-    if (ic->loss_on) {
-        a->e_inv += o.e_loss;
-        a->e_inv_sw += o.e_sw;
-    }
-}
-
-/* ------------------------------------------------------------------ failures (off the hot path) */
-static FJ_COLD fj_status diverged(const fj_model *m, fj_data *d, const double *x_last, const double *x_bad) {
-    memcpy(d->fail_x_prev, x_last, sizeof(double) * m->nx);
-    memcpy(d->fail_x, x_bad, sizeof(double) * m->nx);
-    memcpy(d->x, x_bad, sizeof(double) * m->nx);
-    d->fail_src = FJ_FAIL_STATE;
-    d->k += 1;
-    d->t = (double)d->k * m->T_s;
-    d->fail_t = d->t;
-    d->fail_k = d->k;
-    return FJ_ENONFINITE;
-}
-
-static int finite_n(const double *v, int nv) {
-    for (int i = 0; i < nv; ++i)
-        if (!isfinite(v[i])) return 0;
-    return 1;
-}
-
-/* The reference, measurement or drive output of sample k (the state x at t_k still finite) was not finite: stop at
- * t_k with that state (fail_x = fail_x_prev = x). fail_src names the first of them that was not finite, the
- * measurement read again (the sensing layer caches the reading of sample k, so no new noise is drawn). */
-static FJ_COLD fj_status diverged_inputs(const fj_model *m, fj_data *d, const double *x,
-                                        const fjc_ref *const *ref) {
-    const int n = m->n;
-    int src = FJ_FAIL_OUT;
-    double dx[FJ_MAX_STATE];
-    fj_mech_at(&m->plant, x, dx);
-    for (int j = 0; j < n && src == FJ_FAIL_OUT; ++j) {
-        const double r[4] = {ref[j]->tau_d, ref[j]->tau_d_dot, ref[j]->tau_d_ddot, ref[j]->tau_d_dddot};
-        if (!finite_n(r, 4)) src = FJ_FAIL_REF;
-    }
-    for (int j = 0; j < n && src == FJ_FAIL_OUT; ++j) {
-        fjc_meas truth, meas;
-        fj_measure_ideal_impl(&m->plant, x, dx, j, &truth, 1);
-        fj_sense(&m->sensing[j], &m->plant, j, &d->sens[j], d->k, x, &truth, &meas);
-        const double v[8] = {meas.tau, meas.tau_dot, meas.tau_ddot, meas.i_d, meas.i_q, meas.theta_e, meas.cos_e,
-                             meas.sin_e};
-        if (!finite_n(v, 8)) src = FJ_FAIL_MEAS;
-    }
-    d->fail_src = src;
-    memcpy(d->fail_x_prev, x, sizeof(double) * m->nx);
-    memcpy(d->fail_x, x, sizeof(double) * m->nx);
-    if (x != d->x) memcpy(d->x, x, sizeof(double) * m->nx);
-    d->t = (double)d->k * m->T_s;
-    d->fail_t = d->t;
-    d->fail_k = d->k;
-    return FJ_ENONFINITE;
-}
-
-/* the references of joints j at t (ref_src: the joint whose reference each joint shares) */
-static inline FJ_ALWAYS_INLINE void eval_refs(const fj_model *m, fj_data *d, double t, const int *ref_src, fjc_ref *ref,
-                                              const fjc_ref **rp, const int n) {
-    for (int j = 0; j < n; ++j) {
-        if (ref_src[j] == j) fj_ref_eval_impl(&m->ref[j], t, &d->ref_ext[j], &ref[j]);
-        rp[j] = &ref[ref_src[j]];
-    }
-}
-
-/* the motor side of every ideal torque source set to its joint's tau_d of the sample (fj_plant_ideal_hold) */
-static FJ_COLD void ideal_hold(const fj_plant_coeffs *p, int n, double *x, const fjc_ref *const *rp) {
-    double tau_d[FJ_MAX_JOINTS];
-    for (int j = 0; j < n; ++j) tau_d[j] = rp[j]->tau_d;
-    fj_plant_ideal_hold(p, n, x, tau_d);
-}
-
-/* The record rows row0 .. rec_count - 1, written by a piece of the loop that started at sample k0: each row's
- * q_ref is the outer loop's motion q_d at the row's t_k (the first record instant at or after k0, then every
- * record_every samples). */
-static void record_motion(const fj_model *m, fj_data *d, int64_t k0, int64_t row0) {
-    const int n = m->n;
-    if (!d->rec) return;
-    const int64_t e = m->record_every;
-    int64_t k = k0 + (e - k0 % e) % e;
-    for (int64_t r = row0; r < d->rec_count; ++r, k += e) {
-        double q_d[FJ_MAX_JOINTS], qd_d[FJ_MAX_JOINTS], qdd_d[FJ_MAX_JOINTS];
-        fj_outer_motion(&m->outer, n, (double)k * m->T_s, q_d, qd_d, qdd_d);
-        double *row = d->rec + r * FJ_NREC * n;
-        for (int j = 0; j < n; ++j) row[FJ_REC_Q_REF * n + j] = q_d[j];
-    }
-}
 
 /* ------------------------------------------------------------------ the sample loop */
 static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d, int64_t n_samples, const int n,
@@ -249,7 +74,7 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
         const fjc_ref *rp[FJ_MAX_JOINTS]; /* joint j's reference: its own, or that of the joint it shares */
         if (!planar2) {
             eval_refs(m, d, t, ref_src, ref, rp, n);
-            if (p->ideal_any) ideal_hold(p, n, x, rp);
+            if (p->ideal_any) fj_ideal_hold(p, n, x, rp);
         }
         /* sense: the mechanics at t_k (k1's mechanical part, q_ddot for tau_ddot) */
         double sq[FJ_MAX_JOINTS], cq[FJ_MAX_JOINTS], th[FJ_MAX_JOINTS];
@@ -314,8 +139,8 @@ static inline FJ_ALWAYS_INLINE fj_status run_loop(const fj_model *m, fj_data *d,
                  * were not (checked in the same sum) */
                 if (i + 1 == nb && sub + 1 == n_sub && !fj_all_finite_from(fj_fin_sum(fin), xn, nx)) {
                     const double *x0 = (split || n_sub > 1) ? x_prev : x;
-                    if (!(fj_fin_sum(fin) == 0.0)) return diverged_inputs(m, d, x0, rp);
-                    return diverged(m, d, x0, xn);
+                    if (!(fj_fin_sum(fin) == 0.0)) return fj_diverged_inputs(m, d, x0, rp);
+                    return fj_diverged(m, d, x0, xn);
                 }
                 memcpy(x, xn, sizeof(double) * nx);
             }
@@ -361,18 +186,11 @@ static fj_status run_outer(const fj_model *m, fj_data *d, int64_t n_samples) {
         if (piece > n_samples) piece = n_samples;
         const int64_t k0 = d->k, row0 = d->rec_count;
         const fj_status st = m->split ? run_split_generic(m, d, piece) : run_generic(m, d, piece);
-        record_motion(m, d, k0, row0);
+        fj_record_motion(m, d, k0, row0);
         if (st != FJ_OK) return st;
         n_samples -= piece;
     }
     return FJ_OK;
-}
-
-/* the planar fast path: the planar two-link arm with undamped joints and no ideal torque source, unless the n-joint
- * path is asked for */
-static int fast_path(const fj_model *m) {
-    return m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO && !m->plant.c.damped &&
-           !m->plant.c.ideal_any;
 }
 
 fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
@@ -384,44 +202,7 @@ fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
         return fj_err_set(&d->err, "n_samples", "<= INT64_MAX - k (the sample count)", (double)n_samples);
     /* an outer loop: its updates between pieces of the n-joint path */
     if (m->outer.kind != FJ_OUTER_NONE) return run_outer(m, d, n_samples);
-    const int fast = fast_path(m);
+    const int fast = fj_fast_path(m);
     if (m->split) return fast ? run_split_planar2(m, d, n_samples) : run_split_generic(m, d, n_samples);
     return fast ? run_planar2(m, d, n_samples) : run_generic(m, d, n_samples);
-}
-
-/* ------------------------------------------------------------------ what the drives see at the next sample */
-/* The sense stage of the next sample t_k = d->k T_s, as run_loop computes it (the same inline functions on the same
- * state, so the same bits; the sensing layer caches its reading of sample k, so fj_step then sees this one). */
-fj_status fj_sense_now(const fj_model *m, fj_data *d, fjc_meas *meas, int n_meas) {
-    if (!m || !d || !meas) return FJ_EARG;
-    if (m->magic != FJ_MAGIC || d->magic != FJ_MAGIC) return FJ_EINIT;
-    if (!fj_model_sane(m, &d->err)) return FJ_EARG;
-    const int n = m->n;
-    if (n_meas < n) return fj_err_set(&d->err, "n_meas (must be >= the model's joints)", NULL, n_meas);
-    const int fast = fast_path(m);
-    const double t = (double)d->k * m->T_s;
-    /* under an outer loop, the references of the next sample: its update there (on a copy of its state: fj_step
-     * makes the same one), else the held output. (An ideal torque source's motor side is set at the sample's start:
-     * what this senses is before that.) */
-    fjc_ref ext[FJ_MAX_JOINTS];
-    memcpy(ext, d->ref_ext, sizeof(fjc_ref) * n);
-    if (m->outer.kind != FJ_OUTER_NONE && d->k % m->outer.every == 0) {
-        fj_outer_state o = d->outer;
-        fj_outer_update(&m->outer, &m->plant.arm, n, t, d->x, d->x + n, &o);
-        for (int j = 0; j < n; ++j) {
-            ext[j].tau_d = o.tau_d[j];
-            ext[j].tau_d_dot = ext[j].tau_d_ddot = ext[j].tau_d_dddot = 0.0;
-        }
-    }
-    double sq[FJ_MAX_JOINTS], cq[FJ_MAX_JOINTS], th[FJ_MAX_JOINTS], k1[FJ_MAX_STATE];
-    if (fast) fj_start_deriv(&m->plant.c, &m->plant.arm, d->x, sq, cq, th, k1, 2, 1);
-    else fj_start_deriv(&m->plant.c, &m->plant.arm, d->x, sq, cq, th, k1, n, 0);
-    for (int j = 0; j < n; ++j) {
-        fjc_ref ref;
-        fjc_meas truth;
-        fj_ref_eval_impl(&m->ref[j], t, &ext[j], &ref);
-        if (fast) stage_sense(m, d, j, k1, &ref, 1, &truth, &meas[j]);
-        else stage_sense(m, d, j, k1, &ref, 0, &truth, &meas[j]);
-    }
-    return FJ_OK;
 }
