@@ -39,10 +39,12 @@ LAYERS = {
     "dyn": ["dyn", "base"],
     "plant": ["plant", "dyn", "base", "ctrl"],
     "sense": ["sense", "plant", "dyn", "base", "ctrl"],
-    "engine": ["engine", "engine/drives", "include", "sense", "plant", "dyn", "base", "ctrl"],
+    "engine": ["engine", "engine/drives", "engine/lanes", "include", "sense", "plant", "dyn", "base", "ctrl"],
 }
-#: the folders of a layer's sources (the engine's drive adapters are its sub-folder)
-SOURCES = {"engine": ["engine", "engine/drives"]}
+#: the folders of a layer's sources (the engine's drive adapters and lane kernel are its sub-folders)
+SOURCES = {"engine": ["engine", "engine/drives", "engine/lanes"]}
+#: the lane pass (docs/batch.md): the lane kernel and the adapters' lane parts, at the portable width
+LANE_PASS = ["-DFJ_LANES=2", "-DFJ_LANE_ISA=portable"]
 
 CC = os.environ.get("CC", "cc")
 pytestmark = pytest.mark.skipif(shutil.which(CC) is None or shutil.which("nm") is None,
@@ -122,8 +124,10 @@ def test_each_layer_builds_with_only_its_allowed_includes(layer, tmp_path):
     srcs = sorted(p for d in SOURCES.get(layer, [layer]) for p in (CSRC / d).glob("*.c"))
     assert srcs, f"csrc/{layer} has no sources"
     for src in srcs:
-        # the drive adapters are also compiled in float (their single-precision twins' float side)
-        precs = [[], ["-DFJC_SINGLE_PRECISION"]] if src.parent.name == "drives" else [[]]
+        # the drive adapters are also compiled in float (their single-precision twins' float side) and in the lane
+        # pass (their lanes, if any); the lane kernel only in the lane pass
+        precs = ([[], ["-DFJC_SINGLE_PRECISION"], LANE_PASS] if src.parent.name == "drives" else
+                 [LANE_PASS] if src.parent.name == "lanes" else [[]])
         for prec in precs:
             _cc(*STRICT, "-DFJ_VERSION_STRING=\"0\"", *prec, *incs, "-c", str(src),
                 "-o", str(tmp_path / (src.stem + ".o")), cwd=tmp_path)

@@ -1,8 +1,12 @@
 /* docs/controllers.md §4: sliding-mode estimator (paper eq. 33-34, 39-41, appendix 1A-1M, Fig. A3) with the
- * §1 sliding-mode current loop. Design model: tau_ddot + a tau + d = b tau_m. */
+ * §1 sliding-mode current loop. Design model: tau_ddot + a tau + d = b tau_m. The law is the template
+ * fjc_sme_tpl_impl.h, shared with the simulator's batched lanes. */
 #include "fjc_sme.h"
 #include "fjc_math_impl.h"
 #include "fjc_switching.h"
+#include "fjc_transform_impl.h"
+#include "fjc_inst_impl.h"
+#include "fjc_sme_tpl_impl.h"
 
 fjc_status fjc_sme_init(const fjc_sme_params *p, fjc_sme_coeffs *c) {
     if (!FJC_POS(p->c0) || !FJC_POS(p->c1) || !FJC_POS(p->M_s) || !FJC_POS(p->mu) || !FJC_POS(p->i_max) ||
@@ -38,44 +42,6 @@ void fjc_sme_reset(fjc_sme_state *s, const fjc_meas *in0) {
 
 fjc_status fjc_sme_step(const fjc_sme_params *p, const fjc_sme_coeffs *c, fjc_sme_state *s, const fjc_meas *in,
                         fjc_out *out) {
-    const fjc_real e = in->ref.tau_d - in->tau;
-    const fjc_real e_dot = in->ref.tau_d_dot - in->tau_dot;
-    /* nu = tau_d_ddot + c1 e_dot + c0 e: desired tau_ddot (feed-forward + pole placement) */
-    const fjc_real nu = in->ref.tau_d_ddot + p->c1 * e_dot + p->c0 * e;
-    /* tau_f = (a_hat tau + nu) / b_hat;  tau_r = -w / b_hat */
-    const fjc_real tau_f = (p->a_hat * in->tau + nu) * c->inv_b_hat;
-    const fjc_real tau_r = -s->w * c->inv_b_hat;
-    /* v = -M_s sign(z - tau_dot), sign(0) = -1 as in §0 */
-#ifdef FJC_SINGLE_PRECISION
-    const fjc_real ez = s->z + (s->tau_dot_prev - in->tau_dot); /* z - tau_dot from the float state d */
-#else
-    const fjc_real ez = s->z - in->tau_dot;
-#endif
-    const fjc_real v = (ez > FJC_R(0.0)) ? -p->M_s : p->M_s;
-    /* tau_m = tau_f + tau_r;  i_q* = clip(tau_m / k_t, -i_max, i_max) */
-    fjc_real iq_ref = (tau_f + tau_r) * c->inv_k_t;
-    if (iq_ref > p->i_max) iq_ref = p->i_max;
-    if (iq_ref < -p->i_max) iq_ref = -p->i_max;
-    /* §1 current loop */
-    out->sigma_d = in->i_d;
-    out->sigma_q = in->i_q - iq_ref;
-    out->i_q_ref = iq_ref;
-    out->aux = s->w;
-    fjc_switching_law(out->sigma_d, out->sigma_q, in->cos_e, in->sin_e, out->s);
-    /* forward Euler over T_s, after the output (explicit, no algebraic loop):
-     *   z_dot = nu + b_hat tau_r + v,   mu w_dot = v - w */
-#ifdef FJC_SINGLE_PRECISION
-    s->z = ez + p->T_s * (nu + p->b_hat * tau_r + v); /* d_{k+1} */
-    s->tau_dot_prev = in->tau_dot;
-    {   /* w += (T_s/mu)(v - w), compensated (Kahan): w_lo carries what the float w could not hold */
-        const fjc_real y = c->Ts_over_mu * (v - s->w) - s->w_lo;
-        const fjc_real t = s->w + y;
-        s->w_lo = (t - s->w) - y;
-        s->w = t;
-    }
-#else
-    s->z += p->T_s * (nu + p->b_hat * tau_r + v);
-    s->w += c->Ts_over_mu * (v - s->w);
-#endif
+    fjc_sme_law(p, c, s, in, out);
     return FJC_OK;
 }

@@ -15,28 +15,13 @@ static FJ_COLD void fj_record_voltages(const fj_model *m, const fj_data *d, int 
     r[FJ_REC_V_C * n + j] = v[2];
 }
 
-/* Accumulators of joint j at t_k (true signals `truth`, the drive's output `out`, the reference tau_d), and the
- * record row `r` when not NULL (layout fj_rec_var; meas: what the controller saw; the switch or leg states of the
- * inverter). */
-static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *truth,
-                                               const fjc_meas *meas, const fjc_out *out, double *r, const int n) {
+/* The record row of joint j at t_k (layout fj_rec_var; truth: the true signals, meas: what the controller saw, out:
+ * the drive's output; the state, voltages and inverter state of d). Also the batched lanes' writer of their rows. */
+static inline FJ_ALWAYS_INLINE void fj_record_row(const fj_model *m, const fj_data *d, int j, const fjc_meas *truth,
+                                                  const fjc_meas *meas, const fjc_out *out, double *r, const int n) {
     const fj_joint *jp = &m->plant.joint[j];
-    fj_accum *a = &d->acc[j];
     const double iq = d->x[5 * n + j];
     const double emf = jp->lambda0 * jp->P * jp->gamma * d->x[3 * n + j];
-    const double abs_iq = fabs(iq), abs_emf = fabs(emf);
-    a->peak_abs_iq = abs_iq > a->peak_abs_iq ? abs_iq : a->peak_abs_iq;
-    a->peak_abs_emf = abs_emf > a->peak_abs_emf ? abs_emf : a->peak_abs_emf;
-    a->n_emf_over += abs_emf > m->plant.u_max[j];
-    a->n_out_band += (fabs(out->sigma_d) > m->band_d[j]) | (fabs(out->sigma_q) > m->band_q[j]);
-    const double e = meas->ref.tau_d - truth->tau;
-    a->sum_e2 += e * e;
-    if (t >= m->t_steady) {
-        a->sum_e2_steady += e * e;
-        if (fabs(e) > a->max_abs_e_steady) a->max_abs_e_steady = fabs(e);
-        a->n_steady += 1;
-    }
-    if (!r) return;
     const double id = d->x[4 * n + j];
     r[FJ_REC_Q * n + j] = d->x[j];
     r[FJ_REC_Q_DOT * n + j] = d->x[n + j];
@@ -77,6 +62,30 @@ static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, in
     r[FJ_REC_SIN_E_MEAS * n + j] = meas->sin_e;
     r[FJ_REC_P_INV * n + j] = d->inv[j].p_loss;
     fj_record_voltages(m, d, j, truth, r, n);
+}
+
+/* Accumulators of joint j at t_k (true signals `truth`, the drive's output `out`, the reference tau_d), and the
+ * record row `r` when not NULL (layout fj_rec_var; meas: what the controller saw; the switch or leg states of the
+ * inverter). */
+static inline FJ_ALWAYS_INLINE void fj_account(const fj_model *m, fj_data *d, int j, double t, const fjc_meas *truth,
+                                               const fjc_meas *meas, const fjc_out *out, double *r, const int n) {
+    const fj_joint *jp = &m->plant.joint[j];
+    fj_accum *a = &d->acc[j];
+    const double iq = d->x[5 * n + j];
+    const double emf = jp->lambda0 * jp->P * jp->gamma * d->x[3 * n + j];
+    const double abs_iq = fabs(iq), abs_emf = fabs(emf);
+    a->peak_abs_iq = abs_iq > a->peak_abs_iq ? abs_iq : a->peak_abs_iq;
+    a->peak_abs_emf = abs_emf > a->peak_abs_emf ? abs_emf : a->peak_abs_emf;
+    a->n_emf_over += abs_emf > m->plant.u_max[j];
+    a->n_out_band += (fabs(out->sigma_d) > m->band_d[j]) | (fabs(out->sigma_q) > m->band_q[j]);
+    const double e = meas->ref.tau_d - truth->tau;
+    a->sum_e2 += e * e;
+    if (t >= m->t_steady) {
+        a->sum_e2_steady += e * e;
+        if (fabs(e) > a->max_abs_e_steady) a->max_abs_e_steady = fabs(e);
+        a->n_steady += 1;
+    }
+    if (r) fj_record_row(m, d, j, truth, meas, out, r, n);
 }
 
 /* The finite check of joint j's sample inputs and outputs, folded into the once-per-sample state check (fj_step.c):

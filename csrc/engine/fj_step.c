@@ -16,6 +16,7 @@
 #include "fj_engine_impl.h"
 #include "fj_integrator_impl.h"
 #include "fj_record_impl.h"
+#include "fj_batch_impl.h"
 #include <string.h>
 
 /* ------------------------------------------------------------------ the stages of one joint at t_k */
@@ -267,4 +268,12 @@ fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
     const int fast = m->plant.arm.kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO && !m->plant.c.damped;
     if (m->split) return fast ? run_split_planar2(m, d, n_samples) : run_split_generic(m, d, n_samples);
     return fast ? run_planar2(m, d, n_samples) : run_generic(m, d, n_samples);
+}
+
+/* ------------------------------------------------------------------ for the batched lanes (fj_batch_impl.h) */
+fj_status fj_step_diverged(const fj_model *m, fj_data *d, const double *x_last, const double *x_bad) {
+    return diverged(m, d, x_last, x_bad);
+}
+fj_status fj_step_diverged_inputs(const fj_model *m, fj_data *d, const double *x, const fjc_ref *const *ref) {
+    return diverged_inputs(m, d, x, ref);
 }

@@ -48,38 +48,17 @@ static inline void fj_pwm_legs_at(const fj_inverter *p, const fj_inverter_coeffs
         legs[i] = fj_pwm_leg(h, s->duty[i], s->duty_prev[i], half, p->dead_time, s->sign_i[i], t_loc) ? 1 : -1;
 }
 
-/* ------------------------------------------------------------------ losses */
-/* conduction power of a leg carrying i [W] */
-static inline double fj_inv_cond(const fj_inverter_loss *l, double i) {
-    const double a = fabs(i);
-    return (l->V0 + l->r_on * a) * a;
-}
-/* energy of one transition of a leg carrying i at DC-link voltage U_dc [J] */
-static inline double fj_inv_sw(const fj_inverter_loss *l, double U_dc, double i) {
-    return l->E_sw > 0.0 ? l->E_sw * (U_dc / l->U_ref) * (fabs(i) / l->I_ref) : 0.0;
-}
-
-/* phase currents i_k = i_d cos theta_k - i_q sin theta_k at the true angle (c, s = cos, sin theta_e) */
-static inline void fj_phase_currents(double c, double s, double i_d, double i_q, double ip[3]) {
-    double ia, ib;
-    fjc_inv_park(c, s, i_d, i_q, &ia, &ib);
-    fjc_inv_clarke(ia, ib, ip);
-}
+/* ------------------------------------------------------------------ losses, phase currents, the averaged hexagon
+ * (the template fj_inverter_tpl_impl.h: fj_inv_cond, fj_inv_sw, fj_phase_currents, fj_inverter_loss_sample,
+ * fj_avg_inverter_cs; also instantiated for the batched lanes) */
+#include "fj_inst_impl.h"
+#include "fj_inverter_tpl_impl.h"
 
 /* Loss energy of one sample: conduction at the currents of t_k held over T_s, plus E_sw per leg transition
  * (n_tr[k] of them, at the current of t_k). Sets s->p_loss and o->e_loss, o->e_sw. */
 static inline void fj_inverter_losses(const fj_inverter *p, const fj_inverter_coeffs *c, fj_inverter_state *s,
                                       const double ip[3], const double n_tr[3], double T_s, fj_inverter_out *o) {
-    const fj_inverter_loss *l = &p->loss;
-    double pc = 0.0, esw = 0.0;
-    for (int k = 0; k < 3; ++k) {
-        pc += fj_inv_cond(l, ip[k]);
-        esw += n_tr[k] * fj_inv_sw(l, c->U_dc, ip[k]);
-    }
-    const double e = pc * T_s + esw;
-    s->p_loss = e / T_s;
-    o->e_loss = e;
-    o->e_sw = esw;
+    fj_inverter_loss_sample(&p->loss, c->U_dc, ip, n_tr, T_s, &s->p_loss, &o->e_loss, &o->e_sw);
 }
 
 /* ------------------------------------------------------------------ the kinds, one sample each
@@ -103,27 +82,6 @@ static inline FJ_ALWAYS_INLINE void fj_inverter_switched(const fj_inverter *p, c
         const double n_tr[3] = {k > 0 && p0 != cmd[0], k > 0 && p1 != cmd[1], k > 0 && p2 != cmd[2]};
         fj_inverter_losses(p, c, s, ip, n_tr, T_s, o);
     }
-}
-
-/* Averaged inverter (docs/model.md §5): the switched inverter's six active vectors span a hexagon in the
- * alpha-beta plane with vertices of radius (4/3) U0 at angles j pi/3 (phase 1 along alpha). A commanded (u_d, u_q)
- * outside it is scaled radially onto its boundary. Hexagon: |u . n_j| <= (4/3) U0 cos(pi/6) for the edge normals
- * n_j at pi/6 + j pi/3. c, s: cos/sin of theta_e. Returns 1 if clipped. */
-static inline int fj_avg_inverter_cs(double c, double s, double U0, double *u_d, double *u_q) {
-    double ua, ub;
-    fjc_inv_park(c, s, *u_d, *u_q, &ua, &ub);
-    const double lim = (4.0 / 3.0) * U0 * FJC_SQRT3_2;
-    /* edge normals at 30, 90, 150 degrees (the other three are their negatives) */
-    const double p1 = fabs(FJC_SQRT3_2 * ua + 0.5 * ub);
-    const double p2 = fabs(ub);
-    const double p3 = fabs(-FJC_SQRT3_2 * ua + 0.5 * ub);
-    double pmax = p1 > p2 ? p1 : p2;
-    pmax = pmax > p3 ? pmax : p3;
-    if (pmax <= lim) return 0;
-    const double scale = lim / pmax;
-    *u_d *= scale;
-    *u_q *= scale;
-    return 1;
 }
 
 /* Averaged: the dq command (u_d_cmd, u_q_cmd) clipped to the hexagon, conduction losses only (no switching

@@ -3,7 +3,35 @@
 #include "fj_drive_impl.h"
 #include "fjc_dsmc.h"
 
-#ifndef FJC_SINGLE_PRECISION
+#if defined(FJ_LANES)
+/* ------------------------------------------------------------------ the lanes (docs/batch.md §4): the law's
+ * template on the lane images of its structs, in every lane the bits of the scalar step */
+#include "fj_lanes_model_impl.h"
+typedef struct {
+    fj_vd c0, c1, kappa, T_s;
+} fjc_dsmc_params_lanes;
+typedef struct {
+    fj_vd c0, c1, kappa;
+} fjc_dsmc_coeffs_lanes;
+typedef struct {
+    fj_vd sigma_q;
+} fjc_dsmc_state_lanes;
+FJ_LANES_AT(fjc_dsmc_params, kappa);
+FJ_LANES_AT(fjc_dsmc_params, T_s);
+FJ_LANES_SIZE(fjc_dsmc_params);
+FJ_LANES_AT(fjc_dsmc_coeffs, kappa);
+FJ_LANES_SIZE(fjc_dsmc_coeffs);
+FJ_LANES_SIZE(fjc_dsmc_state);
+#include "fj_lanes_inst_impl.h"
+#include "fjc_dsmc_tpl_impl.h"
+
+static void lanes_step(const void *p, const void *c, void *s, fj_vd t, const fjc_meas_lanes *in, fjc_out_lanes *out,
+                       fj_cmd_lanes *cmd) {
+    (void)p, (void)t, (void)cmd;
+    fjc_dsmc_law_lanes(c, s, in, out);
+}
+FJ_DRIVE_LANES(dsmc) = {"dsmc", lanes_step};
+#elif !defined(FJC_SINGLE_PRECISION)
 FJ_DRIVE_FITS(fjc_dsmc_coeffs, fj_drive_coeffs);
 FJ_DRIVE_FITS(fjc_dsmc_state, fj_drive_state);
 

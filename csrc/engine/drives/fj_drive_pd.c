@@ -3,7 +3,35 @@
 #include "fj_drive_impl.h"
 #include "fjc_pd.h"
 
-#ifndef FJC_SINGLE_PRECISION
+#if defined(FJ_LANES)
+/* ------------------------------------------------------------------ the lanes (docs/batch.md §4): the law's
+ * template on the lane images of its structs, in every lane the bits of the scalar step */
+#include "fj_lanes_model_impl.h"
+typedef struct {
+    fj_vd k_p, k_d, i_max, T_s;
+} fjc_pd_params_lanes;
+typedef struct {
+    fj_vd inv_i_max;
+} fjc_pd_coeffs_lanes;
+typedef struct {
+    fj_vd i_q_ref;
+} fjc_pd_state_lanes;
+FJ_LANES_AT(fjc_pd_params, k_d);
+FJ_LANES_AT(fjc_pd_params, i_max);
+FJ_LANES_AT(fjc_pd_params, T_s);
+FJ_LANES_SIZE(fjc_pd_params);
+FJ_LANES_SIZE(fjc_pd_coeffs);
+FJ_LANES_SIZE(fjc_pd_state);
+#include "fj_lanes_inst_impl.h"
+#include "fjc_pd_tpl_impl.h"
+
+static void lanes_step(const void *p, const void *c, void *s, fj_vd t, const fjc_meas_lanes *in, fjc_out_lanes *out,
+                       fj_cmd_lanes *cmd) {
+    (void)t, (void)cmd;
+    fjc_pd_law_lanes(p, c, s, in, out);
+}
+FJ_DRIVE_LANES(pd) = {"pd", lanes_step};
+#elif !defined(FJC_SINGLE_PRECISION)
 FJ_DRIVE_FITS(fjc_pd_coeffs, fj_drive_coeffs);
 FJ_DRIVE_FITS(fjc_pd_state, fj_drive_state);
 

@@ -3,7 +3,43 @@
 #include "fj_drive_impl.h"
 #include "fjc_sme.h"
 
-#ifndef FJC_SINGLE_PRECISION
+#if defined(FJ_LANES)
+/* ------------------------------------------------------------------ the lanes (docs/batch.md §4): the law's
+ * template on the lane images of its structs, in every lane the bits of the scalar step */
+#include "fj_lanes_model_impl.h"
+typedef struct {
+    fj_vd c0, c1, M_s, mu, i_max, k_t, a_hat, b_hat, T_s;
+} fjc_sme_params_lanes;
+typedef struct {
+    fj_vd inv_b_hat, inv_k_t, Ts_over_mu;
+} fjc_sme_coeffs_lanes;
+typedef struct {
+    fj_vd z, w;
+} fjc_sme_state_lanes;
+FJ_LANES_AT(fjc_sme_params, c1);
+FJ_LANES_AT(fjc_sme_params, M_s);
+FJ_LANES_AT(fjc_sme_params, mu);
+FJ_LANES_AT(fjc_sme_params, i_max);
+FJ_LANES_AT(fjc_sme_params, k_t);
+FJ_LANES_AT(fjc_sme_params, a_hat);
+FJ_LANES_AT(fjc_sme_params, b_hat);
+FJ_LANES_AT(fjc_sme_params, T_s);
+FJ_LANES_SIZE(fjc_sme_params);
+FJ_LANES_AT(fjc_sme_coeffs, inv_k_t);
+FJ_LANES_AT(fjc_sme_coeffs, Ts_over_mu);
+FJ_LANES_SIZE(fjc_sme_coeffs);
+FJ_LANES_AT(fjc_sme_state, w);
+FJ_LANES_SIZE(fjc_sme_state);
+#include "fj_lanes_inst_impl.h"
+#include "fjc_sme_tpl_impl.h"
+
+static void lanes_step(const void *p, const void *c, void *s, fj_vd t, const fjc_meas_lanes *in, fjc_out_lanes *out,
+                       fj_cmd_lanes *cmd) {
+    (void)t, (void)cmd;
+    fjc_sme_law_lanes(p, c, s, in, out);
+}
+FJ_DRIVE_LANES(sme) = {"sme", lanes_step};
+#elif !defined(FJC_SINGLE_PRECISION)
 FJ_DRIVE_FITS(fjc_sme_coeffs, fj_drive_coeffs);
 FJ_DRIVE_FITS(fjc_sme_state, fj_drive_state);
 
