@@ -15,6 +15,8 @@
  *   FJ_VNOT(b)        !b
  *   FJ_VABS(x)        |x|
  *   FJ_VWHERE(b, lhs, rhs)  if (b) lhs = rhs;  (lanes: in the lanes of b)
+ *   FJ_VINLINE        the inlining of a template function (scalar: the compiler's choice, as before the templates;
+ *                     lanes: always, so that no call spills the vector registers)
  * Templates include what they call; a template header may be included in one unit once per instance. */
 #ifndef FJ_INST_IMPL_H
 #define FJ_INST_IMPL_H
@@ -28,6 +30,7 @@
 #define FJ_SCALAR_VSEL(b, x, y) ((b) ? (x) : (y))
 #define FJ_SCALAR_VNOT(b) (!(b))
 #define FJ_SCALAR_VABS(x) fabs(x)
+#define FJ_SCALAR_VINLINE
 #define FJ_SCALAR_VWHERE(b, lhs, rhs) \
     do {                              \
         if (b) (lhs) = (rhs);         \
@@ -45,6 +48,7 @@
 #undef FJ_VNOT
 #undef FJ_VABS
 #undef FJ_VWHERE
+#undef FJ_VINLINE
 #define FJ_V FJ_SCALAR_V
 #define FJ_VB FJ_SCALAR_VB
 #define FJ_VN FJ_SCALAR_VN
@@ -54,3 +58,4 @@
 #define FJ_VNOT FJ_SCALAR_VNOT
 #define FJ_VABS FJ_SCALAR_VABS
 #define FJ_VWHERE FJ_SCALAR_VWHERE
+#define FJ_VINLINE FJ_SCALAR_VINLINE

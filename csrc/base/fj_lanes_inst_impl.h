@@ -10,6 +10,7 @@
 #undef FJ_VNOT
 #undef FJ_VABS
 #undef FJ_VWHERE
+#undef FJ_VINLINE
 #define FJ_V fj_vd
 #define FJ_VB fj_vm
 #define FJ_VN(name) name##_lanes
@@ -19,6 +20,7 @@
 #define FJ_VNOT(b) (~(b))
 #define FJ_VABS(x) fj_vabs(x)
 #define FJ_VWHERE(b, lhs, rhs) ((lhs) = fj_vsel((b), (rhs), (lhs)))
+#define FJ_VINLINE FJ_ALWAYS_INLINE
 /* the controller library's templates (the *_tpl_impl.h of csrc/ctrl) use the same scheme with the prefix FJC_ */
 #undef FJC_V
 #undef FJC_VB
@@ -29,6 +31,7 @@
 #undef FJC_VSEL
 #undef FJC_VSWITCH
 #undef FJC_VTANH
+#undef FJC_VINLINE
 #define FJC_V fj_vd
 #define FJC_VB fj_vm
 #define FJC_VS fj_vd /* a phase switch state: +1.0 or -1.0 per lane */
@@ -38,4 +41,5 @@
 #define FJC_VSEL(b, x, y) fj_vsel((b), (x), (y))
 #define FJC_VSWITCH(b) fj_vsel((b), fj_vsplat(-1.0), fj_vsplat(1.0))
 #define FJC_VTANH(x) fj_vtanh(x)
+#define FJC_VINLINE FJ_ALWAYS_INLINE
 

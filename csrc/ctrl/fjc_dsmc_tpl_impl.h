@@ -5,7 +5,7 @@
  *   sigma_d = s_d   = kappa (i_d - 0)
  * [erratum E5, docs/errata.md: the paper's eq. 15 and 30 are inconsistent with its eq. 16-19; this s_tau is the
  * consistent one.] */
-static inline void FJC_VN(fjc_dsmc_law)(const FJC_VT(fjc_dsmc_coeffs) *c, FJC_VT(fjc_dsmc_state) *s,
+static inline FJC_VINLINE void FJC_VN(fjc_dsmc_law)(const FJC_VT(fjc_dsmc_coeffs) *c, FJC_VT(fjc_dsmc_state) *s,
                                         const FJC_VT(fjc_meas) *in, FJC_VT(fjc_out) *out) {
     const FJC_V s_tau = (in->tau_ddot - in->ref.tau_d_ddot) + c->c1 * (in->tau_dot - in->ref.tau_d_dot) +
                         c->c0 * (in->tau - in->ref.tau_d);

@@ -12,6 +12,7 @@
  *   FJC_VSEL(b, x, y) b ? x : y
  *   FJC_VSWITCH(b)    the switch state -1 where b, else +1
  *   FJC_VTANH(x)      tanh (the precision's own, FJC_TANH)
+ *   FJC_VINLINE       the inlining of a template function (empty here: the compiler's choice)
  * Included again before each template (outside the include guard on purpose: it selects the scalar instance). */
 #include "fjc_math_impl.h"
 #undef FJC_V
@@ -23,6 +24,7 @@
 #undef FJC_VSEL
 #undef FJC_VSWITCH
 #undef FJC_VTANH
+#undef FJC_VINLINE
 #define FJC_V fjc_real
 #define FJC_VB int
 #define FJC_VS int8_t
@@ -32,3 +34,4 @@
 #define FJC_VSEL(b, x, y) ((b) ? (x) : (y))
 #define FJC_VSWITCH(b) ((int8_t)((b) ? -1 : 1))
 #define FJC_VTANH(x) FJC_TANH(x)
+#define FJC_VINLINE

@@ -1,7 +1,7 @@
 /* Template (fjc_inst_impl.h): the PD law of fjc_pd_step over the value type FJC_V (docs/controllers.md §1-2; paper
  * eq. 8, Fig. A1). Instantiated for fjc_real by fjc_pd.c and for the batched lanes by the drive adapter's lane pass
  * (csrc/engine/drives/fj_drive_pd.c). Calls the instance's switching law. No include guard. */
-static inline void FJC_VN(fjc_pd_law)(const FJC_VT(fjc_pd_params) *p, const FJC_VT(fjc_pd_coeffs) *c,
+static inline FJC_VINLINE void FJC_VN(fjc_pd_law)(const FJC_VT(fjc_pd_params) *p, const FJC_VT(fjc_pd_coeffs) *c,
                                       FJC_VT(fjc_pd_state) *s, const FJC_VT(fjc_meas) *in, FJC_VT(fjc_out) *out) {
     /* e = tau_d - tau, e_dot = tau_d_dot - tau_dot */
     const FJC_V e = in->ref.tau_d - in->tau;

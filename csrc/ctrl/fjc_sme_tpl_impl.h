@@ -2,7 +2,7 @@
  * eq. 33-34, 39-41, appendix 1A-1M, Fig. A3; the float build's state is explained in fjc_sme.c). Instantiated for
  * fjc_real by fjc_sme.c and for the batched lanes by the drive adapter's lane pass (csrc/engine/drives/
  * fj_drive_sme.c). Calls the instance's switching law. No include guard. */
-static inline void FJC_VN(fjc_sme_law)(const FJC_VT(fjc_sme_params) *p, const FJC_VT(fjc_sme_coeffs) *c,
+static inline FJC_VINLINE void FJC_VN(fjc_sme_law)(const FJC_VT(fjc_sme_params) *p, const FJC_VT(fjc_sme_coeffs) *c,
                                        FJC_VT(fjc_sme_state) *s, const FJC_VT(fjc_meas) *in, FJC_VT(fjc_out) *out) {
     const FJC_V e = in->ref.tau_d - in->tau;
     const FJC_V e_dot = in->ref.tau_d_dot - in->tau_dot;

@@ -5,7 +5,7 @@
  *   s_k = -sign(Omega_k),  sign(x) = +1 for x > 0, -1 otherwise (Omega_k = 0 gives s_k = +1)
  * Omega_k is the phase-k component of the vector (sigma_d, -sigma_q) rotated by theta_e: inverse Park, then
  * inverse Clarke. */
-static inline void FJC_VN(fjc_switching_law_impl)(FJC_V sigma_d, FJC_V sigma_q, FJC_V cos_e, FJC_V sin_e,
+static inline FJC_VINLINE void FJC_VN(fjc_switching_law_impl)(FJC_V sigma_d, FJC_V sigma_q, FJC_V cos_e, FJC_V sin_e,
                                                    FJC_VS s[3]) {
     FJC_V a, b, om[3];
     FJC_VN(fjc_inv_park)(cos_e, sin_e, sigma_d, sigma_q, &a, &b);

@@ -24,15 +24,22 @@ typedef struct {
 } fj_batch_params;
 
 FJ_STATIC_ASSERT(sizeof(fj_batch_params) % 8 == 0, fj_batch_params_words);
-FJ_STATIC_ASSERT(FJ_BATCH_MAX * sizeof(fj_batch_params) + 64 <= FJ_BATCH_STORE_WORDS * sizeof(double),
-                 fj_batch_store_fits);
+/* The batch's storage: the lanes' widened parameters (group by group), then the lane kernel's working state; both
+ * 64-byte aligned. */
+#define FJ_BATCH_PARAMS_BYTES (((size_t)FJ_BATCH_MAX * sizeof(fj_batch_params) + 63u) & ~(size_t)63u)
+#define FJ_BATCH_SCRATCH_BYTES (FJ_BATCH_STORE_WORDS * sizeof(double) - 64u - FJ_BATCH_PARAMS_BYTES)
+FJ_STATIC_ASSERT(FJ_BATCH_STORE_WORDS * sizeof(double) > FJ_BATCH_PARAMS_BYTES + 64u, fj_batch_store_fits);
 
-/* The widened parameters of group g (lanes g W .. g W + W - 1) of a batch of width W: 64-byte aligned inside the
- * batch's storage. */
-static inline double *fj_batch_group_params(fj_batch *b, int g) {
-    const uintptr_t a = ((uintptr_t)b->store + 63u) & ~(uintptr_t)63u;
-    return (double *)a + (size_t)g * (size_t)b->width * (sizeof(fj_batch_params) / sizeof(double));
+static inline char *fj_batch_store_base(fj_batch *b) {
+    return (char *)(((uintptr_t)b->store + 63u) & ~(uintptr_t)63u);
 }
+/* the widened parameters of group g (lanes g W .. g W + W - 1) of a batch of width W */
+static inline double *fj_batch_group_params(fj_batch *b, int g) {
+    return (double *)(void *)fj_batch_store_base(b) +
+           (size_t)g * (size_t)b->width * (sizeof(fj_batch_params) / sizeof(double));
+}
+/* the lane kernel's working state (FJ_BATCH_SCRATCH_BYTES) */
+static inline void *fj_batch_scratch(fj_batch *b) { return fj_batch_store_base(b) + FJ_BATCH_PARAMS_BYTES; }
 
 /* The lane kernels, one per instruction set (csrc/engine/lanes/fj_batch_lanes.c compiled once per set): advance
  * every lane of b whose status is FJ_OK by n_samples samples. */

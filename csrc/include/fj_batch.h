@@ -16,8 +16,9 @@
 #include "fj.h"
 
 #define FJ_BATCH_MAX 16
-/* storage of the lanes' widened parameters [8-byte words] (fj_batch_init checks that it suffices) */
-#define FJ_BATCH_STORE_WORDS 33000
+/* storage of the lanes' widened parameters and of the kernel's working state [8-byte words] (the build checks that
+ * it suffices) */
+#define FJ_BATCH_STORE_WORDS 64000
 /* most entries of a structure key (fj_batch_key) */
 #define FJ_BATCH_KEY_MAX 512
 
@@ -41,7 +42,8 @@ typedef struct {
     fj_error err;                  /* the offending lane and field after FJ_EARG / FJ_EINIT of fj_batch_step or
                                     * fj_batch_reset */
     int magic;                     /* FJ_MAGIC after a successful fj_batch_init */
-    double store[FJ_BATCH_STORE_WORDS]; /* the lanes' parameters, widened (internal) */
+    double store[FJ_BATCH_STORE_WORDS]; /* the lanes' parameters, widened, and the kernel's working state (internal):
+                                         * one thread at a time may step a batch */
 } fj_batch;
 
 /* Can model m run in a lane? 1 if so; 0 with why->field naming the reason (e.g. "inverter[0].kind = pwm: exact

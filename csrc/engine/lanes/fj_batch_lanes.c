@@ -84,6 +84,7 @@ typedef struct {
     const fj_drive_def *def[FJ_LN];
     const fj_drive_lanes_def *ldef[FJ_LN];
     int inv_kind[FJ_LN];
+    int any_loss[FJ_LN];             /* some lane of the group has the inverter's losses on */
     int sense_model[FJ_LN];
     int any_sense_model;
     int ref_mode[FJ_LN];
@@ -174,6 +175,13 @@ static void clone_dead(const grp *G, work *w) {
 }
 
 /* ------------------------------------------------------------------ references at t (lanes) */
+static __attribute__((noinline)) void refs_by_lane(const grp *G, int j, fj_vd t, fjc_ref_lanes *o) {
+    for (int l = 0; l < W; ++l) {
+        fjc_ref r;
+        fj_ref_eval_impl(&G->m[l]->ref[j], t[l], &G->d[l]->ref_ext[j], &r);
+        ref_put(o, l, &r);
+    }
+}
 static inline FJ_ALWAYS_INLINE void eval_refs(const grp *G, fj_vd t, fjc_ref_lanes *ref) {
     for (int j = 0; j < G->n; ++j) {
         fjc_ref_lanes *o = &ref[j];
@@ -201,11 +209,7 @@ static inline FJ_ALWAYS_INLINE void eval_refs(const grp *G, fj_vd t, fjc_ref_lan
             *o = G->ext[j];
             break;
         default: /* REF_LANE: each lane's own, through the scalar evaluation (a dead slot: a live lane's) */
-            for (int l = 0; l < W; ++l) {
-                fjc_ref r;
-                fj_ref_eval_impl(&G->m[l]->ref[j], t[l], &G->d[l]->ref_ext[j], &r);
-                ref_put(o, l, &r);
-            }
+            refs_by_lane(G, j, t, o);
             break;
         }
     }
@@ -234,244 +238,320 @@ static FJ_COLD void fail_lane(const grp *G, work *w, int l, int inputs, const fj
     *status = FJ_ENONFINITE;
 }
 
-/* ------------------------------------------------------------------ the sample loop of one group */
-static inline FJ_ALWAYS_INLINE void run_group(grp *G, work *w, int64_t n_samples, const int n, const int planar2,
-                                              int *status) {
+/* ------------------------------------------------------------------ the sample loop
+ * One sample of a group: phases over its per-sample temporaries (smp). The loop is kept compact on purpose: it runs
+ * at the speed its instructions are decoded, and wide vector instructions are long, so the joints and the RK4 stages
+ * are loops, not unrolled copies, and the lane-by-lane parts (sensing, drives without lanes, the PWM carrier, losses,
+ * records, failures) are out of line. */
+typedef struct {
+    fj_vd kd;                        /* (double)k, exact (k < 2^53) */
+    fj_vm live;                      /* the live lanes as a mask */
+    fj_vd t;
+    fj_vd k[4][FJ_MAX_STATE];        /* the RK4 stages */
+    fj_vd xs[FJ_MAX_STATE], xn[FJ_MAX_STATE], x_prev[FJ_MAX_STATE];
+    fj_vd sq[FJ_MAX_JOINTS], cq[FJ_MAX_JOINTS], th[FJ_MAX_JOINTS];
+    fjc_ref_lanes ref[FJ_MAX_JOINTS];
+    fjc_meas_lanes truth[FJ_MAX_JOINTS], meas[FJ_MAX_JOINTS];
+    fj_vd fin;                       /* 0 in a lane while its references, measurements, drive outputs are finite */
+    unsigned rec;                    /* the lanes that record this sample */
+    fj_elec_in_lanes u;
+    fj_vd h, a[3];                   /* the step; the steps to the stage points after k1, k2, k3 */
+    double xl[W][FJ_MAX_STATE];      /* each lane's state, for its scalar sensing layer */
+} smp;
+
+/* what the drive sees through each lane's scalar sensing layer (fj_sense) */
+static __attribute__((noinline)) void sense_by_lane(grp *G, work *w, smp *S, int j) {
+    fjc_meas_lanes *me = &S->meas[j];
+    *me = S->truth[j];
+    for (int l = 0; l < W; ++l)
+        if ((G->live >> l) & 1u) {
+            fjc_meas tl, ml;
+            meas_get(&S->truth[j], l, &tl);
+            fj_sense(&G->m[l]->sensing[j], &G->m[l]->plant, j, &G->d[l]->sens[j], w->k[l], S->xl[l], &tl, &ml);
+            meas_put8(me, l, &ml);
+        }
+}
+
+/* a drive without lanes: its table entry, lane by lane */
+static __attribute__((noinline)) void drive_by_lane(grp *G, work *w, smp *S, int j, const fjc_meas_lanes *me) {
+    for (int l = 0; l < W; ++l) {
+        if (!((G->live >> l) & 1u)) continue;
+        const fj_model *m = G->m[l];
+        fj_data *d = G->d[l];
+        fjc_meas ml;
+        meas_get(me, l, &ml);
+        G->def[j]->step(&m->drive[j].p, &m->drive_c[j], &d->drive[j], S->t[l], &ml, &d->out[j], &d->cmd[j]);
+        out_put(&w->out[j], l, &d->out[j]);
+        w->cmd_u_d[j][l] = d->cmd[j].u_d;
+        w->cmd_u_q[j][l] = d->cmd[j].u_q;
+    }
+}
+
+/* the PWM carrier's averaged inverter with its drive at the update instants, lane by lane (the scalar inverter;
+ * GCC sees fj_inverter_pwm's piece walk inlined here and cannot tell that prev[] is set at its first piece) */
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+static __attribute__((noinline)) void pwm_by_lane(grp *G, work *w, smp *S, int j, const fjc_meas_lanes *me,
+                                                  fj_vm *n_tr, fj_vd *e_loss, fj_vd *e_sw) {
+    fj_accum_lanes *a = &w->acc[j];
+    for (int l = 0; l < W; ++l) {
+        if (!((G->live >> l) & 1u)) continue;
+        const fj_model *m = G->m[l];
+        fj_data *d = G->d[l];
+        fj_inverter_state *is = &d->inv[j];
+        fj_cmd *cmd = &d->cmd[j];
+        fjc_meas ml, tl;
+        meas_get(me, l, &ml);
+        meas_get(&S->truth[j], l, &tl);
+        fj_inverter_out o;
+        const int update = fj_inverter_begin(&m->inv_c[j], is, w->k[l]);
+        if (update) {
+            G->def[j]->step(&m->drive[j].p, &m->drive_c[j], &d->drive[j], S->t[l], &ml, &d->out[j], cmd);
+            a->n_dq_clipped[l] += cmd->clipped;
+        }
+        double ud, uq;
+        fj_inverter_pwm(&m->plant.inverter[j], &m->inv_c[j], is, w->k[l], update, cmd->duty, tl.cos_e, tl.sin_e,
+                        tl.i_d, tl.i_q, m->T_s, &ud, &uq, &o);
+        w->u_d[j][l] = ud;
+        w->u_q[j][l] = uq;
+        out_put(&w->out[j], l, &d->out[j]);
+        (*n_tr)[l] = o.n_tr;
+        (*e_loss)[l] = o.e_loss;
+        (*e_sw)[l] = o.e_sw;
+    }
+}
+#pragma GCC diagnostic pop
+
+/* the losses of a switched (tr_i: the legs that switched) or averaged (tr_i NULL) inverter in the lanes that have
+ * them (fj_inverter_loss_sample), into the accumulators */
+static __attribute__((noinline)) void losses(grp *G, work *w, smp *S, int j, const fj_vm *tr_i) {
+    const fj_batch_params_lanes *P = G->P;
+    const fjc_meas_lanes *tr = &S->truth[j];
+    fj_vd ipc[3], ntr[3], p_loss, e_loss, e_sw;
+    fj_phase_currents_lanes(tr->cos_e, tr->sin_e, tr->i_d, tr->i_q, ipc);
+    for (int i = 0; i < 3; ++i) ntr[i] = tr_i ? fj_vsel(tr_i[i], fj_vsplat(1.0), fj_vsplat(0.0)) : fj_vsplat(0.0);
+    fj_inverter_loss_sample_lanes(&P->plant.inverter[j].loss, P->inv_c[j].U_dc, ipc, ntr, P->T_s, &p_loss, &e_loss,
+                                  &e_sw);
+    const fj_vm on = P->loss_on[j];
+    w->p_loss[j] = fj_vsel(on, p_loss, w->p_loss[j]);
+    w->acc[j].e_inv = fj_vsel(on, w->acc[j].e_inv + e_loss, w->acc[j].e_inv);
+    w->acc[j].e_inv_sw = fj_vsel(on, w->acc[j].e_inv_sw + e_sw, w->acc[j].e_inv_sw);
+}
+
+/* the record rows, lane by lane, by the scalar writer over the lane's data */
+static __attribute__((noinline)) void records(grp *G, work *w, smp *S, const int n) {
+    const int nx = (FJ_NX_PER_JOINT + FJ_NE_PER_JOINT) * n;
+    for (int l = 0; l < W; ++l) {
+        if (!((S->rec >> l) & 1u)) continue;
+        fj_data *d = G->d[l];
+        const fj_model *m = G->m[l];
+        x_get(w->x, l, d->x, nx);
+        double *row = d->rec + d->rec_count * FJ_NREC * n;
+        for (int j = 0; j < n; ++j) {
+            d->u_d[j] = w->u_d[j][l];
+            d->u_q[j] = w->u_q[j][l];
+            if (G->inv_kind[j] != FJ_INV_PWM_AVERAGED) {
+                for (int i = 0; i < 3; ++i) d->inv[j].s[i] = (int8_t)w->inv_s[j][i][l];
+                d->inv[j].p_loss = w->p_loss[j][l];
+            }
+        }
+        for (int j = 0; j < n; ++j) {
+            fjc_meas tl, ml;
+            fjc_out ol;
+            meas_get(&S->truth[j], l, &tl);
+            meas_get(G->sense_model[j] ? &S->meas[j] : &S->truth[j], l, &ml);
+            out_get(&w->out[j], l, &ol);
+            fj_record_row(m, d, j, &tl, &ml, &ol, row, n);
+        }
+        d->rec_count++;
+    }
+}
+
+/* the lanes that record this sample, and each lane's state for its sensing layer */
+static __attribute__((noinline)) unsigned record_lanes(grp *G, work *w, smp *S, const int n) {
+    unsigned rec = fj_vbits(S->live & (w->rec_phase == 0));
+    for (int l = 0; l < W; ++l)
+        if (((rec >> l) & 1u) && !(G->d[l]->rec && G->d[l]->rec_count < G->d[l]->rec_capacity)) rec &= ~(1u << l);
+    (void)n;
+    return rec;
+}
+static __attribute__((noinline)) void lane_states(grp *G, work *w, smp *S, const int n) {
+    for (int l = 0; l < W; ++l)
+        if ((G->live >> l) & 1u) x_get(w->x, l, S->xl[l], (FJ_NX_PER_JOINT + FJ_NE_PER_JOINT) * n);
+}
+
+/* sense, drive, inverter, account of joint j */
+static inline FJ_ALWAYS_INLINE void joint_sample(grp *G, work *w, smp *S, int j, const int n, const int planar2) {
+    const fj_batch_params_lanes *P = G->P;
+    const fj_vd *x = w->x;
+    /* sense (ideal: the drive sees the truth, whose reference field is the drive's only) */
+    fj_measure_ideal_impl_lanes(&P->plant, x, S->k[0], j, &S->truth[j], !planar2);
+    fjc_meas_lanes *me = &S->truth[j];
+    if (G->sense_model[j]) {
+        sense_by_lane(G, w, S, j);
+        me = &S->meas[j];
+    }
+    me->ref = S->ref[j];
+    /* drive and inverter */
+    const fjc_meas_lanes *tr = &S->truth[j];
+    fj_accum_lanes *a = &w->acc[j];
+    const fj_inverter_lanes *ip = &P->plant.inverter[j];
+    if (G->inv_kind[j] == FJ_INV_PWM_AVERAGED) {
+        fj_vm n_tr = fj_vsplat_i(0);
+        fj_vd e_loss = fj_vsplat(0.0), e_sw = fj_vsplat(0.0);
+        pwm_by_lane(G, w, S, j, me, &n_tr, &e_loss, &e_sw);
+        a->n_transitions += n_tr;
+        if (G->any_loss[j]) {
+            a->e_inv = fj_vsel(P->loss_on[j], a->e_inv + e_loss, a->e_inv);
+            a->e_inv_sw = fj_vsel(P->loss_on[j], a->e_inv_sw + e_sw, a->e_inv_sw);
+        }
+    } else {
+        /* the drive's update: its lanes, or lane by lane through its table entry */
+        if (G->ldef[j]) {
+            fj_cmd_lanes cmd;
+            cmd.u_d = w->cmd_u_d[j];
+            cmd.u_q = w->cmd_u_q[j];
+            G->ldef[j]->step(&P->drive_p[j], &P->drive_c[j], &w->drive[j], S->t, me, &w->out[j], &cmd);
+            w->cmd_u_d[j] = cmd.u_d;
+            w->cmd_u_q[j] = cmd.u_q;
+        } else {
+            drive_by_lane(G, w, S, j, me);
+        }
+        if (G->inv_kind[j] == FJ_INV_SWITCHED) {
+            /* u_k = s_k U0 held over the sample (fj_inverter_switched); transitions from the second sample */
+            const fj_vd *sn = w->out[j].s;
+            fj_vd *sp = w->inv_s[j];
+            fjc_park_lanes(tr->cos_e, tr->sin_e, ip->U0 * sn[0], ip->U0 * sn[1], ip->U0 * sn[2], &w->u_d[j],
+                           &w->u_q[j]);
+            const fj_vm k_pos = w->k > 0;
+            fj_vm tr_i[3];
+            for (int i = 0; i < 3; ++i) tr_i[i] = (sp[i] != sn[i]) & k_pos;
+            a->n_transitions -= (tr_i[0] + tr_i[1]) + tr_i[2];
+            if (G->any_loss[j]) losses(G, w, S, j, tr_i);
+            for (int i = 0; i < 3; ++i) sp[i] = sn[i];
+        } else {
+            /* averaged: the dq command clipped to the hexagon (fj_inverter_averaged) */
+            fj_vd ud = w->cmd_u_d[j], uq = w->cmd_u_q[j];
+            a->n_dq_clipped -= fj_avg_inverter_cs_lanes(tr->cos_e, tr->sin_e, ip->U0, &ud, &uq);
+            w->u_d[j] = ud;
+            w->u_q[j] = uq;
+            if (G->any_loss[j]) losses(G, w, S, j, NULL);
+        }
+    }
+    /* account: the accumulators of fj_account, lanes */
+    const fj_joint_lanes *jp = &P->plant.joint[j];
+    const fjc_out_lanes *out = &w->out[j];
+    const fj_vd iq = x[5 * n + j];
+    const fj_vd emf = jp->lambda0 * jp->P * jp->gamma * x[3 * n + j];
+    const fj_vd abs_iq = fj_vabs(iq), abs_emf = fj_vabs(emf);
+    a->peak_abs_iq = fj_vsel(abs_iq > a->peak_abs_iq, abs_iq, a->peak_abs_iq);
+    a->peak_abs_emf = fj_vsel(abs_emf > a->peak_abs_emf, abs_emf, a->peak_abs_emf);
+    a->n_emf_over -= abs_emf > P->plant.u_max[j];
+    a->n_out_band -= (fj_vabs(out->sigma_d) > P->band_d[j]) | (fj_vabs(out->sigma_q) > P->band_q[j]);
+    const fj_vd e = me->ref.tau_d - tr->tau;
+    a->sum_e2 += e * e;
+    const fj_vm steady = S->t >= P->t_steady;
+    if (fj_vany(steady)) {
+        a->sum_e2_steady = fj_vsel(steady, a->sum_e2_steady + e * e, a->sum_e2_steady);
+        a->max_abs_e_steady = fj_vsel(steady & (fj_vabs(e) > a->max_abs_e_steady), fj_vabs(e), a->max_abs_e_steady);
+        a->n_steady -= steady;
+    }
+    /* the finite check of fj_finite_terms: the measurement with its reference, the drive's outputs */
+    S->fin += ((me->tau - me->tau) + (me->tau_dot - me->tau_dot)) + ((me->tau_ddot - me->tau_ddot) + (me->i_d - me->i_d)) +
+              ((me->i_q - me->i_q) + (me->theta_e - me->theta_e)) + ((me->cos_e - me->cos_e) + (me->sin_e - me->sin_e)) +
+              ((me->ref.tau_d - me->ref.tau_d) + (me->ref.tau_d_dot - me->ref.tau_d_dot)) +
+              ((me->ref.tau_d_ddot - me->ref.tau_d_ddot) + (me->ref.tau_d_dddot - me->ref.tau_d_dddot)) +
+              ((out->sigma_d - out->sigma_d) + (out->sigma_q - out->sigma_q)) +
+              ((out->i_q_ref - out->i_q_ref) + (out->aux - out->aux));
+}
+
+/* a lane stops: at its first non-finite state, or at t_k when its inputs were not (the others go on) */
+static __attribute__((noinline)) void failures(grp *G, work *w, smp *S, fj_vm bad, const int n, int *status) {
+    const int nx = (FJ_NX_PER_JOINT + FJ_NE_PER_JOINT) * n;
+    for (int l = 0; l < W; ++l) {
+        if (!bad[l]) continue;
+        fail_lane(G, w, l, !(S->fin[l] == 0.0), G->n_sub > 1 ? S->x_prev : w->x, S->xn, S->ref, &status[G->lane[l]]);
+        G->live &= ~(1u << l);
+    }
+    S->live = fj_vmask_of_bits(G->live);
+    for (int i = 0; i < nx; ++i) w->x[i] = S->xn[i];
+    clone_dead(G, w);
+}
+
+static __attribute__((noinline)) void start_deriv_again(grp *G, work *w, smp *S, const int n, const int planar2) {
+    fj_start_deriv_lanes(&G->P->plant.c, &G->arm, w->x, S->sq, S->cq, S->th, S->k[0], n, planar2);
+}
+
+static inline FJ_ALWAYS_INLINE void run_group(grp *G, work *w, smp *S, int64_t n_samples, const int n,
+                                              const int planar2, int *status) {
     const int nx = (FJ_NX_PER_JOINT + FJ_NE_PER_JOINT) * n;
     const int n_phys = FJ_NX_PER_JOINT * n;
     const int n_sub = G->n_sub;
     const fj_batch_params_lanes *P = G->P;
     const fj_plant_coeffs_lanes *p = &P->plant.c;
-    const fj_arm_ctx_lanes *arm = &G->arm;
     fj_vd *x = w->x;
-    fj_vd k1[FJ_MAX_STATE], k2[FJ_MAX_STATE], k3[FJ_MAX_STATE], k4[FJ_MAX_STATE], xs[FJ_MAX_STATE];
-    fj_vd xn[FJ_MAX_STATE], x_prev[FJ_MAX_STATE];
+    S->kd = fj_vcvt(w->k);
+    S->live = fj_vmask_of_bits(G->live);
+    S->h = (P->T_s - 0.0) / (double)n_sub;
+    S->a[0] = 0.5 * S->h;
+    S->a[1] = 0.5 * S->h;
+    S->a[2] = S->h;
+    const fj_vd h6 = S->h / 6.0;
     for (int64_t step = 0; step < n_samples && G->live; ++step) {
-        const fj_vd t = fj_vcvt(w->k) * P->T_s;
-        const fj_vm live = fj_vmask_of_bits(G->live);
         /* sense: the mechanics at t_k (k1's mechanical part, q_ddot for tau_ddot) and the references */
-        fj_vd sq[FJ_MAX_JOINTS], cq[FJ_MAX_JOINTS], th[FJ_MAX_JOINTS];
-        fj_start_deriv_lanes(p, arm, x, sq, cq, th, k1, n, planar2);
-        fjc_ref_lanes ref[FJ_MAX_JOINTS];
-        eval_refs(G, t, ref);
-        /* the lanes that record this sample */
-        unsigned rec = fj_vany(live & (w->rec_phase == 0)) ? fj_vbits(live & (w->rec_phase == 0)) : 0u;
-        for (int l = 0; l < W; ++l)
-            if (((rec >> l) & 1u) && !(G->d[l]->rec && G->d[l]->rec_count < G->d[l]->rec_capacity))
-                rec &= ~(1u << l);
-        double xl[W][FJ_MAX_STATE];
-        if (G->any_sense_model)
-            for (int l = 0; l < W; ++l)
-                if ((G->live >> l) & 1u) x_get(x, l, xl[l], nx);
-        fj_vd fin = fj_vsplat(0.0); /* 0 in a lane while its references, measurements, drive outputs are finite */
-        fjc_meas_lanes truth[FJ_MAX_JOINTS], meas[FJ_MAX_JOINTS];
-        for (int j = 0; j < n; ++j) {
-            /* sense */
-            fj_measure_ideal_impl_lanes(&P->plant, x, k1, j, &truth[j], !planar2);
-            fjc_meas_lanes *me = &meas[j];
-            *me = truth[j];
-            if (G->sense_model[j])
-                for (int l = 0; l < W; ++l)
-                    if ((G->live >> l) & 1u) {
-                        fjc_meas tl, ml;
-                        meas_get(&truth[j], l, &tl);
-                        fj_sense(&G->m[l]->sensing[j], &G->m[l]->plant, j, &G->d[l]->sens[j], w->k[l], xl[l], &tl,
-                                 &ml);
-                        meas_put8(me, l, &ml);
-                    }
-            me->ref = ref[j];
-            /* drive and inverter */
-            const fjc_meas_lanes *tr = &truth[j];
-            fj_accum_lanes *a = &w->acc[j];
-            const fj_inverter_lanes *ip = &P->plant.inverter[j];
-            fj_vm n_tr = fj_vsplat_i(0);
-            fj_vd e_loss = fj_vsplat(0.0), e_sw = fj_vsplat(0.0), p_loss = w->p_loss[j];
-            if (G->inv_kind[j] == FJ_INV_PWM_AVERAGED) {
-                /* the drive at the carrier's update instants and the PWM inverter, lane by lane (scalar) */
-                for (int l = 0; l < W; ++l) {
-                    if (!((G->live >> l) & 1u)) continue;
-                    const fj_model *m = G->m[l];
-                    fj_data *d = G->d[l];
-                    fj_inverter_state *is = &d->inv[j];
-                    fj_cmd *cmd = &d->cmd[j];
-                    fjc_meas ml, tl;
-                    meas_get(me, l, &ml);
-                    meas_get(tr, l, &tl);
-                    fj_inverter_out o;
-                    const int update = fj_inverter_begin(&m->inv_c[j], is, w->k[l]);
-                    if (update) {
-                        G->def[j]->step(&m->drive[j].p, &m->drive_c[j], &d->drive[j], t[l], &ml, &d->out[j], cmd);
-                        a->n_dq_clipped[l] += cmd->clipped;
-                    }
-                    double ud, uq;
-                    fj_inverter_pwm(&m->plant.inverter[j], &m->inv_c[j], is, w->k[l], update, cmd->duty, tl.cos_e,
-                                    tl.sin_e, tl.i_d, tl.i_q, m->T_s, &ud, &uq, &o);
-                    w->u_d[j][l] = ud;
-                    w->u_q[j][l] = uq;
-                    out_put(&w->out[j], l, &d->out[j]);
-                    n_tr[l] = o.n_tr;
-                    e_loss[l] = o.e_loss;
-                    e_sw[l] = o.e_sw;
-                }
-            } else {
-                /* the drive's update: its lanes, or lane by lane through its table entry */
-                if (G->ldef[j]) {
-                    fj_cmd_lanes cmd;
-                    cmd.u_d = w->cmd_u_d[j];
-                    cmd.u_q = w->cmd_u_q[j];
-                    G->ldef[j]->step(&P->drive_p[j], &P->drive_c[j], &w->drive[j], t, me, &w->out[j], &cmd);
-                    w->cmd_u_d[j] = cmd.u_d;
-                    w->cmd_u_q[j] = cmd.u_q;
-                } else {
-                    for (int l = 0; l < W; ++l) {
-                        if (!((G->live >> l) & 1u)) continue;
-                        const fj_model *m = G->m[l];
-                        fj_data *d = G->d[l];
-                        fjc_meas ml;
-                        meas_get(me, l, &ml);
-                        G->def[j]->step(&m->drive[j].p, &m->drive_c[j], &d->drive[j], t[l], &ml, &d->out[j],
-                                        &d->cmd[j]);
-                        out_put(&w->out[j], l, &d->out[j]);
-                        w->cmd_u_d[j][l] = d->cmd[j].u_d;
-                        w->cmd_u_q[j][l] = d->cmd[j].u_q;
-                    }
-                }
-                if (G->inv_kind[j] == FJ_INV_SWITCHED) {
-                    /* u_k = s_k U0 held over the sample (fj_inverter_switched); transitions from the second sample */
-                    const fj_vd *sn = w->out[j].s;
-                    fj_vd *sp = w->inv_s[j];
-                    fjc_park_lanes(tr->cos_e, tr->sin_e, ip->U0 * sn[0], ip->U0 * sn[1], ip->U0 * sn[2], &w->u_d[j],
-                                   &w->u_q[j]);
-                    const fj_vm k_pos = w->k > 0;
-                    fj_vm tr_i[3];
-                    for (int i = 0; i < 3; ++i) tr_i[i] = (sp[i] != sn[i]) & k_pos;
-                    n_tr = -(tr_i[0] + tr_i[1] + tr_i[2]);
-                    if (fj_vany(P->loss_on[j] & live)) {
-                        fj_vd ipc[3], ntr[3];
-                        fj_phase_currents_lanes(tr->cos_e, tr->sin_e, tr->i_d, tr->i_q, ipc);
-                        for (int i = 0; i < 3; ++i) ntr[i] = fj_vsel(tr_i[i], fj_vsplat(1.0), fj_vsplat(0.0));
-                        fj_inverter_loss_sample_lanes(&ip->loss, P->inv_c[j].U_dc, ipc, ntr, P->T_s, &p_loss, &e_loss,
-                                                      &e_sw);
-                    }
-                    for (int i = 0; i < 3; ++i) sp[i] = sn[i];
-                } else {
-                    /* averaged: the dq command clipped to the hexagon (fj_inverter_averaged) */
-                    fj_vd ud = w->cmd_u_d[j], uq = w->cmd_u_q[j];
-                    const fj_vm clip = fj_avg_inverter_cs_lanes(tr->cos_e, tr->sin_e, ip->U0, &ud, &uq);
-                    w->u_d[j] = ud;
-                    w->u_q[j] = uq;
-                    a->n_dq_clipped -= clip;
-                    if (fj_vany(P->loss_on[j] & live)) {
-                        fj_vd ipc[3];
-                        const fj_vd none[3] = {fj_vsplat(0.0), fj_vsplat(0.0), fj_vsplat(0.0)};
-                        fj_phase_currents_lanes(tr->cos_e, tr->sin_e, tr->i_d, tr->i_q, ipc);
-                        fj_inverter_loss_sample_lanes(&ip->loss, P->inv_c[j].U_dc, ipc, none, P->T_s, &p_loss,
-                                                      &e_loss, &e_sw);
-                    }
-                }
-                w->p_loss[j] = fj_vsel(P->loss_on[j], p_loss, w->p_loss[j]);
-            }
-            a->n_transitions += n_tr;
-            a->e_inv = fj_vsel(P->loss_on[j], a->e_inv + e_loss, a->e_inv);
-            a->e_inv_sw = fj_vsel(P->loss_on[j], a->e_inv_sw + e_sw, a->e_inv_sw);
-            /* account: the accumulators of fj_account, lanes */
-            {
-                const fj_joint_lanes *jp = &P->plant.joint[j];
-                const fjc_out_lanes *out = &w->out[j];
-                const fj_vd iq = x[5 * n + j];
-                const fj_vd emf = jp->lambda0 * jp->P * jp->gamma * x[3 * n + j];
-                const fj_vd abs_iq = fj_vabs(iq), abs_emf = fj_vabs(emf);
-                a->peak_abs_iq = fj_vsel(abs_iq > a->peak_abs_iq, abs_iq, a->peak_abs_iq);
-                a->peak_abs_emf = fj_vsel(abs_emf > a->peak_abs_emf, abs_emf, a->peak_abs_emf);
-                a->n_emf_over -= abs_emf > P->plant.u_max[j];
-                a->n_out_band -= (fj_vabs(out->sigma_d) > P->band_d[j]) | (fj_vabs(out->sigma_q) > P->band_q[j]);
-                const fj_vd e = me->ref.tau_d - tr->tau;
-                a->sum_e2 += e * e;
-                const fj_vm steady = t >= P->t_steady;
-                a->sum_e2_steady = fj_vsel(steady, a->sum_e2_steady + e * e, a->sum_e2_steady);
-                a->max_abs_e_steady = fj_vsel(steady & (fj_vabs(e) > a->max_abs_e_steady), fj_vabs(e),
-                                              a->max_abs_e_steady);
-                a->n_steady -= steady;
-                /* the finite check of fj_finite_terms: the measurement with its reference, the drive's outputs */
-                fin += ((me->tau - me->tau) + (me->tau_dot - me->tau_dot)) +
-                       ((me->tau_ddot - me->tau_ddot) + (me->i_d - me->i_d)) +
-                       ((me->i_q - me->i_q) + (me->theta_e - me->theta_e)) +
-                       ((me->cos_e - me->cos_e) + (me->sin_e - me->sin_e)) +
-                       ((me->ref.tau_d - me->ref.tau_d) + (me->ref.tau_d_dot - me->ref.tau_d_dot)) +
-                       ((me->ref.tau_d_ddot - me->ref.tau_d_ddot) + (me->ref.tau_d_dddot - me->ref.tau_d_dddot)) +
-                       ((out->sigma_d - out->sigma_d) + (out->sigma_q - out->sigma_q)) +
-                       ((out->i_q_ref - out->i_q_ref) + (out->aux - out->aux));
-            }
-        }
-        /* the record rows, lane by lane, by the scalar writer over the lane's data */
-        if (rec)
-            for (int l = 0; l < W; ++l) {
-                if (!((rec >> l) & 1u)) continue;
-                fj_data *d = G->d[l];
-                const fj_model *m = G->m[l];
-                x_get(x, l, d->x, nx);
-                double *row = d->rec + d->rec_count * FJ_NREC * n;
-                for (int j = 0; j < n; ++j) {
-                    d->u_d[j] = w->u_d[j][l];
-                    d->u_q[j] = w->u_q[j][l];
-                    if (G->inv_kind[j] != FJ_INV_PWM_AVERAGED) {
-                        for (int i = 0; i < 3; ++i) d->inv[j].s[i] = (int8_t)w->inv_s[j][i][l];
-                        d->inv[j].p_loss = w->p_loss[j][l];
-                    }
-                }
-                for (int j = 0; j < n; ++j) {
-                    fjc_meas tl, ml;
-                    fjc_out ol;
-                    meas_get(&truth[j], l, &tl);
-                    meas_get(&meas[j], l, &ml);
-                    out_get(&w->out[j], l, &ol);
-                    fj_record_row(m, d, j, &tl, &ml, &ol, row, n);
-                }
-                d->rec_count++;
-            }
+        S->t = S->kd * P->T_s;
+        fj_start_deriv_lanes(p, &G->arm, x, S->sq, S->cq, S->th, S->k[0], n, planar2);
+        eval_refs(G, S->t, S->ref);
+        S->rec = fj_vany(S->live & (w->rec_phase == 0)) ? record_lanes(G, w, S, n) : 0u;
+        if (G->any_sense_model) lane_states(G, w, S, n);
+        S->fin = fj_vsplat(0.0);
+        /* per joint: sense, drive, inverter, account */
+#pragma GCC unroll 1
+        for (int j = 0; j < n; ++j) joint_sample(G, w, S, j, n, planar2);
+        if (S->rec) records(G, w, S, n);
         w->rec_phase += 1;
         w->rec_phase = fj_vsel_i(w->rec_phase == P->record_every, fj_vsplat_i(0), w->rec_phase);
-        /* integrate: n_sub RK4 steps over [t_k, t_k + T_s) with the held voltages; the first reuses k1's mechanics */
-        fj_elec_in_lanes u;
-        fj_elec_in_set_lanes(p, n, w->u_d, w->u_q, &u);
-        const fj_vd h = (P->T_s - 0.0) / (double)n_sub, h2 = 0.5 * h, h6 = h / 6.0;
-        if (n_sub > 1) memcpy(x_prev, x, sizeof(fj_vd) * (size_t)nx);
+        /* integrate: n_sub RK4 steps over [t_k, t_k + T_s) with the held voltages; the first reuses k1's
+         * mechanics */
+        fj_elec_in_set_lanes(p, n, w->u_d, w->u_q, &S->u);
+        if (n_sub > 1)
+            for (int i = 0; i < nx; ++i) S->x_prev[i] = x[i];
         for (int sub = 0; sub < n_sub; ++sub) {
-            if (sub) fj_start_deriv_lanes(p, arm, x, sq, cq, th, k1, n, planar2);
-            fj_elec_impl_lanes(p, n, x, &u, k1);
-            for (int i = 0; i < n_phys; ++i) xs[i] = FJ_RK4_STAGE(x[i], h2, k1[i]);
-            fj_stage_deriv_lanes(p, arm, x, sq, cq, th, xs, &u, k2, n, planar2);
-            for (int i = 0; i < n_phys; ++i) xs[i] = FJ_RK4_STAGE(x[i], h2, k2[i]);
-            fj_stage_deriv_lanes(p, arm, x, sq, cq, th, xs, &u, k3, n, planar2);
-            for (int i = 0; i < n_phys; ++i) xs[i] = FJ_RK4_STAGE(x[i], h, k3[i]);
-            fj_stage_deriv_lanes(p, arm, x, sq, cq, th, xs, &u, k4, n, planar2);
-            for (int i = 0; i < nx; ++i) xn[i] = FJ_RK4_SUM(x[i], h6, k1[i], k2[i], k3[i], k4[i]);
-            if (sub + 1 == n_sub) {
-                /* stop a lane at its first non-finite state, or at t_k when its inputs were not */
-                fj_vd s = fin;
-                for (int i = 0; i < nx; ++i) s += xn[i] - xn[i];
-                const fj_vm bad = ~(s == 0.0) & live;
-                if (__builtin_expect(fj_vany(bad), 0)) {
-                    for (int l = 0; l < W; ++l) {
-                        if (!bad[l]) continue;
-                        fail_lane(G, w, l, !(fin[l] == 0.0), n_sub > 1 ? x_prev : x, xn, ref,
-                                  &status[G->lane[l]]);
-                        G->live &= ~(1u << l);
-                    }
-                    memcpy(x, xn, sizeof(fj_vd) * (size_t)nx);
-                    clone_dead(G, w);
-                    continue;
-                }
+            if (sub) start_deriv_again(G, w, S, n, planar2);
+            fj_elec_impl_lanes(p, n, x, &S->u, S->k[0]);
+#pragma GCC unroll 1
+            for (int st = 1; st < 4; ++st) {
+                /* the stage point of k_st, then k_st */
+                const fj_vd a = S->a[st - 1], *kp = S->k[st - 1];
+#pragma GCC unroll 2
+                for (int i = 0; i < n_phys; ++i) S->xs[i] = FJ_RK4_STAGE(x[i], a, kp[i]);
+                fj_stage_deriv_lanes(p, &G->arm, x, S->sq, S->cq, S->th, S->xs, &S->u, S->k[st], n, planar2);
             }
-            memcpy(x, xn, sizeof(fj_vd) * (size_t)nx);
+            fj_vd fin = S->fin;
+#pragma GCC unroll 2
+            for (int i = 0; i < nx; ++i) {
+                S->xn[i] = FJ_RK4_SUM(x[i], h6, S->k[0][i], S->k[1][i], S->k[2][i], S->k[3][i]);
+                fin += S->xn[i] - S->xn[i];
+            }
+            /* at the sample's last step: stop the lanes whose state, or whose inputs, were not finite */
+            const fj_vm bad = ~(fin == 0.0) & S->live;
+            if (__builtin_expect(sub + 1 == n_sub && fj_vany(bad), 0)) {
+                failures(G, w, S, bad, n, status);
+                continue;
+            }
+#pragma GCC unroll 2
+            for (int i = 0; i < nx; ++i) x[i] = S->xn[i];
         }
         w->k += 1;
+        S->kd += 1.0;
     }
 }
 
-static void run_planar2(grp *G, work *w, int64_t n_samples, int *status) { run_group(G, w, n_samples, 2, 1, status); }
-static void run_generic(grp *G, work *w, int64_t n_samples, int *status) {
-    run_group(G, w, n_samples, G->n, 0, status);
+static void run_planar2(grp *G, work *w, smp *S, int64_t n_samples, int *status) {
+    run_group(G, w, S, n_samples, 2, 1, status);
+}
+static void run_generic(grp *G, work *w, smp *S, int64_t n_samples, int *status) {
+    run_group(G, w, S, n_samples, G->n, 0, status);
 }
 
 /* ------------------------------------------------------------------ one call */
@@ -519,6 +599,7 @@ static int group_init(fj_batch *b, int g, grp *G, int *status) {
         G->inv_kind[j] = m0->inv_c[j].kind;
         G->ldef[j] = G->inv_kind[j] == FJ_INV_PWM_AVERAGED ? NULL : lanes_of(m0->drive[j].kind);
         G->sense_model[j] = m0->sensing[j].kind != FJ_SENSE_IDEAL;
+        for (int l = 0; l < W; ++l) G->any_loss[j] |= G->m[l]->inv_c[j].loss_on;
         G->any_sense_model |= G->sense_model[j];
         /* the reference: vectors where every lane has the same kind of step, sine or external value */
         const int kind = m0->ref[j].kind;
@@ -542,41 +623,59 @@ static int group_init(fj_batch *b, int g, grp *G, int *status) {
     return 1;
 }
 
+/* the working state of a group, in the batch's storage (one thread at a time steps a batch) */
+typedef struct {
+    work w;
+    smp S;
+} scratch;
+FJ_STATIC_ASSERT(sizeof(scratch) <= FJ_BATCH_SCRATCH_BYTES, fj_batch_scratch_fits);
+
+/* a lane whose state is not finite stops at once (fj_step's first check) */
+static void check_entry(fj_batch *b, int g, int *status) {
+    for (int l = 0; l < W; ++l) {
+        const int L = g * W + l;
+        if (L >= b->n_lanes || status[L] != FJ_OK) continue;
+        fj_data *d = b->d[L];
+        const fj_model *m = b->m[L];
+        if (!fj_all_finite(d->x, m->nx)) {
+            d->t = (double)d->k * m->T_s;
+            d->fail_t = d->t;
+            d->fail_k = d->k;
+            d->fail_src = FJ_FAIL_STATE;
+            memcpy(d->fail_x, d->x, sizeof(double) * (size_t)m->nx);
+            status[L] = FJ_ENONFINITE;
+        }
+    }
+}
+
+static void load_group(grp *G, work *w) {
+    for (int l = 0; l < W; ++l)
+        if ((G->live >> l) & 1u) load_lane(G, w, l);
+    clone_dead(G, w);
+}
+static void store_group(const grp *G, const work *w) {
+    const int nx = (FJ_NX_PER_JOINT + FJ_NE_PER_JOINT) * G->n;
+    for (int l = 0; l < W; ++l) {
+        if (!((G->live >> l) & 1u)) continue;
+        store_lane(G, w, l);
+        fj_data *d = G->d[l];
+        x_get(w->x, l, d->x, nx);
+        d->t = (double)d->k * G->m[l]->T_s;
+    }
+}
+
 fj_status FJ_LSYM(fj_batch_run)(fj_batch *b, int64_t n_samples) {
     int *status = b->status;
     const int groups = (b->n_lanes + W - 1) / W;
-    work w;
+    scratch *sc = fj_batch_scratch(b);
     for (int g = 0; g < groups; ++g) {
         grp G;
-        /* a lane whose state is not finite stops at once (fj_step's first check) */
-        for (int l = 0; l < W; ++l) {
-            const int L = g * W + l;
-            if (L >= b->n_lanes || status[L] != FJ_OK) continue;
-            fj_data *d = b->d[L];
-            const fj_model *m = b->m[L];
-            if (!fj_all_finite(d->x, m->nx)) {
-                d->t = (double)d->k * m->T_s;
-                d->fail_t = d->t;
-                d->fail_k = d->k;
-                d->fail_src = FJ_FAIL_STATE;
-                memcpy(d->fail_x, d->x, sizeof(double) * (size_t)m->nx);
-                status[L] = FJ_ENONFINITE;
-            }
-        }
+        check_entry(b, g, status);
         if (!group_init(b, g, &G, status)) continue;
-        for (int l = 0; l < W; ++l)
-            if ((G.live >> l) & 1u) load_lane(&G, &w, l);
-        clone_dead(&G, &w);
-        if (G.planar2) run_planar2(&G, &w, n_samples, status);
-        else run_generic(&G, &w, n_samples, status);
-        const int nx = (FJ_NX_PER_JOINT + FJ_NE_PER_JOINT) * G.n;
-        for (int l = 0; l < W; ++l) {
-            if (!((G.live >> l) & 1u)) continue;
-            store_lane(&G, &w, l);
-            fj_data *d = G.d[l];
-            x_get(w.x, l, d->x, nx);
-            d->t = (double)d->k * G.m[l]->T_s;
-        }
+        load_group(&G, &sc->w);
+        if (G.planar2) run_planar2(&G, &sc->w, &sc->S, n_samples, status);
+        else run_generic(&G, &sc->w, &sc->S, n_samples, status);
+        store_group(&G, &sc->w);
     }
     for (int L = 0; L < b->n_lanes; ++L)
         if (status[L] != FJ_OK) return FJ_ENONFINITE;
