@@ -1,6 +1,7 @@
 /* What the Python front asks the library about itself: struct sizes (to check the ABI at import) and the version
  * (checked against the package's). The drive table's queries are in fj_drive.c. */
 #include "fj_engine_impl.h"
+#include "fj_batch.h"
 
 #ifndef FJ_VERSION_STRING
 #error "FJ_VERSION_STRING must be defined by the build (from pyproject.toml)"
@@ -18,6 +19,7 @@ int64_t fj_sizeof(int which) {
     case 7: return (int64_t)sizeof(fj_sensing);
     case 8: return (int64_t)sizeof(fj_inverter);
     case 9: return (int64_t)sizeof(fj_cmd);
+    case 10: return (int64_t)sizeof(fj_batch);
     default: return -1;
     }
 }

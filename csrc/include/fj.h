@@ -212,7 +212,8 @@ int fj_drive_find(const char *name);
 void fj_ref_eval(const fj_ref *r, double t, fjc_ref *out);
 
 /* ABI check for the Python loader: sizeof of the public structs (0 fj_model, 1 fj_data, 2 fjc_meas, 3 fjc_out,
- * 4 fj_drive, 5 fj_ref, 6 fj_plant, 7 fj_sensing, 8 fj_inverter, 9 fj_cmd); -1 otherwise. */
+ * 4 fj_drive, 5 fj_ref, 6 fj_plant, 7 fj_sensing, 8 fj_inverter, 9 fj_cmd, 10 fj_batch of fj_batch.h); -1
+ * otherwise. */
 int64_t fj_sizeof(int which);
 /* The library's version, the same string as the Python package's __version__ (the loader checks they agree). */
 const char *fj_version(void);

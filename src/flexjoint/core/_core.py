@@ -146,7 +146,7 @@ NREC = DEFINES["FJ_NREC"]
 
 #: the structs fj_sizeof reports, by its index
 SIZED = ["fj_model", "fj_data", "fjc_meas", "fjc_out", "fj_drive", "fj_ref", "fj_plant", "fj_sensing", "fj_inverter",
-         "fj_cmd"]
+         "fj_cmd", "fj_batch"]
 for _i, _name in enumerate(SIZED):
     _c = lib.fj_sizeof(_i)
     _p = ffi.sizeof(_name)

@@ -4,6 +4,7 @@ record buffer and accumulators, and its netCDF form."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 import xarray as xr
@@ -11,6 +12,7 @@ import xarray as xr
 from .._atomic import atomic_path
 from .._version import __version__
 from ..config.scenario import Scenario
+from ..core.batch import BatchNote
 from ..core.enums import drive_pwm, drive_sliding, drive_switches
 from ..core.records import STATE_NAMES, RunOutputs
 from ..errors import FlexjointError
@@ -56,12 +58,44 @@ class Result:
     ``dataset.attrs['scenario']`` (TOML) and the full-rate accumulators are variables over ``joint``
     (``peak_abs_iq``, ``peak_abs_emf``, ``emf_over_fraction``, ``n_transitions``, ``switching_rate``,
     ``sliding_lost_fraction``, ``rms_error_full``, ``rms_error_steady_full``, ``max_error_steady_full``,
-    ``dq_clipped_fraction``) plus the energy accounting at the end of the run.
+    ``dq_clipped_fraction``) plus the energy accounting at the end of the run. ``batch``: how it was stepped
+    (batched lanes or scalar, and why: :class:`~flexjoint.core.batch.BatchNote`).
     """
 
-    def __init__(self, dataset: xr.Dataset, scenario: Scenario):
-        self.dataset = dataset
+    def __init__(self, dataset: Optional[xr.Dataset], scenario: Scenario, batch: Optional[BatchNote] = None,
+                 outputs: Optional[RunOutputs] = None):
+        if dataset is None and outputs is None:
+            raise TypeError("Result() needs a dataset or the run's outputs")
+        self._dataset = dataset
+        self._outputs = outputs
+        self._per = None
         self.scenario = scenario
+        #: how the run was stepped (:class:`~flexjoint.core.batch.BatchNote`): in a lane of a batch (with its
+        #: instruction set and lane count) or scalar, with the reason (docs/batch.md); the dataset is the same
+        #: either way, bit for bit
+        self.batch = batch if batch is not None else BatchNote(False, "not run by simulate_many")
+
+    @property
+    def dataset(self) -> xr.Dataset:
+        """The labelled dataset (built from the run's outputs when first asked for)."""
+        if self._dataset is None:
+            self._dataset = _dataset(self._outputs, self.scenario)
+        return self._dataset
+
+    @dataset.setter
+    def dataset(self, ds: xr.Dataset) -> None:
+        self._dataset = ds
+
+    def per_joint(self, name: str) -> np.ndarray:
+        """The values over ``joint`` of the dataset's per-joint variable ``name`` (``rms_error_full``, ``u_max``,
+        ``energy_in``, ...: the accumulators and the quantities the core derived), without building the dataset
+        when it is not built yet (the sweeps read only these)."""
+        if self._dataset is None:
+            if self._per is None:
+                self._per = _per_joint(self._outputs, self.scenario)
+            if name in self._per:
+                return np.asarray(self._per[name][0], dtype=float)
+        return self.dataset[name].values
 
     def __repr__(self):
         return f"<flexjoint.Result {self.scenario.name!r}: {self.dataset.sizes['time']} records>"
@@ -112,25 +146,11 @@ def write_netcdf(ds: xr.Dataset, path) -> Path:
     return Path(path)
 
 
-def _dataset(out: RunOutputs, sc: Scenario) -> xr.Dataset:
-    """The labelled dataset of a run of ``sc`` from the run's outputs (plain arrays from the core)."""
+def _per_joint(out: RunOutputs, sc: Scenario) -> dict:
+    """The dataset's per-joint variables from the accumulators and the derived quantities: name -> (values, unit,
+    long name)."""
     n = sc.plant.n
-    s = sc.settings
-    rec = out.records
-    n_rec = rec.shape[0]
-    T_s = s.sample_time
-    time = np.arange(n_rec) * s.record_every * T_s
-    coords = dict(time=("time", time, {"units": "s"}), joint=np.arange(1, n + 1), phase=np.arange(1, 4))
-    data = {}
-    idx = {v: i for i, v in enumerate(out.record_names)}
-    for v in out.record_names:
-        if v in ("s1", "s2", "s3", "i_a", "i_b", "i_c", "v_a", "v_b", "v_c"):
-            continue
-        data[v] = (("time", "joint"), rec[:, idx[v], :])
-    data["switch"] = (("time", "joint", "phase"),
-                      np.stack([rec[:, idx[k], :] for k in ("s1", "s2", "s3")], axis=-1).astype(np.int8))
-    data["i_phase"] = (("time", "joint", "phase"), np.stack([rec[:, idx[k], :] for k in ("i_a", "i_b", "i_c")], -1))
-    data["v_phase"] = (("time", "joint", "phase"), np.stack([rec[:, idx[k], :] for k in ("v_a", "v_b", "v_c")], -1))
+    T_s = sc.settings.sample_time
     ns = max(out.n_samples, 1)
     a = out.accumulators
     duration = out.n_samples * T_s
@@ -174,6 +194,29 @@ def _dataset(out: RunOutputs, sc: Scenario) -> xr.Dataset:
             "energy_in": (out.energy["energy_in"], "J", "electrical energy delivered by the inverter"),
             "energy_loss": (out.energy["energy_loss"], "J", "energy dissipated (copper, friction)"),
         }
+    return per_joint
+
+
+def _dataset(out: RunOutputs, sc: Scenario) -> xr.Dataset:
+    """The labelled dataset of a run of ``sc`` from the run's outputs (plain arrays from the core)."""
+    n = sc.plant.n
+    s = sc.settings
+    rec = out.records
+    n_rec = rec.shape[0]
+    T_s = s.sample_time
+    time = np.arange(n_rec) * s.record_every * T_s
+    coords = dict(time=("time", time, {"units": "s"}), joint=np.arange(1, n + 1), phase=np.arange(1, 4))
+    data = {}
+    idx = {v: i for i, v in enumerate(out.record_names)}
+    for v in out.record_names:
+        if v in ("s1", "s2", "s3", "i_a", "i_b", "i_c", "v_a", "v_b", "v_c"):
+            continue
+        data[v] = (("time", "joint"), rec[:, idx[v], :])
+    data["switch"] = (("time", "joint", "phase"),
+                      np.stack([rec[:, idx[k], :] for k in ("s1", "s2", "s3")], axis=-1).astype(np.int8))
+    data["i_phase"] = (("time", "joint", "phase"), np.stack([rec[:, idx[k], :] for k in ("i_a", "i_b", "i_c")], -1))
+    data["v_phase"] = (("time", "joint", "phase"), np.stack([rec[:, idx[k], :] for k in ("v_a", "v_b", "v_c")], -1))
+    per_joint = _per_joint(out, sc)
     for name, (vals, unit, long) in per_joint.items():
         data[name] = ("joint", np.asarray(vals, dtype=float), {"units": unit, "long_name": long})
     for name in STATE_NAMES:

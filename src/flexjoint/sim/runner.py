@@ -2,7 +2,9 @@
 
 ``simulate(scenario)`` builds the C model (``fj_model``) once from the validated scenario, runs the fixed-step
 engine in chunks (so a progress bar can advance and Ctrl-C is honoured between chunks) and returns a
-:class:`~flexjoint.sim.result.Result` around an ``xarray.Dataset``. ``simulate_many`` runs several scenarios in
+:class:`~flexjoint.sim.result.Result` around an ``xarray.Dataset``. ``simulate_many`` runs several scenarios: it
+groups the scenarios of one structure and length into batches whose runs the core steps side by side on the vector
+units (docs/batch.md; every lane the bits of its scalar run) and runs the batches and the other scenarios in
 parallel threads: cffi releases the GIL during each C call, so the runs use all cores without extra processes.
 """
 
@@ -15,9 +17,10 @@ from typing import Callable, List, Optional, Sequence
 
 from .. import _checks
 from ..config.scenario import Scenario
+from ..core.batch import MAX_LANES, Batch, BatchNote, lanes_per_vector, refusal, structure_key
 from ..core.build import _Built
 from ..core.records import run_outputs
-from .result import Result, _dataset
+from .result import Result
 
 
 #: simulate() warns (and ``flexjoint run`` asks for --yes) when a run is estimated to take longer than this [s]
@@ -75,17 +78,15 @@ class _Cancelled(Exception):
     """Raised inside a worker of simulate_many when the batch is being abandoned (Ctrl-C or another run's error)."""
 
 
-def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False, record: bool = True) -> Result:
-    """Run one scenario. ``progress``: True for a tqdm bar on stderr, or a callable receiving the number of
-    samples just done. Raises :class:`~flexjoint.errors.SimulationDiverged` if the state goes non-finite."""
-    if not isinstance(scenario, Scenario):
-        raise TypeError(f"simulate() takes a flexjoint.Scenario, not {type(scenario).__name__}")
-    scenario = scenario.validated()  # lists changed in place since construction are checked here
+def _warn_notes(scenario: Scenario, stacklevel: int) -> None:
     import warnings
 
     for note in (_steady_note(scenario), long_run_warning(scenario)):
         if note:
-            warnings.warn(note, UserWarning, stacklevel=2)
+            warnings.warn(note, UserWarning, stacklevel=stacklevel + 1)
+
+
+def _run_scalar(scenario: Scenario, progress, record: bool, note: str) -> Result:
     b = _Built(scenario, record=record)
     if progress is True:
         from tqdm import tqdm
@@ -94,21 +95,91 @@ def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False,
             b.run(bar.update)
     else:
         b.run(progress if callable(progress) else None)
-    return Result(_dataset(run_outputs(b), scenario), scenario)
+    return Result(None, scenario, batch=BatchNote(False, note), outputs=run_outputs(b))
+
+
+def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False, record: bool = True) -> Result:
+    """Run one scenario. ``progress``: True for a tqdm bar on stderr, or a callable receiving the number of
+    samples just done. Raises :class:`~flexjoint.errors.SimulationDiverged` if the state goes non-finite."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"simulate() takes a flexjoint.Scenario, not {type(scenario).__name__}")
+    scenario = scenario.validated()  # lists changed in place since construction are checked here
+    _warn_notes(scenario, stacklevel=2)
+    return _run_scalar(scenario, progress, record, "simulate() runs one scenario")
+
+
+def lane_width(isa: Optional[str] = None) -> int:
+    """Lanes per vector of the batched lanes on this CPU (8 with AVX-512, 4 with AVX2, 2 otherwise; ``isa``: one
+    of "auto", "avx512", "avx2", "portable"): batches fill their vectors best in multiples of it."""
+    return lanes_per_vector(isa or "auto")
+
+
+#: why a scenario that the lanes could take ran scalar anyway
+_ALONE = "no other scenario of its structure and length in this call"
+
+
+def _plan(scenarios: List[Scenario], jobs: int, record: bool, batch: bool, isa: Optional[str]):
+    """The work of simulate_many: ("scalar", index, note) and ("batch", [indices], [built runs]) items. A scenario
+    whose model cannot be built gets ("error", index, exception). Batches group runs of equal structure (the C
+    core's key) and sample count, at most MAX_LANES each, split so that the threads share them."""
+    if not batch:
+        return [("scalar", i, "batch=False") for i in range(len(scenarios))]
+    items, groups = [], {}
+    for i, sc in enumerate(scenarios):
+        try:
+            b = _Built(sc, record=record)
+        except Exception as e:  # noqa: BLE001 - reported in its slot as simulate() would raise it
+            items.append(("error", i, e))
+            continue
+        why = refusal(b)
+        if why is not None:
+            items.append(("scalar", i, f"the lanes do not take it: {why}"))
+            continue
+        groups.setdefault((structure_key(b), b.n_samples), []).append((i, b))
+    width = lanes_per_vector(isa or "auto")
+    for members in groups.values():
+        if len(members) == 1:
+            items.append(("scalar", members[0][0], _ALONE))
+            continue
+        # as many lanes as fill the vectors, the threads sharing the batches (at most MAX_LANES in one)
+        per = -(-len(members) // max(1, jobs))
+        size = min(MAX_LANES, max(width, -(-per // width) * width))
+        for k in range(0, len(members), size):
+            part = members[k:k + size]
+            if len(part) == 1:
+                items.append(("scalar", part[0][0], _ALONE))
+            else:
+                items.append(("batch", [i for i, _ in part], [b for _, b in part]))
+    return items
 
 
 def simulate_many(scenarios: Sequence[Scenario], jobs: Optional[int] = None, progress: bool = False,
-                  return_exceptions: bool = False) -> List:
+                  return_exceptions: bool = False, batch: bool = True, record: bool = True,
+                  isa: Optional[str] = None) -> List:
     """Run scenarios in parallel threads (the C engine releases the GIL). Results keep the input order.
 
     ``jobs``: number of threads (default: the number of cores). ``progress``: a tqdm bar over all samples.
-    ``return_exceptions``: put a run's exception in its slot instead of raising it.
+    ``return_exceptions``: put a run's exception in its slot instead of raising it. ``batch``: group the scenarios
+    of one structure (joint count, arm and its dynamics path, substeps, drive, inverter and sensing kinds: the C
+    core's key) and sample count into batched lanes, up to 16 runs stepped side by side on the vector units
+    (docs/batch.md); each result equals ``simulate`` of its scenario bit for bit, and its ``batch`` attribute says
+    whether it ran in a lane or scalar and why (a kind the lanes do not take, e.g. exact PWM switching instants, or
+    no other scenario of its kind). ``batch=False``: every scenario scalar. ``record``: keep the recorded time
+    series (as :func:`simulate`). ``isa``: the lanes' instruction set ("auto", "avx512", "avx2", "portable";
+    default: the environment variable FLEXJOINT_BATCH_ISA, else the best the CPU has).
     """
     scenarios = list(scenarios)
     jobs = _checks.jobs(jobs) or os.cpu_count() or 1
     for i, sc in enumerate(scenarios):
         if not isinstance(sc, Scenario):
             raise TypeError(f"simulate_many(): scenarios[{i}] is a {type(sc).__name__}, not a flexjoint.Scenario")
+    if isa is not None:
+        from ..core.batch import ISAS
+
+        if isa not in ISAS:
+            from ..errors import ConfigError
+
+            raise ConfigError(f"simulate_many(): isa = {isa!r}; allowed: {', '.join(ISAS)}")
     bar = None
     if progress:
         from tqdm import tqdm
@@ -117,6 +188,7 @@ def simulate_many(scenarios: Sequence[Scenario], jobs: Optional[int] = None, pro
                    desc=f"{len(scenarios)} runs")
     lock = threading.Lock()
     stop = threading.Event()  # set on Ctrl-C or a run's error: running workers stop at their next chunk
+    out: List = [None] * len(scenarios)
 
     def tick(k):
         if stop.is_set():
@@ -125,34 +197,76 @@ def simulate_many(scenarios: Sequence[Scenario], jobs: Optional[int] = None, pro
             with lock:
                 bar.update(k)
 
-    def one(sc):
+    def fail(i, e):
+        if return_exceptions:
+            out[i] = e
+            return
+        stop.set()
+        raise e
+
+    def scalar(i, note):
         if stop.is_set():
             raise _Cancelled()
         try:
-            return simulate(sc, progress=tick)
+            r = simulate(scenarios[i], progress=tick, record=record)
+            r.batch = BatchNote(False, note)
+            out[i] = r
         except _Cancelled:
             raise
         except Exception as e:  # noqa: BLE001
-            if return_exceptions:
-                return e
+            fail(i, e)
+
+    def lanes(idx, builts):
+        if stop.is_set():
+            raise _Cancelled()
+        bt = Batch(builts, isa=isa)
+        note = BatchNote(True, "", bt.isa, len(builts))
+        failed = bt.run(builts[0].n_samples, progress=tick)
+        for lane, (i, b) in enumerate(zip(idx, builts)):
+            if lane in failed:
+                fail(i, failed[lane])
+            else:
+                out[i] = Result(None, b.sc, batch=note, outputs=run_outputs(b))
+
+    try:
+        scenarios = [sc.validated() for sc in scenarios]
+        items = _plan(scenarios, jobs, record, batch, isa)
+        for item in items:  # the notes simulate() gives (a scalar run's, by simulate() itself), pointing at the caller
+            if item[0] == "batch":
+                for i in item[1]:
+                    _warn_notes(scenarios[i], stacklevel=2)
+        work = []
+        for item in items:
+            if item[0] == "error":
+                fail(item[1], item[2])
+            elif item[0] == "scalar":
+                work.append((scalar, item[1], item[2]))
+            else:
+                work.append((lanes, item[1], item[2]))
+        # the batches first (the longest pieces of work), then the single runs
+        work.sort(key=lambda w: w[0] is scalar)
+        if jobs == 1 or len(work) <= 1:
+            for f, a, b in work:
+                f(a, b)
+            return out
+        ex = ThreadPoolExecutor(max_workers=jobs)
+        futures = [ex.submit(f, a, b) for f, a, b in work]
+        try:
+            for f in futures:
+                f.result()
+            return out
+        except _Cancelled:
+            # an earlier run in the list was stopped because a later one failed: raise that failure
+            ex.shutdown(wait=True, cancel_futures=True)
+            for f in futures:
+                if f.done() and not f.cancelled() and not isinstance(f.exception(), (type(None), _Cancelled)):
+                    raise f.exception() from None
+            raise
+        except BaseException:
             stop.set()
             raise
-
-    ex = ThreadPoolExecutor(max_workers=jobs)
-    futures = [ex.submit(one, sc) for sc in scenarios]
-    try:
-        return [f.result() for f in futures]
-    except _Cancelled:
-        # an earlier run in the list was stopped because a later one failed: raise that failure
-        ex.shutdown(wait=True, cancel_futures=True)
-        for f in futures:
-            if f.done() and not f.cancelled() and not isinstance(f.exception(), (type(None), _Cancelled)):
-                raise f.exception() from None
-        raise
-    except BaseException:
-        stop.set()
-        raise
+        finally:
+            ex.shutdown(wait=True, cancel_futures=True)
     finally:
-        ex.shutdown(wait=True, cancel_futures=True)
         if bar is not None:
             bar.close()

@@ -24,35 +24,48 @@ from .store import _folder_lock, _parts, _schema, _write_part, completed_run_ids
 from .summary import summarize
 
 def run_batch(tasks: List[dict], metrics: List[str], record: bool, keep_timeseries: bool,
-              use_run_metrics: bool = False) -> List[tuple]:
-    """Run a batch of sweep tasks one after another; returns ``[(row, dataset or None), ...]``. A run that raises is
-    a row with ``status = "failed"``, its message and exception type (and, if it diverged, the time [s])."""
+              use_run_metrics: bool = False, lanes: bool = True) -> List[tuple]:
+    """Run a batch of sweep tasks through :func:`flexjoint.simulate_many` in the calling thread (its runs of one
+    structure in batched lanes, docs/batch.md; ``lanes=False``: each run scalar); returns ``[(row, dataset or
+    None), ...]``. A run that raises is a row with ``status = "failed"``, its message and exception type (and, if it
+    diverged, the time [s]). ``elapsed``: the task's time shared evenly among its runs."""
     from ..errors import SimulationDiverged
-    from ..sim.runner import simulate
+    from ..sim.runner import simulate_many
 
-    out = []
+    t0 = time.perf_counter()
+    rows, scenarios, slots = [], [], []
     for t in tasks:
-        row = dict(t["row"])
-        t0 = time.perf_counter()
-        ds = None
+        rows.append(dict(t["row"]))
         try:
-            sc = Scenario.build(t["scenario"])
-            res = simulate(sc, record=record)
+            scenarios.append(Scenario.build(t["scenario"]))
+            slots.append(len(rows) - 1)
+        except Exception as e:  # noqa: BLE001 - a scenario that does not validate is a failed run
+            rows[-1].update(status="failed", error=str(e), error_type=type(e).__name__, failed_at=math.nan)
+    results = simulate_many(scenarios, jobs=1, return_exceptions=True, batch=lanes, record=record)
+    out: List[tuple] = [(row, None) for row in rows]
+    for k, res in zip(slots, results):
+        row = rows[k]
+        if isinstance(res, BaseException):
+            row.update(status="failed", error=str(res), error_type=type(res).__name__,
+                       failed_at=res.t if isinstance(res, SimulationDiverged) else math.nan)
+            continue
+        try:
             for m, vals in _extract_metrics(res, metrics, use_rm=use_run_metrics).items():
                 for j, v in enumerate(vals, start=1):
                     row[f"{m}.j{j}"] = v
             row.update(status="ok", error="", error_type="", failed_at=math.nan)
-            ds = res.dataset if keep_timeseries else None
+            out[k] = (row, res.dataset if keep_timeseries else None)
         except Exception as e:  # noqa: BLE001 - every failure is recorded, the sweep goes on
-            row.update(status="failed", error=str(e), error_type=type(e).__name__,
-                       failed_at=e.t if isinstance(e, SimulationDiverged) else math.nan)
-        row["elapsed"] = time.perf_counter() - t0
-        out.append((row, ds))
+            row.update(status="failed", error=str(e), error_type=type(e).__name__, failed_at=math.nan)
+    elapsed = (time.perf_counter() - t0) / max(1, len(rows))
+    for row in rows:
+        row["elapsed"] = elapsed
     return out
 
 
 def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progress: bool = True,
-              batch_size: Optional[int] = None, on_batch: Optional[Callable[[Path, List[dict]], None]] = None):
+              batch_size: Optional[int] = None, on_batch: Optional[Callable[[Path, List[dict]], None]] = None,
+              lanes: bool = True):
     """Run a sweep and return all its rows (pandas DataFrame, one row per run, ordered by index).
 
     ``spec``: a :class:`SweepSpec`, a spec file path or a spec dict. ``out_dir``: the output folder; runs already
@@ -60,7 +73,8 @@ def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progres
     (default: number of cores). ``scheduler``: a dask.distributed scheduler address or Client; then the batches run
     on that cluster. ``batch_size``: runs per task (default: the spec's, else about four tasks per worker, at most
     16 runs). ``on_batch(path, rows)``: called after each batch file is written (an exception from it stops the
-    sweep like an interruption). Writes ``runs/part-*.parquet``, ``spec.toml``, ``summary.csv`` and, with
+    sweep like an interruption). ``lanes``: the runs of a task that share a structure run in batched lanes
+    (docs/batch.md), each with the bits of its scalar run; False: every run scalar. Writes ``runs/part-*.parquet``, ``spec.toml``, ``summary.csv`` and, with
     keep_timeseries, ``timeseries/<run_id>.nc``.
     """
     if not isinstance(spec, SweepSpec):
@@ -79,7 +93,7 @@ def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progres
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         with _folder_lock(out_dir):
-            return _run_sweep(spec, out_dir, jobs, client, progress, batch_size, on_batch)
+            return _run_sweep(spec, out_dir, jobs, client, progress, batch_size, on_batch, lanes)
     finally:
         if client is not None and client is not scheduler:
             client.close()
@@ -107,7 +121,7 @@ def _connect(scheduler):
                              "running and the address right (e.g. tcp://host:8786)? nothing was written") from None
 
 
-def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_size, on_batch):
+def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_size, on_batch, lanes=True):
     out_dir = Path(out_dir)
     runs = spec.runs
     done_ids = set(completed_run_ids(out_dir)) if out_dir.exists() else set()
@@ -144,6 +158,12 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_s
     else:
         workers = jobs or os.cpu_count() or 1
     size = batch_size or spec.batch_size or max(1, min(16, math.ceil(n_todo / (4 * workers))))
+    if lanes and not (batch_size or spec.batch_size):
+        # whole vectors of lanes: the automatic size up to a multiple of the lanes per vector (at most 16)
+        from ..sim.runner import MAX_LANES, lane_width
+
+        w = lane_width()
+        size = min(MAX_LANES, -(-size // w) * w)
 
     def batches():
         """The batches still to do, built as they are submitted (memory bounded by the batches in flight)."""
@@ -178,7 +198,7 @@ def _run_sweep(spec: "SweepSpec", out_dir: Path, jobs, client, progress, batch_s
         if on_batch is not None:
             on_batch(path, rows)
 
-    args = (spec.metrics, record, spec.keep_timeseries, spec.use_run_metrics)
+    args = (spec.metrics, record, spec.keep_timeseries, spec.use_run_metrics, lanes)
     try:
         if client is not None:
             from distributed import as_completed

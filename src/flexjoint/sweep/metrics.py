@@ -54,10 +54,10 @@ def available_metrics(base: Optional[Scenario] = None) -> List[str]:
 
 def _extract_metrics(result, names: Sequence[str], use_rm: bool) -> Dict[str, List[float]]:
     """metric name -> one value per joint. Metrics the C core accumulates at every sample (and the emf_ratio made
-    from them) are read from the dataset, as flexjoint.analysis.metrics.run_metrics itself does; every other metric
+    from them) are the result's per-joint values (Result.per_joint: the dataset's variables, without building the
+    dataset), as flexjoint.analysis.metrics.run_metrics reads them; every other metric
     (overshoot, settling_time, delay, ...) comes from run_metrics, which reads the recorded time series."""
-    ds = result.dataset
-    n = ds.sizes["joint"]
+    n = result.scenario.plant.n
     out: Dict[str, List[float]] = {}
     rm = None
     if use_rm and any(m not in _ACC_NAMES for m in names):
@@ -65,10 +65,11 @@ def _extract_metrics(result, names: Sequence[str], use_rm: bool) -> Dict[str, Li
     for name in names:
         if name == "emf_ratio":
             # emf_ratio = peak |lambda0 omega_e| / ((4/3) U0)   [-]  (docs/model.md §5, inverter)
-            out[name] = [emf_ratio(float(e), float(u)) for e, u in zip(ds["peak_abs_emf"].values, ds["u_max"].values)]
+            out[name] = [emf_ratio(float(e), float(u)) for e, u in zip(result.per_joint("peak_abs_emf"),
+                                                                         result.per_joint("u_max"))]
         elif name in _ACC_NAMES:
             var = ACCUMULATOR_METRICS.get(name, name)
-            out[name] = [float(v) for v in ds[var].values]
+            out[name] = [float(v) for v in result.per_joint(var)]
         else:
             out[name] = [float(v) for v in rm[name].to_numpy(dtype=float)[:n]]
     return out
