@@ -237,8 +237,12 @@ static void mk_serial(fj_model *m, int l, double *x0) {
     a->kind = FJ_ARM_SERIAL, a->n = n, a->algo = FJ_SERIAL_ABA, a->eps_c = 0.01;
     a->gravity[2] = -9.81;
     for (int i = 0; i < n; ++i) {
+        /* joint 1's frame turned by 90 degrees about x (a signed permutation: the rotation by index shuffles),
+         * joint 2's by 0.5 rad (the full rotation matrix) */
         static const double I3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, RX[9] = {1, 0, 0, 0, 0, -1, 0, 1, 0};
-        memcpy(a->R0[i], i == 1 ? RX : I3, sizeof I3);
+        const double c5 = cos(0.5), s5 = sin(0.5);
+        const double RG[9] = {1, 0, 0, 0, c5, -s5, 0, s5, c5};
+        memcpy(a->R0[i], i == 1 ? RX : i == 2 ? RG : I3, sizeof I3);
         a->p0[i][0] = i ? uni(0.2, 0.4) : 0.0, a->p0[i][2] = i ? 0.0 : 0.3;
         a->axis[i][2] = 1.0;
         a->mass[i] = uni(1.0, 4.0);
@@ -254,6 +258,11 @@ static void mk_serial(fj_model *m, int l, double *x0) {
     for (int i = 0; i < n; ++i) x[i] = uni(-0.5, 0.5), x[2 * n + i] = x[i] + uni(-1e-3, 1e-3);
     memcpy(x0, x, sizeof x);
 }
+/* the same arm by CRBA + Cholesky: the n-joint path with the arm's forward dynamics lane by lane */
+static void mk_serial_crba(fj_model *m, int l, double *x0) {
+    mk_serial(m, l, x0);
+    m->plant.arm.algo = FJ_SERIAL_CRBA;
+}
 /* some lanes diverge (a spring far too stiff for the step: RK4 is unstable), the others go on */
 static void mk_diverge(fj_model *m, int l, double *x0) {
     paper_lane(m, "dsmc", l, x0);
@@ -265,6 +274,7 @@ static const scenario SCENARIOS[] = {
     {"pd steps, n_sub 2", mk_pd_steps, 3000}, {"mixed references", mk_refs_mixed, 3000},
     {"short, averaged, n_sub 3", mk_short, 3000}, {"foc, pwm averaged", mk_foc_avg, 800},
     {"damped joints", mk_damped, 3000}, {"sensing", mk_sensing, 3000}, {"serial arm", mk_serial, 2000},
+    {"serial arm, CRBA", mk_serial_crba, 1000},
     {"diverging lanes", mk_diverge, 3000},
 };
 

@@ -232,11 +232,20 @@ typedef struct {
     const fj_plant *lane[FJ_LANES];
 } fj_arm_ctx_lanes;
 
-/* q_ddot of every lane: by the arm's own dispatch (fj_arm_forward_cs), lane by lane */
+/* the serial arm's ABA with every axis +z, in lanes (fj_aba_lanes.c) */
+void FJ_LSYM(fj_serial_aba_z_lanes)(const fj_arm_lanes *a, const fj_arm *as, const fj_vd *sq, const fj_vd *cq,
+                                     const fj_vd *qd, const fj_vd *tau, const fj_vd *F, fj_vd *qdd);
+
+/* q_ddot of every lane: the serial arm's +z ABA in lanes (the one the scalar dispatch fj_serial_forward_cs takes for
+ * it), any other arm by its own dispatch (fj_arm_forward_cs), lane by lane */
 static inline void fj_arm_forward_cs_lanes(const fj_plant_coeffs_lanes *p, const fj_arm_ctx_lanes *arm,
                                            const fj_vd *q, const fj_vd *sq, const fj_vd *cq, const fj_vd *qd,
                                            const fj_vd *tau, const fj_vd *F, fj_vd *qdd) {
     const int n = arm->s->n;
+    if (p->cs && arm->s->allz_ && arm->s->algo == FJ_SERIAL_ABA) {
+        FJ_LSYM(fj_serial_aba_z_lanes)(arm->a, arm->s, sq, cq, qd, tau, F, qdd);
+        return;
+    }
     for (int l = 0; l < FJ_LANES; ++l) {
         double ql[FJ_MAX_JOINTS], sl[FJ_MAX_JOINTS], cl[FJ_MAX_JOINTS], qdl[FJ_MAX_JOINTS], tl[FJ_MAX_JOINTS],
             Fl[FJ_MAX_JOINTS], al[FJ_MAX_JOINTS];
