@@ -15,7 +15,7 @@ from .config import (  # noqa: E402
     DRIVE_CLASSES, Arm, InitialState, Inverter, Joint, Motor, Plant, Samples, Scenario, Settings, Sine, Step,
     from_callable, paper_plant, paper_scenario,
 )
-from .sim import Result, Simulator, simulate, simulate_many  # noqa: E402
+from .sim import BatchSimulator, Result, Simulator, simulate, simulate_many  # noqa: E402
 
 # every drive configuration class (PD, DSMC, SME, FOC, ...): generated from the drive classes, not listed here
 globals().update(DRIVE_CLASSES)
@@ -23,7 +23,7 @@ globals().update(DRIVE_CLASSES)
 __all__ = [
     "__version__", "ConfigError", "FlexjointError", "SimulationDiverged", "Arm", "InitialState", "Inverter",
     "Joint", "Motor", "Plant", "Settings", "Samples", "Sine", "Step", "from_callable", "Scenario", "paper_plant",
-    "paper_scenario", "Result", "Simulator", "simulate", "simulate_many", *DRIVE_CLASSES,
+    "paper_scenario", "BatchSimulator", "Result", "Simulator", "simulate", "simulate_many", *DRIVE_CLASSES,
 ]
 
 

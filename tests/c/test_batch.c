@@ -409,11 +409,19 @@ static void test_external(const char *isa_name, int isa) {
     const scenario sc = {"external", mk_sme, 0};
     rng_state = 77;
     build(&B, &sc, 8, 1000);
+    for (int l = 0; l < 8; ++l) { /* both joints the same sine: fj_step evaluates it once */
+        B.m[l].ref[1] = B.m[l].ref[0];
+        fj_model_init(&B.m[l], &B.d[l]);
+        fj_data_reset(&B.m[l], &B.d[l], B.x0[l], 12);
+        fj_data_reset(&B.m[l], &B.s[l], B.x0[l], 12);
+    }
     fj_error err;
     CHECK(fj_batch_init(&B.b, mp, dp, 8, isa, &err) == FJ_OK, "external: %s", err.field);
     for (int step = 0; step < 10; ++step) {
+        /* some joints of some lanes external, the others keep their sine (the joints share it until then) */
         for (int l = 0; l < 8; ++l)
             for (int j = 0; j < 2; ++j) {
+                if ((l + j + step) % 3 == 0) continue;
                 fjc_ref r = {uni(-20, 20), uni(-100, 100), 0.0, 0.0};
                 B.m[l].ref[j].kind = FJ_REF_EXTERNAL;
                 B.d[l].ref_ext[j] = B.s[l].ref_ext[j] = r;

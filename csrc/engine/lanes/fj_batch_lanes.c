@@ -613,10 +613,11 @@ static int group_init(fj_batch *b, int g, grp *G, int *status) {
             ref_put(&G->ext[j], l, &G->d[l]->ref_ext[j]);
         }
         G->ref_mode[j] = mode;
-        if (kind == FJ_REF_EXTERNAL) continue;
+        /* fj_step evaluates a joint's reference once for the joints that share it (never an external one) */
         for (int i = 0; i < j && G->ref_same[j] < 0; ++i) {
             int same = 1;
-            for (int l = 0; l < W && same; ++l) same = same_ref(&G->m[l]->ref[i], &G->m[l]->ref[j]);
+            for (int l = 0; l < W && same; ++l)
+                same = G->m[l]->ref[j].kind != FJ_REF_EXTERNAL && same_ref(&G->m[l]->ref[i], &G->m[l]->ref[j]);
             if (same) G->ref_same[j] = i;
         }
     }

@@ -141,15 +141,17 @@ def _plan(scenarios: List[Scenario], jobs: int, record: bool, batch: bool, isa: 
         if len(members) == 1:
             items.append(("scalar", members[0][0], _ALONE))
             continue
-        # as many lanes as fill the vectors, the threads sharing the batches (at most MAX_LANES in one)
+        # batches of whole vectors of lanes where the threads can share them (at most MAX_LANES in one), the runs
+        # split evenly among as many batches as that takes (no run left alone)
         per = -(-len(members) // max(1, jobs))
         size = min(MAX_LANES, max(width, -(-per // width) * width))
-        for k in range(0, len(members), size):
-            part = members[k:k + size]
-            if len(part) == 1:
-                items.append(("scalar", part[0][0], _ALONE))
-            else:
-                items.append(("batch", [i for i, _ in part], [b for _, b in part]))
+        k = -(-len(members) // size)
+        start = 0
+        for part_i in range(k):
+            end = start + len(members) // k + (part_i < len(members) % k)
+            part = members[start:end]
+            start = end
+            items.append(("batch", [i for i, _ in part], [b for _, b in part]))
     return items
 
 
