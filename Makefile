@@ -55,6 +55,8 @@ bench: install
 	cmake -S . -B build/bench -DFJ_BUILD_BENCH=ON -DCMAKE_BUILD_TYPE=Release > /dev/null
 	cmake --build build/bench -j $(JOBS) > /dev/null
 	build/bench/fj_bench
+	build/bench/fj_bench_batch 500000 3
+	$(PY) bench/bench_batch.py
 	$(PY) bench/bench_engine.py
 	$(PY) bench/bench_serial.py
 	$(MAKE) -s pin-bench

@@ -320,3 +320,16 @@ def test_the_lanes_know_every_field_fj_step_reads(which, struct):
     assert fields == known, (f"{struct}: fields the lanes do not know: {sorted(fields - known)}; listed but gone: "
                              f"{sorted(known - fields)} (docs/batch.md §5)")
     assert lib.fj_batch_known_fields(len(STRUCTS)) == ffi.NULL
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_readme_many_runs_example_runs():
+    import re
+
+    readme = Path(__file__).resolve().parents[1] / "README.md"
+    code = [b for b in re.findall(r"```python\n(.*?)```", readme.read_text(), flags=re.S) if "simulate_many" in b]
+    assert code, "README.md has no simulate_many example"
+    ns = {"fj": fj}
+    exec(compile(code[0], "README.md", "exec"), ns)
+    assert all(r.batch.batched and r.batch.lanes == 4 for r in ns["runs"])
+    assert same_bits(ns["runs"][2], fj.simulate(ns["scs"][2]))

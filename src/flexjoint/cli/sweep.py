@@ -18,6 +18,9 @@ def add_arguments(p) -> None:
                    help="dask.distributed scheduler address (e.g. tcp://host:8786); default: local threads")
     p.add_argument("--jobs", type=int, default=None, help="local threads (default: number of cores)")
     p.add_argument("--batch-size", type=int, default=None, help="runs per task (default: automatic)")
+    p.add_argument("--no-lanes", action="store_true",
+                   help="run every scenario scalar (default: the runs of a task that share a structure in batched "
+                        "lanes, docs/batch.md; the same outputs)")
     p.add_argument("--no-progress", action="store_true", help="do not show a progress bar")
     p.add_argument("--no-plots", action="store_true", help="do not write the PNG maps")
     p.add_argument("--logy", action="store_true", default=None,
@@ -31,7 +34,7 @@ def main(args) -> int:
     t0 = time.perf_counter()
     n_before = len(set(completed_run_ids(args.out))) if Path(args.out).exists() else 0
     df = run_sweep(spec, args.out, jobs=args.jobs, scheduler=args.scheduler, progress=not args.no_progress,
-                   batch_size=args.batch_size)
+                   batch_size=args.batch_size, lanes=not args.no_lanes)
     dt = time.perf_counter() - t0
     n_new = len(df) - n_before
     n_failed = int((df["status"] != "ok").sum()) if len(df) else 0

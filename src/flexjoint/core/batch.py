@@ -68,9 +68,11 @@ def best_isa() -> str:
     return _ISA_NAMES[lib.fj_batch_isa_best()]
 
 
-def lanes_per_vector(isa: str) -> int:
-    """Lanes per vector of an instruction set (4 for AVX2, 8 for AVX-512, 2 for the portable kernel)."""
-    return int(lib.fj_batch_width(ISAS[isa] if isa != "auto" else lib.fj_batch_isa_best()))
+def lanes_per_vector(isa: Optional[str] = None) -> int:
+    """Lanes per vector of an instruction set (4 for AVX2, 8 for AVX-512, 2 for the portable kernel; None: the one
+    a batch would use, FLEXJOINT_BATCH_ISA or the best the CPU has)."""
+    code = _isa(isa)
+    return int(lib.fj_batch_width(code if code != lib.FJ_ISA_AUTO else lib.fj_batch_isa_best()))
 
 
 def _isa(isa: Optional[str]) -> int:

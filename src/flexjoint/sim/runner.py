@@ -110,8 +110,9 @@ def simulate(scenario: Scenario, progress: bool | Callable[[int], None] = False,
 
 def lane_width(isa: Optional[str] = None) -> int:
     """Lanes per vector of the batched lanes on this CPU (8 with AVX-512, 4 with AVX2, 2 otherwise; ``isa``: one
-    of "auto", "avx512", "avx2", "portable"): batches fill their vectors best in multiples of it."""
-    return lanes_per_vector(isa or "auto")
+    of "auto", "avx512", "avx2", "portable", default FLEXJOINT_BATCH_ISA or "auto"): batches fill their vectors best
+    in multiples of it."""
+    return lanes_per_vector(isa)
 
 
 #: why a scenario that the lanes could take ran scalar anyway
@@ -136,7 +137,7 @@ def _plan(scenarios: List[Scenario], jobs: int, record: bool, batch: bool, isa: 
             items.append(("scalar", i, f"the lanes do not take it: {why}"))
             continue
         groups.setdefault((structure_key(b), b.n_samples), []).append((i, b))
-    width = lanes_per_vector(isa or "auto")
+    width = lanes_per_vector(isa)
     for members in groups.values():
         if len(members) == 1:
             items.append(("scalar", members[0][0], _ALONE))

@@ -9,6 +9,7 @@ from typing import Optional
 import numpy as np
 
 from ..config.scenario import Scenario
+from ..core.batch import BatchNote
 from ..core.build import _Built
 from ..core.records import recorded_rows, run_outputs, samples_done
 from ..errors import ConfigError
@@ -108,7 +109,8 @@ class Simulator:
         The result is a snapshot: stepping or resetting afterwards does not change it."""
         rows = recorded_rows(self._b)
         rec = np.concatenate(self._chunks + [rows]) if self._chunks else rows
-        return Result(_dataset(run_outputs(self._b, rec, self.samples), self.scenario), self.scenario)
+        return Result(_dataset(run_outputs(self._b, rec, self.samples), self.scenario), self.scenario,
+                      batch=BatchNote(False, "stepped by Simulator"))
 
     def __repr__(self):
         return f"<flexjoint.Simulator {self.scenario.name!r}: t = {self.time:.6g} s, {self.samples} samples>"
