@@ -111,8 +111,14 @@ static __attribute__((noinline)) void fj_vtanh_where(fj_vm m, fj_vd x, fj_vd *r)
 /* ------------------------------------------------------------------ the math helpers of fj_math_impl.h, lanes */
 /* fj_sincos_rr: the same reduction and polynomials; the quadrant by selects; lanes with |x| >= 2^19 or non-finite x
  * take the library's sincos (fj_sincos), as the scalar helper does */
-/* (out of line: the kernel runs at the speed its code is decoded, and this is called at five places per sample) */
-static __attribute__((noinline)) void fj_sincos_rr_lanes(fj_vd x, fj_vd *s, fj_vd *c) {
+/* (out of line with AVX-512, whose long instructions make the kernel run at the speed its code is decoded, and this
+ * is called at five places per sample; inline with the shorter AVX2 and SSE2 encodings, measured faster there) */
+#if FJ_LANES >= 8
+#define FJ_SINCOS_INLINE __attribute__((noinline))
+#else
+#define FJ_SINCOS_INLINE inline FJ_ALWAYS_INLINE
+#endif
+static FJ_SINCOS_INLINE void fj_sincos_rr_lanes(fj_vd x, fj_vd *s, fj_vd *c) {
     const double shifter = 6755399441055744.0; /* 1.5 2^52 */
     const fj_vd ks = x * 0.63661977236758134308 + shifter;
     const fj_vd kd = ks - shifter;
