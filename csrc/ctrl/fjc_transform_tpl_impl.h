@@ -5,7 +5,8 @@
 /* Park of three phase quantities x_k onto the rotor frame:
  *   x_d = (2/3) sum_k x_k cos theta_k,   x_q = -(2/3) sum_k x_k sin theta_k.
  * With a = x1 - (x2 + x3)/2 and b = r3 (x2 - x3): sum x_k cos theta_k = a c + b s, sum x_k sin theta_k = a s - b c. */
-static inline FJC_VINLINE void FJC_VN(fjc_park)(FJC_V c, FJC_V s, FJC_V x1, FJC_V x2, FJC_V x3, FJC_V *x_d, FJC_V *x_q) {
+static inline FJC_VINLINE void FJC_VN(fjc_park)(FJC_V c, FJC_V s, FJC_V x1, FJC_V x2, FJC_V x3, FJC_V *x_d,
+                                                FJC_V *x_q) {
     const FJC_V a = x1 - FJC_R(0.5) * (x2 + x3);
     const FJC_V b = FJC_SQRT3_2 * (x2 - x3);
     *x_d = (FJC_R(2.0) / FJC_R(3.0)) * (a * c + b * s);
@@ -13,7 +14,8 @@ static inline FJC_VINLINE void FJC_VN(fjc_park)(FJC_V c, FJC_V s, FJC_V x1, FJC_
 }
 
 /* Inverse Park onto the stationary alpha-beta frame: x_alpha = x_d c - x_q s, x_beta = x_d s + x_q c. */
-static inline FJC_VINLINE void FJC_VN(fjc_inv_park)(FJC_V c, FJC_V s, FJC_V x_d, FJC_V x_q, FJC_V *x_alpha, FJC_V *x_beta) {
+static inline FJC_VINLINE void FJC_VN(fjc_inv_park)(FJC_V c, FJC_V s, FJC_V x_d, FJC_V x_q, FJC_V *x_alpha,
+                                                    FJC_V *x_beta) {
     *x_alpha = x_d * c - x_q * s;
     *x_beta = x_d * s + x_q * c;
 }

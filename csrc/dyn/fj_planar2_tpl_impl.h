@@ -7,8 +7,8 @@
  *   c1 = -L1 L2 M2 (2 q1d q2d + q2d^2) sin q2   [erratum E1 of docs/errata.md: the paper prints a minus inside]
  *   c2 =  L1 L2 M2 q1d^2 sin q2
  *   g2 =  L2 M2 g cos(q1+q2),  g1 = L1 (M1+M2) g cos q1 + g2    (cos(q1+q2) by the addition formula) */
-static inline FJ_VINLINE void FJ_VN(fj_planar2_terms_cs)(const FJ_VT(fj_planar2_consts) *p, FJ_V s1, FJ_V c1, FJ_V s2, FJ_V c2,
-                                              const FJ_V *qd, FJ_V M[4], FJ_V Cqd[2], FJ_V G[2]) {
+static inline FJ_VINLINE void FJ_VN(fj_planar2_terms_cs)(const FJ_VT(fj_planar2_consts) *p, FJ_V s1, FJ_V c1, FJ_V s2,
+                                                         FJ_V c2, const FJ_V *qd, FJ_V M[4], FJ_V Cqd[2], FJ_V G[2]) {
     const FJ_V c12 = c1 * c2 - s1 * s2;
     const FJ_V hc2 = p->h * c2;
     const FJ_V m12 = p->m22 + hc2;

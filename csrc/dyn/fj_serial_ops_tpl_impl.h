@@ -14,7 +14,9 @@ static inline FJ_VINLINE v3 add(v3 a, v3 b) { return mk(a.x + b.x, a.y + b.y, a.
 static inline FJ_VINLINE v3 sub(v3 a, v3 b) { return mk(a.x - b.x, a.y - b.y, a.z - b.z); }
 static inline FJ_VINLINE v3 scl(FJ_V s, v3 a) { return mk(s * a.x, s * a.y, s * a.z); }
 static inline FJ_VINLINE FJ_V dot(v3 a, v3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-static inline FJ_VINLINE v3 cross(v3 a, v3 b) { return mk(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x); }
+static inline FJ_VINLINE v3 cross(v3 a, v3 b) {
+    return mk(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
 
 /* 3x3 row-major matrices */
 typedef struct {

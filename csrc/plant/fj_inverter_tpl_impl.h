@@ -22,9 +22,9 @@ static inline FJ_VINLINE void FJ_VN(fj_phase_currents)(FJ_V c, FJ_V s, FJ_V i_d,
 
 /* Loss energy of one sample: conduction at the currents of t_k held over T_s, plus E_sw per leg transition
  * (n_tr[k] of them, at the current of t_k); e_loss [J], its switching part e_sw [J] and the mean power p_loss [W]. */
-static inline FJ_VINLINE void FJ_VN(fj_inverter_loss_sample)(const FJ_VT(fj_inverter_loss) *l, FJ_V U_dc, const FJ_V ip[3],
-                                                  const FJ_V n_tr[3], FJ_V T_s, FJ_V *p_loss, FJ_V *e_loss,
-                                                  FJ_V *e_sw) {
+static inline FJ_VINLINE void FJ_VN(fj_inverter_loss_sample)(const FJ_VT(fj_inverter_loss) *l, FJ_V U_dc,
+                                                             const FJ_V ip[3], const FJ_V n_tr[3], FJ_V T_s,
+                                                             FJ_V *p_loss, FJ_V *e_loss, FJ_V *e_sw) {
     FJ_V pc = FJ_VC(0.0), esw = FJ_VC(0.0);
     for (int k = 0; k < 3; ++k) {
         pc += FJ_VN(fj_inv_cond)(l, ip[k]);

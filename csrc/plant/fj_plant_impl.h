@@ -3,8 +3,9 @@
  *
  * The equations are the template fj_plant_tpl_impl.h, instantiated here for double and, for the batched lanes
  * (docs/batch.md), by the lane units of csrc/engine/lanes/. Hot-path rules kept here: no divisions by constant
- * parameters (their inverses are derived once, by fj_plant_init into fj_plant.c), no transcendental function whose argument the caller already has the sine/cosine
- * of, IEEE arithmetic only (no -ffast-math: the engine detects divergence through NaN/Inf propagation). Internal. */
+ * parameters (their inverses are derived once, by fj_plant_init into fj_plant.c), no transcendental function whose
+ * argument the caller already has the sine/cosine of, IEEE arithmetic only (no -ffast-math: the engine detects
+ * divergence through NaN/Inf propagation). Internal. */
 #ifndef FJ_PLANT_IMPL_H
 #define FJ_PLANT_IMPL_H
 #include "fj_plant.h"

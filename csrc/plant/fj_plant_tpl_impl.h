@@ -6,8 +6,8 @@
 
 /* Motor-side rows of the mechanical derivative and its losses, after q_ddot (docs/model.md §3):
  *   J theta_ddot = gamma k_t i_q - k_omega theta_dot - tau,   dE_loss/dt = F q_dot + k_omega theta_dot^2 */
-static inline FJ_VINLINE void FJ_VN(fj_motor_rows)(const FJ_VT(fj_plant_coeffs) *p, int n, const FJ_V *x, const FJ_V *tau,
-                                        const FJ_V *F, FJ_V *dx) {
+static inline FJ_VINLINE void FJ_VN(fj_motor_rows)(const FJ_VT(fj_plant_coeffs) *p, int n, const FJ_V *x,
+                                                   const FJ_V *tau, const FJ_V *F, FJ_V *dx) {
     const FJ_V *qd = x + n, *thd = x + 3 * n, *iq = x + 5 * n;
     for (int i = 0; i < n; ++i) {
         dx[i] = qd[i];
@@ -23,8 +23,8 @@ static inline FJ_VINLINE void FJ_VN(fj_motor_rows)(const FJ_VT(fj_plant_coeffs) 
  *   M q_ddot + C q_dot + G + F = tau                                (§2)
  *   J theta_ddot = gamma k_t i_q - k_omega theta_dot - tau          (§3)
  *   dE_loss/dt = F q_dot + k_omega theta_dot^2   (copper loss: fj_elec_impl) */
-static inline FJ_VINLINE void FJ_VN(fj_mech_planar2)(const FJ_VT(fj_plant_coeffs) *p, const FJ_V *x, FJ_V s1, FJ_V c1, FJ_V s2,
-                                          FJ_V c2, const FJ_V tnh[2], FJ_V *dx) {
+static inline FJ_VINLINE void FJ_VN(fj_mech_planar2)(const FJ_VT(fj_plant_coeffs) *p, const FJ_V *x, FJ_V s1, FJ_V c1,
+                                                     FJ_V s2, FJ_V c2, const FJ_V tnh[2], FJ_V *dx) {
     enum { n = 2 };
     const FJ_V *q = x, *qd = x + n, *th = x + 2 * n;
     FJ_V tau[n], F[n];
@@ -40,9 +40,9 @@ static inline FJ_VINLINE void FJ_VN(fj_mech_planar2)(const FJ_VT(fj_plant_coeffs
  * start), and the joint damping of a spring-damper joint:
  *   tau = k (theta - q) + d (theta_dot - q_dot),   dE_loss/dt += d (theta_dot - q_dot)^2
  * (with d = 0 the added terms are exact zeros: the same tau as the undamped joint, bit for bit). */
-static inline FJ_VINLINE void FJ_VN(fj_mech_generic_cs)(const FJ_VT(fj_plant_coeffs) *p, const FJ_VT(fj_arm_ctx) *arm, int n,
-                                             const FJ_V *x, const FJ_V *sq, const FJ_V *cq, const FJ_V *th,
-                                             FJ_V *dx) {
+static inline FJ_VINLINE void FJ_VN(fj_mech_generic_cs)(const FJ_VT(fj_plant_coeffs) *p, const FJ_VT(fj_arm_ctx) *arm,
+                                                        int n, const FJ_V *x, const FJ_V *sq, const FJ_V *cq,
+                                                        const FJ_V *th, FJ_V *dx) {
     const FJ_V *q = x, *qd = x + n, *thp = x + 2 * n, *thd = x + 3 * n;
     FJ_V tau[FJ_MAX_JOINTS], F[FJ_MAX_JOINTS], dv[FJ_MAX_JOINTS];
     for (int i = 0; i < n; ++i) {
@@ -56,8 +56,8 @@ static inline FJ_VINLINE void FJ_VN(fj_mech_generic_cs)(const FJ_VT(fj_plant_coe
 }
 
 /* tanh(q_dot / eps_c) and (if p->cs) sin/cos of q at a state with nothing precomputed */
-static inline FJ_VINLINE void FJ_VN(fj_mech_generic_pre)(const FJ_VT(fj_plant_coeffs) *p, int n, const FJ_V *x, FJ_V *sq,
-                                              FJ_V *cq, FJ_V *th) {
+static inline FJ_VINLINE void FJ_VN(fj_mech_generic_pre)(const FJ_VT(fj_plant_coeffs) *p, int n, const FJ_V *x,
+                                                         FJ_V *sq, FJ_V *cq, FJ_V *th) {
     for (int i = 0; i < n; ++i) th[i] = FJ_VN(fj_tanh_sat)(x[n + i] * p->inv_eps_c);
     if (p->cs)
         for (int i = 0; i < n; ++i) FJ_VN(fj_sincos_rr)(x[i], &sq[i], &cq[i]);
@@ -69,8 +69,8 @@ typedef struct {
     FJ_V udL[FJ_MAX_JOINTS], uqL[FJ_MAX_JOINTS], ud15[FJ_MAX_JOINTS], uq15[FJ_MAX_JOINTS];
 } FJ_VT(fj_elec_in);
 
-static inline FJ_VINLINE void FJ_VN(fj_elec_in_set)(const FJ_VT(fj_plant_coeffs) *p, int n, const FJ_V *u_d, const FJ_V *u_q,
-                                         FJ_VT(fj_elec_in) *e) {
+static inline FJ_VINLINE void FJ_VN(fj_elec_in_set)(const FJ_VT(fj_plant_coeffs) *p, int n, const FJ_V *u_d,
+                                                    const FJ_V *u_q, FJ_VT(fj_elec_in) *e) {
     for (int i = 0; i < n; ++i) {
         e->udL[i] = u_d[i] * p->inv_L[i];
         e->uqL[i] = u_q[i] * p->inv_L[i];
@@ -101,8 +101,8 @@ static inline FJ_VINLINE void FJ_VN(fj_elec_impl)(const FJ_VT(fj_plant_coeffs) *
  * i_d, i_q, and theta_e = P gamma theta + theta_e0 with its cos/sin. A damped joint (d != 0) adds
  * d (theta_dot - q_dot) to tau and d (theta_ddot - q_ddot) to tau_dot; its tau_ddot leaves out d times the jerk
  * difference, which the state does not give (docs/serial.md). */
-static inline FJ_VINLINE void FJ_VN(fj_measure_ideal_impl)(const FJ_VT(fj_plant) *pl, const FJ_V *x, const FJ_V *xdot, int j,
-                                                FJ_VT(fjc_meas) *meas, const int may_damp) {
+static inline FJ_VINLINE void FJ_VN(fj_measure_ideal_impl)(const FJ_VT(fj_plant) *pl, const FJ_V *x, const FJ_V *xdot,
+                                                           int j, FJ_VT(fjc_meas) *meas, const int may_damp) {
     const int n = pl->n;
     const FJ_VT(fj_joint) *jp = &pl->joint[j];
     meas->tau = jp->k * (x[2 * n + j] - x[j]);

@@ -239,7 +239,7 @@ static FJ_COLD void fail_lane(const grp *G, work *w, int l, int inputs, const fj
 }
 
 /* ------------------------------------------------------------------ the sample loop
- * One sample of a group: phases over its per-sample temporaries (smp). The loop is kept compact on purpose: it runs
+ * A group's samples, with their temporaries in smp. The loop is kept compact on purpose: it runs
  * at the speed its instructions are decoded, and wide vector instructions are long, so the joints and the RK4 stages
  * are loops, not unrolled copies, and the lane-by-lane parts (sensing, drives without lanes, the PWM carrier, losses,
  * records, failures) are out of line. */
@@ -367,14 +367,14 @@ static __attribute__((noinline)) void records(grp *G, work *w, smp *S, const int
     }
 }
 
-/* the lanes that record this sample, and each lane's state for its sensing layer */
-static __attribute__((noinline)) unsigned record_lanes(grp *G, work *w, smp *S, const int n) {
+/* the lanes that record this sample (fj_step's check: a record instant, a buffer with room) */
+static __attribute__((noinline)) unsigned record_lanes(grp *G, work *w, smp *S) {
     unsigned rec = fj_vbits(S->live & (w->rec_phase == 0));
     for (int l = 0; l < W; ++l)
         if (((rec >> l) & 1u) && !(G->d[l]->rec && G->d[l]->rec_count < G->d[l]->rec_capacity)) rec &= ~(1u << l);
-    (void)n;
     return rec;
 }
+/* each lane's state, for its scalar sensing layer */
 static __attribute__((noinline)) void lane_states(grp *G, work *w, smp *S, const int n) {
     for (int l = 0; l < W; ++l)
         if ((G->live >> l) & 1u) x_get(w->x, l, S->xl[l], (FJ_NX_PER_JOINT + FJ_NE_PER_JOINT) * n);
@@ -457,8 +457,10 @@ static inline FJ_ALWAYS_INLINE void joint_sample(grp *G, work *w, smp *S, int j,
         a->n_steady -= steady;
     }
     /* the finite check of fj_finite_terms: the measurement with its reference, the drive's outputs */
-    S->fin += ((me->tau - me->tau) + (me->tau_dot - me->tau_dot)) + ((me->tau_ddot - me->tau_ddot) + (me->i_d - me->i_d)) +
-              ((me->i_q - me->i_q) + (me->theta_e - me->theta_e)) + ((me->cos_e - me->cos_e) + (me->sin_e - me->sin_e)) +
+    S->fin += ((me->tau - me->tau) + (me->tau_dot - me->tau_dot)) +
+              ((me->tau_ddot - me->tau_ddot) + (me->i_d - me->i_d)) +
+              ((me->i_q - me->i_q) + (me->theta_e - me->theta_e)) +
+              ((me->cos_e - me->cos_e) + (me->sin_e - me->sin_e)) +
               ((me->ref.tau_d - me->ref.tau_d) + (me->ref.tau_d_dot - me->ref.tau_d_dot)) +
               ((me->ref.tau_d_ddot - me->ref.tau_d_ddot) + (me->ref.tau_d_dddot - me->ref.tau_d_dddot)) +
               ((out->sigma_d - out->sigma_d) + (out->sigma_q - out->sigma_q)) +
@@ -502,7 +504,7 @@ static inline FJ_ALWAYS_INLINE void run_group(grp *G, work *w, smp *S, int64_t n
         S->t = S->kd * P->T_s;
         fj_start_deriv_lanes(p, &G->arm, x, S->sq, S->cq, S->th, S->k[0], n, planar2);
         eval_refs(G, S->t, S->ref);
-        S->rec = fj_vany(S->live & (w->rec_phase == 0)) ? record_lanes(G, w, S, n) : 0u;
+        S->rec = fj_vany(S->live & (w->rec_phase == 0)) ? record_lanes(G, w, S) : 0u;
         if (G->any_sense_model) lane_states(G, w, S, n);
         S->fin = fj_vsplat(0.0);
         /* per joint: sense, drive, inverter, account */

@@ -74,8 +74,8 @@ def run_sweep(spec, out_dir, jobs: Optional[int] = None, scheduler=None, progres
     on that cluster. ``batch_size``: runs per task (default: the spec's, else about four tasks per worker, at most
     16 runs). ``on_batch(path, rows)``: called after each batch file is written (an exception from it stops the
     sweep like an interruption). ``lanes``: the runs of a task that share a structure run in batched lanes
-    (docs/batch.md), each with the bits of its scalar run; False: every run scalar. Writes ``runs/part-*.parquet``, ``spec.toml``, ``summary.csv`` and, with
-    keep_timeseries, ``timeseries/<run_id>.nc``.
+    (docs/batch.md), each with the bits of its scalar run; False: every run scalar. Writes
+    ``runs/part-*.parquet``, ``spec.toml``, ``summary.csv`` and, with keep_timeseries, ``timeseries/<run_id>.nc``.
     """
     if not isinstance(spec, SweepSpec):
         spec = load_spec(spec) if isinstance(spec, (str, os.PathLike)) else parse_spec(spec)
