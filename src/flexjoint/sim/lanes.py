@@ -45,7 +45,7 @@ class BatchSimulator:
     >>> sim.step(5000)
     >>> sim.set_reference(2, 1, 5.0)       # lane 2 (scs[2]): joint 1 (1-based) now tracks 5 N m
     >>> sim.step(5000)
-    >>> sim.state["tau"].shape             # (4 lanes, 2 joints)... see state
+    >>> sim.state["i_q"].shape             # (4, 2): lanes x joints
     """
 
     def __init__(self, scenarios: Sequence[Scenario], record: bool = True, isa: Optional[str] = None):
