@@ -20,8 +20,8 @@ from .errors import ConfigError, ControllerError, FlexjointError, SimulationDive
 _NAMES = {
     **dict.fromkeys(["Arm", "InitialState", "Inverter", "Joint", "Motor", "Plant", "Samples", "Scenario", "Settings",
                      "Sine", "Step", "from_callable", "paper_plant", "paper_scenario"], ".config"),
-    **dict.fromkeys(["RatingWarning", "Result", "Simulator", "complete", "simulate", "simulate_many", "tune",
-                     "PyController", "Measurement", "ControllerEnv"], ".sim"),
+    **dict.fromkeys(["RatingWarning", "Result", "Simulator", "BatchSimulator", "complete", "simulate",
+                     "simulate_many", "tune", "PyController", "Measurement", "ControllerEnv"], ".sim"),
     "export_fmu": ".export",  # the FMU exporter (docs/fmi.md)
 }
 #: submodules reachable as attributes (fj.dynamics, fj.presets, ...)

@@ -71,19 +71,20 @@ def _links_driven_from_outside(scenario) -> bool:
     return any(v != 0.0 for v in arm.accelerations()) or any(v != 0.0 for v in q_dot0)
 
 
-def _energy_finding(ds, scenario) -> List[str]:
+def _energy_finding(result) -> List[str]:
     from ..core.plant import CPlant
 
+    scenario, get = result.scenario, result.per_joint
     if _links_driven_from_outside(scenario):
         return []
     n = scenario.plant.n
     names = ("q", "q_dot", "theta", "theta_dot", "i_d", "i_q")
-    x_end = np.concatenate([ds[f"final_{v}"].values for v in names])
+    x_end = np.concatenate([get(f"final_{v}") for v in names])
     cp = CPlant(scenario.plant)
     e0 = sum(cp.energy(scenario.initial.vector(n)).values())
     e1 = sum(cp.energy(x_end).values())
-    e_in = float(ds.energy_in.values.sum())
-    e_loss = float(ds.energy_loss.values.sum())
+    e_in = float(get("energy_in").sum())
+    e_loss = float(get("energy_loss").sum())
     mismatch = (e1 - e0) - (e_in - e_loss)
     scale = abs(e_in) + abs(e_loss) + abs(e0) + abs(e1)
     if not math.isfinite(mismatch):
@@ -99,33 +100,35 @@ def _energy_finding(ds, scenario) -> List[str]:
 
 
 def findings(result) -> List[str]:
-    """The plausibility findings of a result, one sentence each (empty: the run passed every check)."""
-    ds, sc = result.dataset, result.scenario
+    """The plausibility findings of a result, one sentence each (empty: the run passed every check). Reads the
+    per-joint variables only (a result whose dataset is not built yet stays so)."""
+    sc, get = result.scenario, result.per_joint
     out: List[str] = []
-    out += _energy_finding(ds, sc)
+    out += _energy_finding(result)
+    emf_over, u_max, peak_emf = get("emf_over_fraction"), get("u_max"), get("peak_abs_emf")
     for j in range(sc.plant.n):
-        frac = float(ds.emf_over_fraction.values[j])
+        frac = float(emf_over[j])
         if frac > 0:
             out.append(f"joint {j + 1}: the back-EMF exceeded the largest voltage the inverter can apply, (4/3) U0 = "
-                       f"{float(ds.u_max.values[j]):.4g} V, in {100 * frac:.3g} % of the samples (peak "
-                       f"{float(ds.peak_abs_emf.values[j]):.4g} V): the current is not controllable there (a real "
+                       f"{float(u_max[j]):.4g} V, in {100 * frac:.3g} % of the samples (peak "
+                       f"{float(peak_emf[j]):.4g} V): the current is not controllable there (a real "
                        "bridge would conduct through its diodes, which the model does not represent)")
-    out += rating_notes(ds, sc)
-    for name, var in ds.data_vars.items():
-        if var.dims != ("joint",) or name in _MAY_BE_NAN:
+    out += rating_notes(result)
+    for name in result.per_joint_names():
+        if name in _MAY_BE_NAN:
             continue
-        bad = [int(j) + 1 for j in np.nonzero(~np.isfinite(var.values.astype(float)))[0]]
+        bad = [int(j) + 1 for j in np.nonzero(~np.isfinite(np.asarray(get(name), dtype=float)))[0]]
         if bad:
             out.append(f"the metric {name} is not finite on joint(s) {', '.join(map(str, bad))}")
     return out
 
 
 def check(result, stacklevel: int = 3):
-    """Run the checks on ``result``: set its dataset's ``plausibility`` attribute and warn once per finding (a
-    current above its rating with a :class:`RatingWarning`)."""
+    """Run the checks on ``result``: record them in its dataset's ``plausibility`` attribute and warn once per
+    finding (a current above its rating with a :class:`RatingWarning`)."""
     found = findings(result)
-    result.dataset.attrs["plausibility"] = "\n".join(found) if found else "ok"
-    rating = set(rating_notes(result.dataset, result.scenario))
+    result.set_plausibility("\n".join(found) if found else "ok")
+    rating = set(rating_notes(result))
     for f in found:
         warnings.warn(f"scenario {result.scenario.name!r}: {f}", RatingWarning if f in rating else PlausibilityWarning,
                       stacklevel=stacklevel)

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..config.references import REF_MAX
 from ..config.scenario import Scenario
+from ..core.batch import BatchNote
 from ..core.build import CHUNK, MAX_RECORD_BYTES, NREC, _Built
 from ..core.complete import complete
 from ..core.records import recorded_rows, rows_in_buffer, run_outputs, samples_done
@@ -353,7 +354,8 @@ class Simulator:
         rows = recorded_rows(self._b)  # a copy: the buffer is rewritten by later steps
         rec = np.concatenate(self._chunks + [rows]) if self._chunks else rows
         out = run_outputs(self._b, rec, self.samples)
-        res = check(Result(_dataset(out, self.scenario), self.scenario), stacklevel=4)
+        res = check(Result(_dataset(out, self.scenario), self.scenario, batch=BatchNote(False, "stepped by Simulator")),
+                    stacklevel=4)
         if (out.accumulators["n_steady"] == 0).all():
             note = _steady_note(self.scenario, end=self.time, what="time stepped")
             if note:
