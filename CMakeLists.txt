@@ -109,8 +109,9 @@ file(WRITE ${FJ_GENERATED}/fj_drive_table.c.new "${FJ_DRIVE_TABLE_C}")
 configure_file(${FJ_GENERATED}/fj_drive_table.c.new ${FJ_GENERATED}/fj_drive_table.c COPYONLY)
 
 file(GLOB FJ_ENGINE_SOURCES CONFIGURE_DEPENDS csrc/engine/*.c)
-# the batched lanes' entry points are their own object library (below): the FMU's sources leave the lanes out
-list(FILTER FJ_ENGINE_SOURCES EXCLUDE REGEX "/fj_batch\\.c$")
+# the batched lanes' entry points and the environment I/O on them (fj_env.c) are their own object library (below):
+# the FMU's sources leave the lanes out
+list(FILTER FJ_ENGINE_SOURCES EXCLUDE REGEX "/fj_(batch|env)\\.c$")
 add_library(fj_engine OBJECT ${FJ_ENGINE_SOURCES} ${FJ_DRIVE_SOURCES} ${FJ_GENERATED}/fj_drive_table.c)
 target_include_directories(fj_engine PUBLIC csrc/include csrc/engine/drives PRIVATE csrc/engine)
 target_link_libraries(fj_engine PUBLIC fj_base fj_sense fj_plant fj_dyn fj_ctrl fj_task)
@@ -154,7 +155,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   set(FJ_LANES_avx512 8)
   set(FJ_LANE_FLAGS_avx512 -mavx512f -mavx512dq -mavx512bw -mavx512vl)
 endif()
-add_library(fj_batch OBJECT csrc/engine/fj_batch.c)
+add_library(fj_batch OBJECT csrc/engine/fj_batch.c csrc/engine/fj_env.c)
 target_include_directories(fj_batch PRIVATE csrc/engine)
 target_link_libraries(fj_batch PUBLIC fj_engine)
 target_compile_options(fj_batch PRIVATE ${FJ_COPTS})
