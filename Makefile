@@ -29,11 +29,11 @@ $(RUN_STAMP): $(PKG_INPUTS) | $(PY)
 	@touch $@
 
 # Everything: the package with the test tools (Pinocchio, import-linter, hypothesis, fmpy), the sweep tools (Dask,
-# Parquet), the URDF tools (yourdfpy, example-robot-data) and the FMU tools (fmpy). It is also what install-run
-# installs.
+# Parquet), the URDF tools (yourdfpy, example-robot-data), the FMU tools (fmpy) and Gymnasium (flexjoint.envs). It
+# is also what install-run installs.
 install: $(ALL_STAMP)
 $(ALL_STAMP): $(PKG_INPUTS) | $(PY)
-	$(PY) -m pip install ".[test,sweep,robots,fmi]"
+	$(PY) -m pip install ".[test,sweep,robots,fmi,gym]"
 	@touch $@ $(RUN_STAMP)
 
 # The main job: reproduce the seed paper's study (figures, metrics table, report) into $(OUT)/.
@@ -77,6 +77,7 @@ bench: install
 	$(PY) bench/bench_engine.py
 	$(PY) bench/bench_startup.py
 	$(PY) bench/bench_serial.py
+	$(PY) bench/bench_envs.py
 	$(MAKE) -s pin-bench
 
 # Forward dynamics per call against Pinocchio's aba in C++ (bench/pin_aba.cpp, docs/serial.md §7): Pinocchio's and

@@ -1,0 +1,173 @@
+"""Benchmark of the learning environments (docs/envs.md §5): environment steps per second per core of flexjoint's
+single environment and native vector environment, beside gym-electric-motor's PMSM current-control environment
+("Cont-CC-PMSM-v0") on the same drive parameters and the same control period, measured in one run of this script.
+
+- the drive: the paper's PMSM (R = 0.68 ohm, L_d = L_q = 44.5 mH, lambda0 = 0.24 Wb, 4 pole pairs, J = 1.5 kg m^2),
+  a 240 V DC link (flexjoint: phase amplitude U0 = 120 V), control period 1e-4 s (gym-electric-motor's tau);
+- gym-electric-motor: its continuous (averaged) B6 bridge and its ODE solver, a constant action, reset on each
+  end; flexjoint "PMSMCurrent-v0": dq voltages on the averaged inverter (engine sample time 1e-5 s: 10 RK4 samples
+  per step; and 1e-4 s: one), a constant action, reset on each end (the time limit, 1000 steps);
+- the vector environment: 16, 64 and 256 environments (batches of 16 lanes), next-step autoreset;
+- exact switching beside: leg duties on the PWM inverter with its switching instants, 1 us samples (100 per step),
+  single and vector (the lanes do not take exact instants: every run scalar, still one C call per step).
+
+Each figure is the best of `--repeat` rounds of `--steps` environment steps, by the thread's CPU time (one core)
+and by wall time. gym-electric-motor runs in the interpreter given by `--gem-python` (or the environment variable
+FLEXJOINT_GEM_PYTHON; default: this interpreter if it imports gym_electric_motor), as a child process running
+this same file with `--gem-child`; it is skipped, and said so, when there is none.
+
+    usage: python bench/bench_envs.py [--steps N] [--repeat R] [--gem-python PATH] [--out FILE.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+MOTOR = dict(R=0.68, L=0.0445, lambda0=0.24, P=4.0)
+U_DC = 240.0
+TAU = 1e-4
+
+
+def _timed(step_loop, steps: int, repeat: int, per_step: int = 1) -> dict:
+    """Best thread-CPU and wall steps/s over `repeat` rounds of `step_loop(steps)`."""
+    best_cpu = best_wall = 0.0
+    for _ in range(repeat):
+        c0, w0 = time.thread_time(), time.perf_counter()
+        step_loop(steps)
+        c1, w1 = time.thread_time(), time.perf_counter()
+        best_cpu = max(best_cpu, steps * per_step / max(c1 - c0, 1e-12))
+        best_wall = max(best_wall, steps * per_step / max(w1 - w0, 1e-12))
+    return dict(cpu=best_cpu, wall=best_wall)
+
+
+# ------------------------------------------------------------------ gym-electric-motor (child process)
+def gem_child(steps: int, repeat: int) -> dict:
+    import gym_electric_motor as gem
+
+    mp = dict(p=int(MOTOR["P"]), l_d=MOTOR["L"], l_q=MOTOR["L"], r_s=MOTOR["R"], psi_p=MOTOR["lambda0"], j_rotor=1.5)
+    env = gem.make("Cont-CC-PMSM-v0", tau=TAU, supply=dict(u_nominal=U_DC),
+                   motor=dict(motor_parameter=mp, limit_values=dict(i=30.0, u=U_DC, omega=400.0),
+                              nominal_values=dict(i=20.0, u=U_DC, omega=300.0)))
+    env.reset(seed=0)
+    a = np.zeros(env.action_space.shape)
+
+    def loop(n):
+        for _ in range(n):
+            _, _, te, tr, _ = env.step(a)
+            if te or tr:
+                env.reset()
+
+    r = _timed(loop, steps, repeat)
+    ps = env.unwrapped.physical_system
+    import importlib.metadata as md
+
+    r.update(version=md.version("gym-electric-motor"), tau=ps.tau, solver=type(ps._ode_solver).__name__,
+             converter=type(ps.converter).__name__, load=type(ps.mechanical_load).__name__,
+             motor=dict(ps.electrical_motor.motor_parameter))
+    return r
+
+
+def gem_measure(python: str | None, steps: int, repeat: int):
+    if python is None:
+        try:
+            import gym_electric_motor  # noqa: F401
+
+            python = sys.executable
+        except ImportError:
+            return None, "gym-electric-motor not installed (give --gem-python or FLEXJOINT_GEM_PYTHON)"
+    cmd = [python, os.path.abspath(__file__), "--gem-child", "--steps", str(steps), "--repeat", str(repeat)]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        return None, f"gym-electric-motor run failed: {p.stderr.strip().splitlines()[-1:]}"
+    return json.loads(p.stdout.strip().splitlines()[-1]), ""
+
+
+# ------------------------------------------------------------------ flexjoint
+def fj_single(steps: int, repeat: int, **cfg) -> dict:
+    import flexjoint.envs as fe
+
+    env = fe.FlexjointEnv("current", joint=dict(motor=MOTOR, inverter=dict(U0=U_DC / 2)), **cfg)
+    env.reset(seed=0)
+    a = np.zeros(env.action_space.shape)
+    a[-1] = 0.05
+
+    def loop(n):
+        for _ in range(n):
+            _, _, te, tr, _ = env.step(a)
+            if te or tr:
+                env.reset()
+
+    return dict(_timed(loop, steps, repeat), samples_per_step=env.cfg.samples, sample_time=env.cfg.T_s)
+
+
+def fj_vector(n_envs: int, steps: int, repeat: int, **cfg) -> dict:
+    import flexjoint.envs as fe
+
+    v = fe.FlexjointVectorEnv(n_envs, "current", joint=dict(motor=MOTOR, inverter=dict(U0=U_DC / 2)), **cfg)
+    v.reset(seed=0)
+    a = np.zeros(v.action_space.shape)
+    a[:, -1] = 0.05
+
+    def loop(n):
+        for _ in range(n):
+            v.step(a)
+
+    return dict(_timed(loop, steps, repeat, per_step=n_envs), samples_per_step=v.cfg.samples,
+                sample_time=v.cfg.T_s, lanes=v.lane_notes[0])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=20000, help="environment steps per round (default 20000)")
+    ap.add_argument("--repeat", type=int, default=3, help="rounds; the best counts (default 3)")
+    ap.add_argument("--gem-python", default=os.environ.get("FLEXJOINT_GEM_PYTHON"),
+                    help="the interpreter that has gym-electric-motor")
+    ap.add_argument("--gem-child", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--out", help="write the numbers as JSON")
+    args = ap.parse_args()
+    if args.gem_child:
+        print(json.dumps(gem_child(args.steps, args.repeat)))
+        return 0
+    S, R = args.steps, args.repeat
+    rows = []
+    gem, why = gem_measure(args.gem_python, S, R)
+    if gem is not None:
+        rows.append(("gym-electric-motor Cont-CC-PMSM-v0 (averaged B6, %s)" % gem["solver"], gem, "1 ODE solve"))
+    rows.append(("flexjoint single, dq, averaged", fj_single(S, R), None))
+    rows.append(("flexjoint single, dq, averaged, T_s = 1e-4", fj_single(S, R, sample_time=1e-4), None))
+    for n in (16, 64, 256):
+        rows.append((f"flexjoint vector x{n}, dq, averaged", fj_vector(n, max(S // n * 4, 200), R), None))
+    rows.append(("flexjoint vector x16, dq, averaged, T_s = 1e-4", fj_vector(16, max(S // 4, 200), R,
+                                                                                sample_time=1e-4), None))
+    rows.append(("flexjoint single, duty, exact PWM at 1 us", fj_single(max(S // 10, 200), R, command="duty",
+                                                                         inverter="pwm"), None))
+    rows.append(("flexjoint vector x16, duty, exact PWM at 1 us", fj_vector(16, max(S // 40, 50), R,
+                                                                             command="duty", inverter="pwm"), None))
+    base = gem["cpu"] if gem is not None else None
+    print(f"environment steps per second per core (best of {R}; thread CPU time, wall time beside)")
+    print(f"{'environment':58s} {'samples/step':>12s} {'steps/s cpu':>12s} {'wall':>10s} {'x GEM':>7s}")
+    for name, r, note in rows:
+        sps = note or str(r.get("samples_per_step", ""))
+        ratio = f"{r['cpu'] / base:7.1f}" if base else "      -"
+        print(f"{name:58s} {sps:>12s} {r['cpu']:12.0f} {r['wall']:10.0f} {ratio}")
+    if gem is None:
+        print(f"gym-electric-motor: skipped: {why}")
+    else:
+        print(f"gym-electric-motor {gem['version']}: tau = {gem['tau']} s, {gem['converter']}, {gem['load']}, "
+              f"motor {gem['motor']}")
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump(dict(rows=[dict(name=n, **r) for n, r, _ in rows], gem_skipped=why if gem is None else ""), f,
+                      indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
