@@ -9,10 +9,12 @@ single environment and native vector environment, beside gym-electric-motor's PM
   per step; and 1e-4 s: one), a constant action, reset on each end (the time limit, 1000 steps);
 - the vector environment: 16, 64 and 256 environments (batches of 16 lanes), next-step autoreset;
 - exact switching beside: leg duties on the PWM inverter with its switching instants, 1 us samples (100 per step),
-  single and vector (the lanes do not take exact instants: every run scalar, still one C call per step).
+  single and vector (the lanes do not take exact instants: every run scalar, still one C call per step);
+- the Python overhead beside: a `Simulator` loop of 50-sample steps (DSMC at 1 us) with the torque reference set
+  before each, against the torque environment with the same inner loop and 50 samples per step.
 
-Each figure is the best of `--repeat` rounds of `--steps` environment steps, by the thread's CPU time (one core)
-and by wall time. gym-electric-motor runs in the interpreter given by `--gem-python` (or the environment variable
+Each figure is the best of `--repeat` rounds (every round measures every row once, gym-electric-motor first) of
+`--steps` environment steps (fewer for the slower rows), by the thread's CPU time (one core) and by wall time. gym-electric-motor runs in the interpreter given by `--gem-python` (or the environment variable
 FLEXJOINT_GEM_PYTHON; default: this interpreter if it imports gym_electric_motor), as a child process running
 this same file with `--gem-child`; it is skipped, and said so, when there is none.
 
@@ -123,6 +125,45 @@ def fj_vector(n_envs: int, steps: int, repeat: int, **cfg) -> dict:
                 sample_time=v.cfg.T_s, lanes=v.lane_notes[0])
 
 
+def simulator_loop(steps: int, repeat: int) -> dict:
+    """The loop a user writes today around flexjoint.Simulator: 50 samples (DSMC at 1 us) per step, the torque
+    reference changed before each (the torque environment's run, stepped from Python)."""
+    import flexjoint as fj
+    from flexjoint.envs.config import make_config, scenario_of
+
+    cfg = make_config("torque", dict(command="inner", control_period=5e-5))
+    sim = fj.Simulator(scenario_of(cfg), record=False)
+    rng = np.random.default_rng(0)
+    refs = rng.uniform(-20, 20, 1024)
+
+    def loop(n):
+        for k in range(n):
+            sim.set_reference(1, float(refs[k & 1023]))
+            sim.step(50)
+        sim.reset()
+
+    return dict(_timed(loop, steps, repeat), samples_per_step=50, sample_time=1e-6)
+
+
+def fj_torque(n_envs: int, steps: int, repeat: int) -> dict:
+    """The torque environment with its DSMC inner loop at 50 samples per step: single (n_envs = 0) or vector."""
+    import flexjoint.envs as fe
+
+    cfg = dict(command="inner", control_period=5e-5)
+    env = fe.FlexjointVectorEnv(n_envs, "torque", **cfg) if n_envs else fe.FlexjointEnv("torque", **cfg)
+    env.reset(seed=0)
+    a = np.full(env.action_space.shape, 0.1)
+
+    def loop(n):
+        for _ in range(n):
+            _, _, te, tr, _ = env.step(a)
+            if not n_envs and (te or tr):
+                env.reset()
+
+    return dict(_timed(loop, steps, repeat, per_step=max(n_envs, 1)), samples_per_step=env.cfg.samples,
+                sample_time=env.cfg.T_s)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=20000, help="environment steps per round (default 20000)")
@@ -136,20 +177,38 @@ def main():
         print(json.dumps(gem_child(args.steps, args.repeat)))
         return 0
     S, R = args.steps, args.repeat
+    # every round measures every row once, gym-electric-motor first: the rows share the machine's conditions (2 cores
+    # shared with other work: one round's numbers can all be lower), and each row keeps its best round
+    plan = [
+        ("flexjoint single, dq, averaged", lambda: fj_single(S, 1)),
+        ("flexjoint single, dq, averaged, T_s = 1e-4", lambda: fj_single(S, 1, sample_time=1e-4)),
+        ("flexjoint vector x16, dq, averaged", lambda: fj_vector(16, max(S // 4, 200), 1)),
+        ("flexjoint vector x64, dq, averaged", lambda: fj_vector(64, max(S // 16, 200), 1)),
+        ("flexjoint vector x256, dq, averaged", lambda: fj_vector(256, max(S // 64, 100), 1)),
+        ("flexjoint vector x16, dq, averaged, T_s = 1e-4", lambda: fj_vector(16, max(S // 4, 200), 1,
+                                                                             sample_time=1e-4)),
+        ("flexjoint single, duty, exact PWM at 1 us", lambda: fj_single(max(S // 10, 200), 1, command="duty",
+                                                                        inverter="pwm")),
+        ("flexjoint vector x16, duty, exact PWM at 1 us", lambda: fj_vector(16, max(S // 40, 50), 1, command="duty",
+                                                                            inverter="pwm")),
+        ("Simulator loop: set_reference + step(50), DSMC at 1 us", lambda: simulator_loop(max(S // 4, 200), 1)),
+        ("flexjoint single, torque, DSMC inner loop, 50 samples", lambda: fj_torque(0, max(S // 4, 200), 1)),
+        ("flexjoint vector x16, torque, DSMC inner loop, 50 samples", lambda: fj_torque(16, max(S // 16, 100), 1)),
+    ]
+    best: dict = {}
+    gem, why = None, ""
+    for _ in range(R):
+        g, why = gem_measure(args.gem_python, S, 1)
+        if g is not None and (gem is None or g["cpu"] > gem["cpu"]):
+            gem = g
+        for name, f in plan:
+            r = f()
+            if name not in best or r["cpu"] > best[name]["cpu"]:
+                best[name] = r
     rows = []
-    gem, why = gem_measure(args.gem_python, S, R)
     if gem is not None:
         rows.append(("gym-electric-motor Cont-CC-PMSM-v0 (averaged B6, %s)" % gem["solver"], gem, "1 ODE solve"))
-    rows.append(("flexjoint single, dq, averaged", fj_single(S, R), None))
-    rows.append(("flexjoint single, dq, averaged, T_s = 1e-4", fj_single(S, R, sample_time=1e-4), None))
-    for n in (16, 64, 256):
-        rows.append((f"flexjoint vector x{n}, dq, averaged", fj_vector(n, max(S // n * 4, 200), R), None))
-    rows.append(("flexjoint vector x16, dq, averaged, T_s = 1e-4", fj_vector(16, max(S // 4, 200), R,
-                                                                                sample_time=1e-4), None))
-    rows.append(("flexjoint single, duty, exact PWM at 1 us", fj_single(max(S // 10, 200), R, command="duty",
-                                                                         inverter="pwm"), None))
-    rows.append(("flexjoint vector x16, duty, exact PWM at 1 us", fj_vector(16, max(S // 40, 50), R,
-                                                                             command="duty", inverter="pwm"), None))
+    rows += [(name, best[name], None) for name, _ in plan]
     base = gem["cpu"] if gem is not None else None
     print(f"environment steps per second per core (best of {R}; thread CPU time, wall time beside)")
     print(f"{'environment':58s} {'samples/step':>12s} {'steps/s cpu':>12s} {'wall':>10s} {'x GEM':>7s}")

@@ -334,3 +334,23 @@ def test_normalised_observations_through_gymnasiums_wrapper():
     check_env(env.unwrapped, skip_render_check=True)
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs) and np.all(np.abs(obs) <= 1)
+
+
+def test_a_refused_step_at_an_autoreset_changes_nothing():
+    a_env, b_env = (fe.FlexjointVectorEnv(2, i_limit=1.0, i_ref_max=1.0) for _ in range(2))
+    a_env.reset(seed=9)
+    b_env.reset(seed=9)
+    act = np.array([[0.0, 1.0], [0.0, 0.0]])  # environment 0 runs into the current limit, 1 idles
+    for _ in range(100):
+        term = a_env.step(act)[2]
+        b_env.step(act)
+        if term[0]:
+            break
+    assert term[0] and not term[1]
+    bad = act.copy()
+    bad[1, 0] = np.nan
+    with pytest.raises(fe.ActionError, match="run 1"):
+        a_env.step(bad)  # environment 0's reset step, refused for environment 1: no episode seed drawn
+    for _ in range(3):
+        ra, rb = a_env.step(act * 0), b_env.step(act * 0)
+        assert all(np.array_equal(x, y) for x, y in zip(ra[:4], rb[:4]))

@@ -333,6 +333,7 @@ fj_status fj_env_step(const fj_env_spec *s, fj_env_set *e, const double *act, co
                       double *rew, uint8_t *term, uint8_t *trunc) {
     if (!valid_set(s, e) || !obs || !rew || !term || !trunc || (s->n_act > 0 && !act)) return FJ_EARG;
     const int n_act = s->n_act;
+    e->n_ended = 0;
     /* 1. refuse before changing anything */
     for (int r = 0; r < e->n_runs; ++r) {
         if (reset && reset[r]) continue;
@@ -423,6 +424,7 @@ fj_status fj_env_step(const fj_env_spec *s, fj_env_set *e, const double *act, co
         }
         u->ret += reward;
         rew[r] = reward;
+        e->n_ended += term[r] | trunc[r];
     }
     return FJ_OK;
 }

@@ -144,6 +144,7 @@ typedef struct {
     fj_env_run *run;         /* n_runs runs (the caller's array) */
     int n_batches;
     fj_batch *const *batch;  /* the batches some runs are lanes of (each through fj_batch_init with those runs) */
+    int n_ended;             /* runs whose episode ended in the last fj_env_step (terminated or truncated) */
     int e;                   /* fj_env_err of the last refused call */
     int e_run, e_index;
     double e_value;

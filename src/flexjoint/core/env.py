@@ -223,9 +223,9 @@ class EnvRuns:
             self._raise(st)
         return self.obs
 
-    def step(self, act: np.ndarray, reset: Optional[np.ndarray] = None) -> None:
+    def step(self, act: np.ndarray, reset: Optional[np.ndarray] = None) -> int:
         """One step of every run with ``act`` (n_runs x n_act); the runs of ``reset`` are reset instead. Results in
-        :attr:`obs`, :attr:`rew`, :attr:`term`, :attr:`trunc`."""
+        :attr:`obs`, :attr:`rew`, :attr:`term`, :attr:`trunc`; returns how many episodes ended in this step."""
         if self.n_act:
             self._act[:] = act
         if reset is None:
@@ -236,6 +236,7 @@ class EnvRuns:
         st = lib.fj_env_step(self.s, self.e, self._p_act, p, self._p_obs, self._p_rew, self._p_term, self._p_trunc)
         if st != lib.FJ_OK:
             self._raise(st)
+        return self.e.n_ended
 
     def _raise(self, st) -> None:
         e = self.e

@@ -190,6 +190,7 @@ class FlexjointVectorEnv(VectorEnv, _Common):
         self.render_mode = None
         self._gens = [_generator(None) for _ in range(self.num_envs)]
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._none = np.zeros(self.num_envs, dtype=bool)  # no environment to reset (never written)
         self._any_ended = False
         self._ready = False
         self._shape = (self.num_envs, act1.shape[0])
@@ -229,6 +230,7 @@ class FlexjointVectorEnv(VectorEnv, _Common):
             seeds[i] = self._gens[i].integers(0, _U64, dtype=np.uint64)
         self._runs.set_seeds(seeds, mask)
         self._runs.reset(mask)
+        self._autoreset = self._autoreset.copy()
         if mask is None:
             self._autoreset[:] = False
         else:
@@ -253,20 +255,26 @@ class FlexjointVectorEnv(VectorEnv, _Common):
         r = self._runs
         infos: dict = {}
         reset = None
+        saved = None
         if self._any_ended and self.autoreset_mode == AutoresetMode.NEXT_STEP:
             reset = self._autoreset
+            saved = {i: self._gens[i].bit_generator.state for i in np.flatnonzero(reset)}
             self._episode_seeds(reset)
         try:
-            r.step(a, reset)
+            ended = r.step(a, reset)
         except EnvRefused as e:
+            for i, st in (saved or {}).items():  # a refused step draws no episode seed
+                self._gens[i].bit_generator.state = st
             _raise_refused(e, vector=True)
         term = r.term.view(np.bool_).copy()
         trunc = r.trunc.view(np.bool_).copy()
+        self._any_ended = ended > 0
+        if not ended:
+            self._autoreset = self._none
+            return r.obs.copy(), r.rew.copy(), term, trunc, infos
         done = term | trunc
-        self._any_ended = bool(done.any())
-        if self._any_ended:
-            infos = self._end_info(done)
-        if self._any_ended and self.autoreset_mode == AutoresetMode.SAME_STEP:
+        infos = self._end_info(done)
+        if self.autoreset_mode == AutoresetMode.SAME_STEP:
             final = r.obs.copy()
             self._episode_seeds(done)
             r.reset(done)
