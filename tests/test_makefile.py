@@ -27,7 +27,7 @@ def test_install_only_when_an_input_changed(tmp_path):
     (venv / "bin").mkdir(parents=True)
     (venv / "bin" / "python").touch()  # the environment exists
     first = _dry(venv, "install")
-    assert 'pip install ".[test,sweep,robots,fmi]"' in first  # no stamp yet: a fresh environment installs
+    assert 'pip install ".[test,sweep,robots,fmi,gym]"' in first  # no stamp yet: a fresh environment installs
     (venv / ".flexjoint-installed-all").touch()
     (venv / ".flexjoint-installed-run").touch()
     assert "pip install" not in _dry(venv, "install", "install-run")
