@@ -354,3 +354,13 @@ def test_a_refused_step_at_an_autoreset_changes_nothing():
     for _ in range(3):
         ra, rb = a_env.step(act * 0), b_env.step(act * 0)
         assert all(np.array_equal(x, y) for x, y in zip(ra[:4], rb[:4]))
+
+
+def test_a_joint_limit_terminates():
+    env = fe.FlexjointEnv("torque", command="inner", q_limit=0.02, reference="const")
+    env.reset(seed=0)
+    for k in range(500):
+        _, r, term, trunc, info = env.step(np.array([0.3]))  # 18 N m on the braked link: about 1 rad/s
+        if term:
+            break
+    assert term and info["why"] == 1 and 5 < k < 100

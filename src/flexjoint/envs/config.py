@@ -43,6 +43,7 @@ class EnvConfig(_Strict):
     sample_time: Optional[float] = Field(None, gt=0, description="the engine's sample time [s]")
     max_episode_steps: int = Field(1000, ge=1, le=10**9, description="the time limit [steps]")
     i_limit: float = Field(30.0, gt=0, description="|i_dq| beyond it terminates the episode [A]")
+    q_limit: Optional[float] = Field(None, gt=0, description="|q| (the link's angle) beyond it terminates [rad]")
     i_ref_max: float = Field(10.0, gt=0, description="current references within +/- it [A] (i_d in [-it/2, 0])")
     tau_ref_max: float = Field(20.0, gt=0, description="torque references within +/- it [N m]")
     tau_max: float = Field(60.0, gt=0, description="the inner loop's reference at action +/- 1 [N m]")
@@ -268,6 +269,9 @@ def spec_of(cfg: EnvConfig, sc: Scenario) -> Tuple[dict, List[str], List[str], l
     # hidden channels: the current's magnitude (the limit), the loss power (a reward term)
     c_abs = add("|i_dq|", "norm2", 0.0, math.inf, a=c_id, b=c_iq)
     limits.append(dict(c=c_abs, lo=-math.inf, hi=cfg.i_limit))
+    if cfg.q_limit is not None:  # limit 1: the joint's range
+        c_q = data("q", "q", -math.inf, math.inf)
+        limits.append(dict(c=c_q, lo=-cfg.q_limit, hi=cfg.q_limit))
     if cfg.w_loss > 0:
         c_e = data("E_loss", "E_loss", -math.inf, math.inf)
         c_p = add("P_loss", "rate", -math.inf, math.inf, a=c_e)
