@@ -234,10 +234,13 @@ def test_a_termination_needs_a_reset():
     (dict(randomize={"R": (2.0, 1.0)}), "lo <= hi"),
     (dict(joint={"k": -1.0}), "k = -1.0: out of range; allowed: > 0"),
     (dict(typo=1), "typo"),
+    (dict(task="torque", command="inner", inner={"type": "external"}), "an external drive has no controller"),
+    (dict(task="torque", command="inner", inner={"type": "dsmc", "gain": 1.0}), "its scenario"),
 ])
 def test_bad_config_names_the_field(kw, what):
+    kw = dict(kw)
     with pytest.raises(ConfigError, match=what):
-        fe.FlexjointEnv(**kw)
+        fe.FlexjointEnv(kw.pop("task", "current"), **kw)
 
 
 def test_bad_vector_arguments():
@@ -364,3 +367,10 @@ def test_a_joint_limit_terminates():
         if term:
             break
     assert term and info["why"] == 1 and 5 < k < 100
+
+
+def test_pairs_may_be_lists_but_stay_strictly_typed():
+    env = fe.FlexjointEnv(hold=[5, 9], link=[1.0, 0.2, 0.01], randomize={"R": [0.5, 0.6]})
+    assert env.cfg.hold == (5, 9) and env.cfg.randomize == {"R": (0.5, 0.6)}
+    with pytest.raises(ConfigError, match="hold.0 = '5': Input should be a valid integer"):
+        fe.FlexjointEnv(hold=["5", 9])

@@ -234,8 +234,8 @@ static fj_status sense(fj_env_run *u, fjc_meas *meas, int need) {
     return fj_sense_now(u->m, u->d, meas, FJ_MAX_JOINTS);
 }
 
-/* Reset run r (its data, the generators, the counters) and write its observation row. The lane's status is
- * cleared by the caller (fj_batch_reset of the lanes reset). */
+/* Reset run r (its data and, for a lane, its status in the batch; the generators; the counters) and write its
+ * observation row. */
 static fj_status reset_one(const fj_env_spec *s, fj_env_set *e, int r, double *row) {
     fj_env_run *u = &e->run[r];
     fj_status st = check_run(s, e, r);

@@ -9,7 +9,7 @@ import math
 from typing import Dict, List, Literal, Optional, Tuple, Union
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from ..config._base import _Strict
 from ..config.plant import Joint
@@ -65,6 +65,17 @@ class EnvConfig(_Strict):
     randomize: Dict[str, Tuple[float, float]] = Field(
         default_factory=dict, description="vector environment: per-environment parameters drawn uniformly in "
                                           "(lo, hi)")
+
+    @field_validator("hold", "ou", "link", mode="before")
+    @classmethod
+    def _list_is_a_tuple(cls, v):
+        # TOML and JSON give lists; the items stay strictly typed
+        return tuple(v) if isinstance(v, list) else v
+
+    @field_validator("randomize", mode="before")
+    @classmethod
+    def _ranges_as_tuples(cls, v):
+        return {k: tuple(r) if isinstance(r, list) else r for k, r in v.items()} if isinstance(v, dict) else v
 
     @model_validator(mode="after")
     def _consistent(self):

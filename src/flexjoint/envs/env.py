@@ -40,9 +40,9 @@ def _generator(seed) -> np.random.Generator:
 
 def _build(cfg: EnvConfig, params: Optional[Dict[str, float]]):
     sc = complete(scenario_of(cfg, params).validated())
-    for j, c in enumerate(sc.controllers):
-        if c.type == "external" and cfg.command == "inner":  # pragma: no cover - the config's own inner table
-            raise ConfigError(f"inner: {c.type!r}: allowed: a drive of the library (dsmc, sme, pd, foc, c ...)")
+    if cfg.command == "inner" and sc.controllers[0].type == "external":
+        raise ConfigError(f"inner = {cfg.inner!r}: an external drive has no controller here; allowed: a drive that "
+                          "tracks a torque reference (dsmc, sme, pd, foc, a C controller, ...)")
     return _Built(sc, record=False)
 
 
