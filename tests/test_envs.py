@@ -246,6 +246,8 @@ def test_bad_config_names_the_field(kw, what):
 def test_bad_vector_arguments():
     with pytest.raises(ConfigError, match="num_envs = 0"):
         fe.FlexjointVectorEnv(0)
+    with pytest.raises(ConfigError, match="num_envs = 5000: allowed: an integer 1 .. 4096"):
+        fe.FlexjointVectorEnv(5000)
     with pytest.raises(ConfigError, match="autoreset_mode = 'soon'"):
         fe.FlexjointVectorEnv(2, autoreset_mode="soon")
     v = fe.FlexjointVectorEnv(2)

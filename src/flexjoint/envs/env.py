@@ -23,6 +23,8 @@ from .config import RANDOMIZABLE, EnvConfig, draw_params, make_config, scenario_
 __all__ = ["FlexjointEnv", "FlexjointVectorEnv", "ResetNeeded", "ActionError"]
 
 _U64 = np.iinfo(np.uint64).max
+#: most environments of one vector environment (about 330 MB of C state)
+MAX_ENVS = 4096
 
 
 class ResetNeeded(FlexjointError, gym.error.ResetNeeded):
@@ -164,8 +166,10 @@ class FlexjointVectorEnv(VectorEnv, _Common):
 
     def __init__(self, num_envs: int = 16, task: str = "current", autoreset_mode="next_step", param_seed=0,
                  lanes: bool = True, isa: Optional[str] = None, render_mode: Optional[str] = None, **config):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or not 1 <= num_envs <= 65536:
-            raise ConfigError(f"num_envs = {num_envs!r}: allowed: an integer 1 .. 65536")
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or not 1 <= num_envs <= MAX_ENVS:
+            raise ConfigError(f"num_envs = {num_envs!r}: allowed: an integer 1 .. {MAX_ENVS} (each environment holds "
+                              "about 80 KB of C state: its model, data and share of a batch; more environments per "
+                              "core gain nothing beyond a few batches, docs/envs.md §5)")
         if render_mode is not None:
             raise ConfigError(f"render_mode = {render_mode!r}: allowed: None")
         try:
