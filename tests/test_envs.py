@@ -376,3 +376,30 @@ def test_pairs_may_be_lists_but_stay_strictly_typed():
     assert env.cfg.hold == (5, 9) and env.cfg.randomize == {"R": (0.5, 0.6)}
     with pytest.raises(ConfigError, match="hold.0 = '5': Input should be a valid integer"):
         fe.FlexjointEnv(hold=["5", 9])
+
+
+def test_any_action_is_taken_or_refused_without_a_trace():
+    # fuzzed actions (NaN, infinities, huge, in and out of [-1, 1]) on a vector env and its twin: a refused step
+    # changes nothing (the twin, stepped only with the accepted ones, stays equal), an accepted one is in range
+    hypothesis = pytest.importorskip("hypothesis")
+    st = hypothesis.strategies
+    floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64), st.floats(-1.0, 1.0))
+    a_env, b_env = (fe.FlexjointVectorEnv(3, max_episode_steps=4) for _ in range(2))
+    a_env.reset(seed=1)
+    b_env.reset(seed=1)
+
+    @hypothesis.settings(max_examples=60, derandomize=True, deadline=None, database=None)
+    @hypothesis.given(st.lists(floats, min_size=6, max_size=6))
+    def one(vals):
+        act = np.array(vals).reshape(3, 2)
+        try:
+            ra = a_env.step(act)
+        except fe.ActionError as e:
+            assert "allowed" in str(e)
+            assert not (np.isfinite(act).all() and (np.abs(act) <= 1).all())
+            return
+        rb = b_env.step(act)
+        assert all(np.array_equal(x, y) for x, y in zip(ra[:4], rb[:4]))
+        assert a_env.observation_space.contains(ra[0])
+
+    one()
