@@ -35,13 +35,14 @@ CONFIG_NAMES = {
     "sensing": ("ideal", "model"),  # chosen by Sensing.is_ideal, not a config field
     "inverter": _literal(Inverter, "kind"),
     "protection": _literal(Inverter, "protection"),
+    "thermal": ("one", "two"),  # chosen by Thermal.two_nodes (R_th2 and tau_m given), not a config field
     "outer": tuple(_literal(m, "type")[0] for m in typing.get_args(typing.get_args(task.Outer)[0])) if
     typing.get_origin(typing.get_args(task.Outer)[0]) is typing.Union else _literal(typing.get_args(task.Outer)[0],
                                                                                   "type"),
 }
-#: constants no config field selects: the reference value set between steps by flexjoint.Simulator, and no outer
-#: loop (a scenario without ``outer``)
-NOT_FROM_CONFIG = {"FJ_REF_EXTERNAL", "FJ_OUTER_NONE"}
+#: constants no config field selects: the reference value set between steps by flexjoint.Simulator, no outer
+#: loop (a scenario without ``outer``) and no thermal network (a motor without ``thermal``)
+NOT_FROM_CONFIG = {"FJ_REF_EXTERNAL", "FJ_OUTER_NONE", "FJ_THERMAL_NONE"}
 
 
 def test_every_enum_choice_is_covered():

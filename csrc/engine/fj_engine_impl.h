@@ -83,6 +83,10 @@ int fj_model_sane(const fj_model *m, fj_error *err);
 /* The data's record bookkeeping and sample count, which the caller may set between calls: 0 if one is off. */
 int fj_data_sane(const fj_data *d, fj_error *err);
 
+/* The plant's coefficients of the next sample with a thermal network (fj_step_thermal.c): the model's, with R(T_w)
+ * and k_t(T_m) of each thermal joint's state in d->th; without one, the model's. */
+void fj_thermal_coeffs_now(const fj_model *m, const fj_data *d, fj_plant_coeffs *c);
+
 /* Validate reference j (FJ_EARG / FJ_EKIND with err naming "ref[j].<field>"). */
 fj_status fj_ref_check(const fj_ref *r, int j, fj_error *err);
 

@@ -14,6 +14,8 @@ static FJ_COLD void fj_record_voltages(const fj_model *m, const fj_data *d, int 
     r[FJ_REC_V_B * n + j] = v[1];
     r[FJ_REC_V_C * n + j] = v[2];
     r[FJ_REC_Q_REF * n + j] = 0.0; /* the task instance writes the motion over it (fj_step.c: record_motion) */
+    r[FJ_REC_T_W * n + j] = 0.0;   /* the thermal stage writes the temperatures over them (fj_step_thermal.c) */
+    r[FJ_REC_T_H * n + j] = 0.0;
 }
 
 /* Accumulators of joint j at t_k (true signals `truth`, the drive's output `out`, the reference tau_d), and the

@@ -48,8 +48,12 @@ fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0
         tau0[j] = ref0[j].tau_d;
     }
     if (m->plant.c.ideal_any) fj_plant_ideal_hold(&m->plant.c, n, d->x, tau0);
+    /* each motor's thermal network at its initial temperatures, and the plant's coefficients there */
+    for (int j = 0; j < n; ++j) fj_thermal_reset(&m->plant.thermal[j], m->plant.joint[j].R, &d->th[j]);
+    fj_plant_coeffs pc;
+    fj_thermal_coeffs_now(m, d, &pc);
     double dx[FJ_MAX_STATE];
-    fj_mech_at(&m->plant, d->x, dx);
+    fj_mech_at_c(&m->plant, &pc, d->x, dx);
     for (int j = 0; j < n; ++j) fj_sensing_reset(&m->sensing[j], j, m->T_s, &d->sens[j]);
     for (int j = 0; j < n; ++j) {
         fjc_meas truth, meas;

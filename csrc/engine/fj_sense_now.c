@@ -26,8 +26,10 @@ fj_status fj_sense_now(const fj_model *m, fj_data *d, fjc_meas *meas, int n_meas
         }
     }
     double sq[FJ_MAX_JOINTS], cq[FJ_MAX_JOINTS], th[FJ_MAX_JOINTS], k1[FJ_MAX_STATE];
-    if (fast) fj_start_deriv(&m->plant.c, &m->plant.arm, d->x, sq, cq, th, k1, 2, 1);
-    else fj_start_deriv(&m->plant.c, &m->plant.arm, d->x, sq, cq, th, k1, n, 0);
+    fj_plant_coeffs pc; /* the coefficients the sample loop takes (with a thermal network: at its temperatures) */
+    fj_thermal_coeffs_now(m, d, &pc);
+    if (fast) fj_start_deriv(&pc, &m->plant.arm, d->x, sq, cq, th, k1, 2, 1);
+    else fj_start_deriv(&pc, &m->plant.arm, d->x, sq, cq, th, k1, n, 0);
     for (int j = 0; j < n; ++j) {
         fjc_ref ref;
         fjc_meas truth;

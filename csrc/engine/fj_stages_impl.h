@@ -21,6 +21,14 @@ fj_status fj_diverged_inputs(const fj_model *m, fj_data *d, const double *x, con
 /* The q_ref column of the record rows row0 .. rec_count - 1 written by a piece of the loop that started at k0. */
 void fj_record_motion(const fj_model *m, fj_data *d, int64_t k0, int64_t row0);
 
+/* ------------------------------------------------------------------ the thermal stage (fj_step_thermal.c) */
+/* n_samples samples without the thermal stage: the outer loop's pieces, or the sample loop of the model's kind
+ * (fj_step.c). */
+fj_status fj_run_samples(const fj_model *m, fj_data *d, int64_t n_samples);
+/* n_samples samples of a model with a thermal network: fj_run_samples one sample at a time, each motor's network
+ * advanced over the sample between them. */
+fj_status fj_run_thermal(const fj_model *m, fj_data *d, int64_t n_samples);
+
 /* ------------------------------------------------------------------ the stages of one joint at t_k */
 /* sense: the true signals at t_k drive the plant's Park transform, the accumulators and the records; the drive sees
  * them through the sensing layer (identical under FJ_SENSE_IDEAL), with its reference */

@@ -15,7 +15,10 @@
  *   account    the accumulators and (every record_every samples) the record row;
  * then, for the whole plant,
  *   integrate  RK4 over [t_k, t_k + T_s): one piece with the held voltages, or the pieces between the breakpoints
- *              of every exact PWM inverter, each with its leg states.
+ *              of every exact PWM inverter, each with its leg states;
+ *   thermal    with a thermal network on some motor: each network over the sample with the sample's copper loss,
+ *              and R(T_w), k_t(T_m) of the next sample (fj_step_thermal.c: one sample at a time around the rest, on
+ *              a copy of the model whose plant coefficients it sets).
  * The loop is one always-inlined template, compiled for the planar two-link arm's fast path (n = 2, trig and
  * friction shared between the RK4 stages) and for any arm through the arm table, each with and without split
  * samples; fj_step picks one instance per call (per piece between the outer loop's updates). */
@@ -193,6 +196,15 @@ static fj_status run_outer(const fj_model *m, fj_data *d, int64_t n_samples) {
     return FJ_OK;
 }
 
+/* fj_step's dispatch without the thermal stage, for fj_step_thermal.c. (fj_step keeps its own copy: calling this
+ * from it changed the compiler's code of the planar loop, 11 instructions per sample more.) */
+fj_status fj_run_samples(const fj_model *m, fj_data *d, int64_t n_samples) {
+    if (m->outer.kind != FJ_OUTER_NONE) return run_outer(m, d, n_samples);
+    const int fast = fj_fast_path(m);
+    if (m->split) return fast ? run_split_planar2(m, d, n_samples) : run_split_generic(m, d, n_samples);
+    return fast ? run_planar2(m, d, n_samples) : run_generic(m, d, n_samples);
+}
+
 fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
     if (!m || !d) return FJ_EARG;
     if (m->magic != FJ_MAGIC || d->magic != FJ_MAGIC) return FJ_EINIT;
@@ -200,6 +212,8 @@ fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples) {
     if (!fj_model_sane(m, &d->err) || !fj_data_sane(d, &d->err)) return FJ_EARG;
     if (n_samples > INT64_MAX - d->k)
         return fj_err_set(&d->err, "n_samples", "<= INT64_MAX - k (the sample count)", (double)n_samples);
+    /* a thermal network: one sample at a time, the networks between them */
+    if (m->plant.c.thermal_any) return fj_run_thermal(m, d, n_samples);
     /* an outer loop: its updates between pieces of the n-joint path */
     if (m->outer.kind != FJ_OUTER_NONE) return run_outer(m, d, n_samples);
     const int fast = fj_fast_path(m);

@@ -32,6 +32,8 @@ fj_status fj_model_init(fj_model *m, fj_data *d) {
     if (m->record_every < 1) return fj_err_set(err, "record_every", ">= 1", (double)m->record_every);
     if (!isfinite(m->t_steady)) return fj_err_set(err, "t_steady", "a finite number", m->t_steady);
     if (m->path != FJ_PATH_AUTO && m->path != FJ_PATH_GENERIC) return fj_err_set(err, "path", "0 or 1", m->path);
+    /* each motor's thermal network (checked by fj_plant_init) stepped over one sample */
+    for (int j = 0; j < n; ++j) fj_thermal_init(&m->plant.thermal[j], m->T_s, &m->th_c[j]);
     m->split = 0;
     for (int j = 0; j < n; ++j) {
         if ((st = fj_sensing_check(&m->sensing[j], j, m->T_s, err)) != FJ_OK) return st;
@@ -70,6 +72,7 @@ fj_status fj_model_init(fj_model *m, fj_data *d) {
         s->ref_kind[j] = m->ref[j].kind;
         s->ref_table[j] = m->ref[j].table;
         s->ref_n_table[j] = m->ref[j].n_table;
+        s->thermal_kind[j] = m->plant.thermal[j].kind;
     }
     s->outer_kind = m->outer.kind;
     s->outer_every = m->outer.every;
@@ -109,6 +112,9 @@ int fj_model_sane(const fj_model *m, fj_error *err) {
         if (m->drive[j].kind != s->drive_kind[j]) {
             snprintf(buf, sizeof buf, "ctrl[%d].kind (changed after fj_model_init: call it again)", j);
             f = buf, v = m->drive[j].kind;
+        } else if (m->plant.thermal[j].kind != s->thermal_kind[j]) {
+            snprintf(buf, sizeof buf, "joint[%d].thermal.kind (changed after fj_model_init: call it again)", j);
+            f = buf, v = m->plant.thermal[j].kind;
         } else if (m->plant.inverter[j].kind != s->inverter_kind[j]) {
             snprintf(buf, sizeof buf, "inverter[%d].kind (changed after fj_model_init: call it again)", j);
             f = buf, v = m->plant.inverter[j].kind;

@@ -20,7 +20,7 @@
 #include "fj_sense.h"
 #include "fj_task.h"
 
-#define FJ_NREC 37
+#define FJ_NREC 39
 #define FJ_MAGIC 1718249524
 /* bound of reference magnitudes checked by fj_model_init: |amplitude|, |offset|, |table values| [N m], sine
  * frequency [Hz], |phase| [rad] */
@@ -87,6 +87,7 @@ typedef struct {
     int outer_kind;
     int64_t outer_every, outer_n_motion;
     const double *outer_motion;
+    int thermal_kind[FJ_MAX_JOINTS];
 } fj_model_seen;
 
 typedef struct {
@@ -110,6 +111,7 @@ typedef struct {
     double band_q[FJ_MAX_JOINTS];         /* quasi-sliding band of sigma_q */
     fj_drive_coeffs drive_c[FJ_MAX_JOINTS]; /* each slot's drive coefficients */
     fj_inverter_coeffs inv_c[FJ_MAX_JOINTS]; /* each joint's inverter: resolved kind, carrier timing */
+    fj_thermal_coeffs th_c[FJ_MAX_JOINTS];   /* each motor's thermal network stepped over one sample (T_s) */
     fj_model_seen seen;
 } fj_model;
 
@@ -130,7 +132,8 @@ typedef enum {
     FJ_REC_TAU_REF_DDOT, FJ_REC_I_D_MEAS, FJ_REC_I_Q_MEAS, FJ_REC_COS_E_MEAS, FJ_REC_SIN_E_MEAS,
     FJ_REC_P_INV,                                               /* inverter loss power over the sample [W] */
     FJ_REC_V_A, FJ_REC_V_B, FJ_REC_V_C, /* phase terminal voltages, mean over the sample (PWM: with dead time) [V] */
-    FJ_REC_Q_REF                        /* the outer loop's motion q_d at t_k [rad]; 0 without an outer loop */
+    FJ_REC_Q_REF,                       /* the outer loop's motion q_d at t_k [rad]; 0 without an outer loop */
+    FJ_REC_T_W, FJ_REC_T_H              /* winding and housing temperature at t_k [C]; 0 without a thermal network */
 } fj_rec_var;
 
 /* Full-rate online accumulators per joint. */
@@ -161,7 +164,7 @@ typedef enum {
 } fj_fail_src;
 
 /* The run's data, grouped by the stage of fj_step that writes it (sense -> task -> drive -> inverter -> account ->
- * integrate). */
+ * integrate -> thermal). */
 typedef struct {
     /* integrate */
     double x[FJ_MAX_STATE];            /* state, layout in fj_plant.h (8 n entries) */
@@ -182,6 +185,9 @@ typedef struct {
     double u_q[FJ_MAX_JOINTS];
     /* account */
     fj_accum acc[FJ_MAX_JOINTS];       /* full-rate accumulators */
+    /* thermal (after integrate; docs/thermal.md §3) */
+    fj_thermal_state th[FJ_MAX_JOINTS]; /* each motor's thermal network: temperatures, peak, loss, and R(T_w) and
+                                        * k_t(T_m) / k_t of the next sample */
     double *rec;                       /* recording buffer (owned by the caller): rec_capacity x FJ_NREC x n values */
     int64_t rec_capacity;              /* rows */
     int64_t rec_count;                 /* rows written */
@@ -202,7 +208,8 @@ fj_status fj_model_init(fj_model *m, fj_data *d);
 /* Zero the data (keeping its record buffer), set the initial state x0 (6 n entries), reset inverters, drives,
  * sensing and accumulators. @pre fj_model_init(m) succeeded (else FJ_EINIT). */
 fj_status fj_data_reset(const fj_model *m, fj_data *d, const double *x0, int nx0);
-/* Advance n_samples samples (sense -> task -> drive -> inverter -> account -> integrate, RK4); callable repeatedly, with
+/* Advance n_samples samples (sense -> task -> drive -> inverter -> account -> integrate, RK4, -> thermal with a
+ * thermal network); callable repeatedly, with
  * d->ref_ext (and the record buffer) changed between calls. Stops early with FJ_ENONFINITE (d->fail_*).
  * @pre fj_data_reset(m, d) succeeded. */
 fj_status fj_step(const fj_model *m, fj_data *d, int64_t n_samples);

@@ -32,6 +32,7 @@ static void coeffs_init(const fj_plant *pl, fj_plant_coeffs *c) {
         c->Pg[i] = jp->P * jp->gamma;
         c->RL[i] = jp->R / jp->L;
         c->lamL[i] = jp->lambda0 / jp->L;
+        c->thermal_any |= pl->thermal[i].kind != FJ_THERMAL_NONE;
     }
 }
 
@@ -54,6 +55,8 @@ fj_status fj_plant_init(fj_plant *p, fj_error *err) {
         NONNEG_(lambda0);
         POS_(P);
         if (!isfinite(jp->theta_e0)) return joint_range(err, "theta_e0", i, "a finite number", jp->theta_e0);
+        const fj_status ts = fj_thermal_check(&p->thermal[i], i, err);
+        if (ts != FJ_OK) return ts;
         const double U0 = p->inverter[i].U0;
         if (!(U0 > 0.0 && isfinite(U0))) {
             char f[32];

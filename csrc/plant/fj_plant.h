@@ -11,13 +11,15 @@
 #include "fj_base.h"
 #include "fj_dyn.h"
 #include "fj_inverter.h"
+#include "fj_thermal.h"
 #include "fjc.h"
 
 #define FJ_NX_PER_JOINT 6
 #define FJ_NE_PER_JOINT 2
 #define FJ_MAX_STATE 96
 
-/* One elastic joint with its motor (docs/model.md §3-4); its inverter is fj_plant.inverter[j]. */
+/* One elastic joint with its motor (docs/model.md §3-4); its inverter is fj_plant.inverter[j], its motor's thermal
+ * network fj_plant.thermal[j]. */
 typedef struct {
     double k;        /* joint stiffness [N m/rad] */
     double d;        /* joint damping [N m s/rad]: tau = k (theta - q) + d (theta_dot - q_dot); 0 = the paper's joint */
@@ -52,6 +54,8 @@ typedef struct {
     double lamL[FJ_MAX_JOINTS];    /* lambda0 / L [Wb/H = A] */
     int ideal_any;                 /* some joint is an ideal torque source (fj_plant_set_ideal) */
     int ideal[FJ_MAX_JOINTS];      /* joint i is one: the motor side follows the link, tau = tau_d (docs/task.md §5) */
+    int thermal_any;               /* some joint has a thermal network: R15, RL, gkt, lamL follow its temperatures
+                                    * (the engine's thermal stage, docs/thermal.md §3) */
 } fj_plant_coeffs;
 
 /* The robot: an arm and one joint + motor + inverter per link. */
@@ -60,13 +64,16 @@ typedef struct {
     fj_arm arm;
     fj_joint joint[FJ_MAX_JOINTS];
     fj_inverter inverter[FJ_MAX_JOINTS];
+    fj_thermal thermal[FJ_MAX_JOINTS]; /* each motor's thermal network (fj_thermal.h); FJ_THERMAL_NONE when zeroed:
+                                        * R and k_t constant (a separate array: the joints' stride stays that of
+                                        * the sample loop's hot accesses) */
     /* derived by fj_plant_init, do not set */
     double k_t[FJ_MAX_JOINTS];         /* torque constant (3/2) P lambda0 [N m/A] */
     double u_max[FJ_MAX_JOINTS];       /* largest dq voltage an active switching vector gives, (4/3) U0 [V] */
     fj_plant_coeffs c;                 /* the derivative's constants */
 } fj_plant;
 
-/* Validates the arm, the joints and each inverter's U0 (FJ_EARG / FJ_EKIND with err naming the field) and derives
+/* Validates the arm, the joints (their thermal networks too) and each inverter's U0 (FJ_EARG / FJ_EKIND with err naming the field) and derives
  * k_t, u_max and the coefficients c. The inverters' other fields are checked against their drives by the engine. */
 fj_status fj_plant_init(fj_plant *p, fj_error *err);
 /* Make joint j an ideal joint-torque source (the rigid-limit reference of docs/task.md §5, not a drive one can

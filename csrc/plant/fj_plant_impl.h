@@ -10,6 +10,7 @@
 #include "fj_dyn_impl.h"
 #include "fj_planar2_impl.h"
 #include "fj_inverter_impl.h"
+#include "fj_thermal_impl.h"
 #include "fjc_transform_impl.h"
 
 /* Motor-side rows of the mechanical derivative and its losses, after q_ddot (docs/model.md §3):
@@ -101,9 +102,9 @@ static inline void fj_mech_generic(const fj_plant_coeffs *p, const fj_arm *arm, 
     fj_mech_generic_cs(p, arm, n, x, sq, cq, th, dx);
 }
 
-/* The mechanical part at a state with nothing precomputed (start of a step, reset, building blocks). */
-static inline void fj_mech_at(const fj_plant *pl, const double *x, double *dx) {
-    const fj_plant_coeffs *p = &pl->c;
+/* The mechanical part at a state with nothing precomputed (start of a step, reset, building blocks), with the
+ * coefficients p (the plant's own, pl->c, or those of a sample of a thermal run, fj_plant_coeffs_thermal). */
+static inline void fj_mech_at_c(const fj_plant *pl, const fj_plant_coeffs *p, const double *x, double *dx) {
     const int n = pl->n;
     if (pl->arm.kind == FJ_ARM_PLANAR2 && !p->damped) {
         double s1, c1, s2, c2;
@@ -114,6 +115,20 @@ static inline void fj_mech_at(const fj_plant *pl, const double *x, double *dx) {
     } else {
         fj_mech_generic(p, &pl->arm, n, x, dx);
     }
+}
+
+static inline void fj_mech_at(const fj_plant *pl, const double *x, double *dx) { fj_mech_at_c(pl, &pl->c, x, dx); }
+
+/* Joint j's coefficients at its motor's temperatures (docs/thermal.md §3): the resistance R(T_w) [ohm] in R15 and
+ * RL, the torque constant k_t kappa in gkt and the flux lambda0 kappa in lamL. With R the nominal one and kappa = 1
+ * these are fj_plant_init's values bit for bit. An ideal torque source's (fj_plant_set_ideal) stay as they are. */
+static inline void fj_plant_coeffs_thermal(const fj_plant *pl, int j, double R, double kappa, fj_plant_coeffs *c) {
+    if (c->ideal[j]) return;
+    const fj_joint *jp = &pl->joint[j];
+    c->R15[j] = 1.5 * R;
+    c->RL[j] = R / jp->L;
+    c->gkt[j] = jp->gamma * (pl->k_t[j] * kappa);
+    c->lamL[j] = (jp->lambda0 * kappa) / jp->L;
 }
 
 /* The held dq voltages of one sample in the form the electrical derivative uses them:

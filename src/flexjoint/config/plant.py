@@ -226,6 +226,100 @@ class ExternalArm(_Strict):
         return list(self.q_ddot) if self.q_ddot is not None else [0.0] * self.n
 
 
+#: absolute zero [C]
+ABSOLUTE_ZERO = -273.15
+#: temperature coefficient of copper's resistance near room temperature [1/K] (0.0039: the value data sheets use,
+#: e.g. maxon's "resistance of copper at 25 C, alpha_Cu = 0.0039 1/K")
+ALPHA_COPPER = 0.0039
+
+
+class Thermal(_Strict):
+    """The motor's thermal network (docs/thermal.md): the winding node and, when the housing is given, the housing
+    node between the copper loss and the ambient air, as a data sheet gives them; the winding resistance rises with
+    its temperature, R(T) = R (1 + alpha_R (T - T_ref)), R the motor's ``R`` at ``T_ref``:
+
+        C_w dT_w/dt = P - (T_w - T_h) / R_th1,   C_h dT_h/dt = (T_w - T_h) / R_th1 - (T_h - T_a) / R_th2
+        C_w = tau_w / R_th1,  C_h = tau_m / R_th2,   P = (3/2) R(T_w) (i_d^2 + i_q^2)
+
+    One node (``R_th2`` and ``tau_m`` left out): T_h = T_a, the winding against the ambient through ``R_th1``.
+
+    =============  ====  =========  ==================  ==========================================================
+    field          unit  default    allowed             meaning
+    =============  ====  =========  ==================  ==========================================================
+    ``R_th1``      K/W   required   > 0                 thermal resistance winding-housing (one node: winding-ambient)
+    ``R_th2``      K/W   none       > 0                 thermal resistance housing-ambient (with ``tau_m``: two nodes)
+    ``tau_w``      s     required   > 0                 thermal time constant of the winding, C_w R_th1
+    ``tau_m``      s     none       > 0                 thermal time constant of the motor (housing), C_h R_th2
+    ``T_max``      C     required   > T_ambient         the winding's maximum temperature (insulation class)
+    ``T_ambient``  C     25         > -273.15           ambient temperature T_a
+    ``alpha_R``    1/K   0.0039     0 .. 0.01           temperature coefficient of the resistance (copper's)
+    ``T_ref``      C     25         > -273.15           temperature of the motor's R (data sheets: 25 C)
+    ``alpha_k``    1/K   0          -0.01 .. 0          temperature coefficient of the torque constant, at the
+                                                        housing node (one node: the winding); 0: no derating
+                                                        (NdFeB magnets: about -0.001)
+    ``T_w0``       C     T_ambient  > -273.15           the winding's temperature at t = 0
+    ``T_h0``       C     T_ambient  > -273.15           the housing's temperature at t = 0 (two nodes)
+    =============  ====  =========  ==================  ==========================================================
+
+    Without a ``thermal`` table a motor has no thermal state: R and k_t are constant (every run before the network).
+    """
+
+    R_th1: float = Field(..., gt=0, description="thermal resistance winding-housing (one node: winding-ambient) [K/W]")
+    R_th2: Optional[float] = Field(None, gt=0, description="thermal resistance housing-ambient [K/W]")
+    tau_w: float = Field(..., gt=0, description="thermal time constant of the winding [s]")
+    tau_m: Optional[float] = Field(None, gt=0, description="thermal time constant of the motor (housing) [s]")
+    T_max: float = Field(..., description="maximum winding temperature [C]")
+    T_ambient: float = Field(25.0, gt=ABSOLUTE_ZERO, description="ambient temperature [C]")
+    alpha_R: float = Field(ALPHA_COPPER, ge=0, le=0.01, description="temperature coefficient of R [1/K]")
+    T_ref: float = Field(25.0, gt=ABSOLUTE_ZERO, description="temperature of the nominal R and k_t [C]")
+    alpha_k: float = Field(0.0, ge=-0.01, le=0.0, description="temperature coefficient of k_t [1/K]")
+    T_w0: Optional[float] = Field(None, gt=ABSOLUTE_ZERO, description="initial winding temperature [C]")
+    T_h0: Optional[float] = Field(None, gt=ABSOLUTE_ZERO, description="initial housing temperature [C]")
+
+    @model_validator(mode="after")
+    def _nodes(self):
+        if (self.R_th2 is None) != (self.tau_m is None):
+            given, missing = ("R_th2", "tau_m") if self.tau_m is None else ("tau_m", "R_th2")
+            raise ValueError(f"thermal.{given} = {getattr(self, given)!r} without thermal.{missing}: the housing node "
+                             f"needs both (two nodes: R_th2 [K/W] and tau_m [s]); allowed: both, or neither (one node)")
+        if not self.T_max > self.T_ambient:
+            raise ValueError(f"thermal.T_max = {self.T_max!r} C: out of range; allowed: > T_ambient = "
+                             f"{self.T_ambient!r} C (the winding's maximum temperature [C])")
+        if self.T_h0 is not None and self.R_th2 is None:
+            raise ValueError(f"thermal.T_h0 = {self.T_h0!r} C: a one-node network has no housing temperature; "
+                             "allowed: T_h0 with R_th2 and tau_m (two nodes)")
+        lo = min(self.T_ambient, self.T_w0 if self.T_w0 is not None else self.T_ambient,
+                 self.T_h0 if self.T_h0 is not None else self.T_ambient)
+        if not 1.0 + self.alpha_R * (lo - self.T_ref) > 0.0:
+            raise ValueError(f"thermal.alpha_R = {self.alpha_R!r} 1/K: R(T) = R (1 + alpha_R (T - T_ref)) is not > 0 "
+                             f"at T = {lo!r} C; allowed: alpha_R < 1 / (T_ref - T) there")
+        return self
+
+    @property
+    def two_nodes(self) -> bool:
+        return self.R_th2 is not None
+
+    def c_fields(self) -> dict:
+        """The fields of the C struct ``fj_thermal`` (kind by the name of its constant: FJ_THERMAL_ONE, _TWO)."""
+        T_w0 = self.T_ambient if self.T_w0 is None else self.T_w0
+        T_h0 = self.T_ambient if self.T_h0 is None else self.T_h0
+        return dict(kind="two" if self.two_nodes else "one", R_th1=self.R_th1, R_th2=self.R_th2 or 0.0,
+                    tau_w=self.tau_w, tau_m=self.tau_m or 0.0, T_max=self.T_max, T_ambient=self.T_ambient,
+                    T_ref=self.T_ref, alpha_R=self.alpha_R, alpha_k=self.alpha_k, T_w0=T_w0,
+                    T_h0=T_h0 if self.two_nodes else self.T_ambient)
+
+    def continuous_current(self, R: float) -> float:
+        """The largest constant dq current amplitude the winding takes for ever [A] (docs/thermal.md §4): in steady
+        state T_w - T_a = (R_th1 + R_th2) P with P = (3/2) R (1 + alpha_R (T_w - T_ref)) I^2, so at T_w = T_max
+
+            I_c^2 = (T_max - T_a) / [(R_th1 + R_th2) (3/2) R (1 + alpha_R (T_max - T_ref))]
+
+        (R the motor's phase resistance at T_ref [ohm]; the housing term only with two nodes)."""
+        R_th = self.R_th1 + (self.R_th2 or 0.0)
+        return math.sqrt((self.T_max - self.T_ambient) /
+                         (R_th * 1.5 * R * (1.0 + self.alpha_R * (self.T_max - self.T_ref))))
+
+
 class Motor(_Strict):
     """Non-salient PMSM in the rotor dq frame (docs/model.md §4 "PMSM electrical dynamics", paper eq. 9-11, Table 2).
 
@@ -237,6 +331,8 @@ class Motor(_Strict):
     ``lambda0``    Wb      0.24       >= 0       permanent-magnet flux linkage (paper)
     ``P``          -       4          > 0        pole pairs (paper)
     ``theta_e0``   rad     0.0        finite     electrical angle offset
+    ``thermal``    -       none                  the thermal network (:class:`Thermal`, docs/thermal.md);
+                                                 none: no thermal state, R and k_t constant
     =============  ======  =========  =========  ==================================================
 
     Derived by the core (and stored in every result as ``k_t``): torque constant k_t = (3/2) P lambda0 [N m/A]
@@ -248,6 +344,7 @@ class Motor(_Strict):
     lambda0: float = Field(paper.LAMBDA0, ge=0, description="flux linkage [Wb]")
     P: float = Field(paper.P, gt=0, description="pole pairs [-]")
     theta_e0: float = Field(0.0, description="electrical angle offset [rad]")
+    thermal: Optional[Thermal] = Field(None, description="the motor's thermal network (none: R and k_t constant)")
 
 
 class Inverter(_Strict):

@@ -137,6 +137,19 @@ def fill_plant(cp, plant: Plant) -> None:
         mo = jp.motor
         cj.R, cj.L, cj.lambda0, cj.P, cj.theta_e0 = mo.R, mo.L, mo.lambda0, mo.P, mo.theta_e0
         fill_inverter(cp.inverter[j], jp.inverter)
+        fill_thermal(cp.thermal[j], mo.thermal)
+
+
+def fill_thermal(ct, th) -> None:
+    """Write the motor's thermal network ``th`` (config.plant.Thermal, or None: none) into ``fj_thermal`` ``ct``
+    (docs/thermal.md)."""
+    if th is None:
+        ct.kind = lib.FJ_THERMAL_NONE
+        return
+    f = th.c_fields()
+    ct.kind = code("thermal", f.pop("kind"))
+    for k, v in f.items():
+        setattr(ct, k, v)
 
 
 def fill_inverter(ci, inv) -> None:

@@ -27,6 +27,7 @@ ENUMS = {
     "inverter": ("fj_inverter_kind", "FJ_INV_"),      # Inverter.kind
     "protection": ("fj_protection", "FJ_PROTECT_"),   # Inverter.protection
     "outer": ("fj_outer_kind", "FJ_OUTER_"),          # Scenario.outer.type
+    "thermal": ("fj_thermal_kind", "FJ_THERMAL_"),    # Thermal: one node or two (Thermal.c_fields)
 }
 
 #: config names whose C constant is named otherwise: (choice, name) -> constant name without the prefix
@@ -106,7 +107,9 @@ def drive_sliding(name: str) -> bool:
     return DRIVE_KINDS[name].sliding
 
 
+#: record names that keep their symbol's case (temperatures are T in docs/thermal.md, t is time)
+_REC_CASE = {"FJ_REC_T_W": "T_w", "FJ_REC_T_H": "T_h"}
 #: names of the recorded variables, in the order of the fj_rec_var enum: FJ_REC_TAU_REF -> "tau_ref"
-REC_VARS = [name[len("FJ_REC_"):].lower()
+REC_VARS = [_REC_CASE.get(name, name[len("FJ_REC_"):].lower())
             for _, name in sorted(ffi.typeof("fj_rec_var").elements.items())]
 assert len(REC_VARS) == NREC

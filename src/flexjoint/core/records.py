@@ -36,7 +36,9 @@ class RunOutputs:
     ``fj_model_init`` derived them; ``n_samples``: samples done; ``protection``: each inverter's over-current
     record (``fj_inverter_state``, docs/task.md §4) -> n values: ``peak_i`` [A] (max phase current, NaN without a
     rating), ``n_over`` (samples above the rating), ``n_blocked`` (samples at the zero vector), ``tripped``,
-    ``trip_k`` (-1: none), ``trip_i`` [A]."""
+    ``trip_k`` (-1: none), ``trip_i`` [A]; ``thermal``: each motor's thermal network (``fj_thermal_state``,
+    docs/thermal.md) -> n values: ``on`` (the motor has one), ``T_w``, ``T_h`` [C] at the end, ``T_w_peak`` [C],
+    ``over`` (T_w reached T_max), ``t_over`` [s] (NaN: never), ``energy`` [J] (copper loss), NaN where off."""
 
     n_samples: int
     records: np.ndarray
@@ -45,6 +47,7 @@ class RunOutputs:
     energy: Dict[str, np.ndarray]
     derived: Dict[str, np.ndarray]
     protection: Dict[str, np.ndarray] = None
+    thermal: Dict[str, np.ndarray] = None
 
     @property
     def record_names(self):
@@ -100,8 +103,17 @@ def run_outputs(b: _Built, records: Optional[np.ndarray] = None, n_samples: Opti
         tripped=np.array([s.tripped for s in inv], dtype=np.int64),
         trip_k=np.array([s.trip_k for s in inv], dtype=np.int64),
         trip_i=np.array([s.trip_i if s.tripped else np.nan for s in inv], dtype=float))
+    on = np.array([m.plant.thermal[j].kind != 0 for j in range(n)])
+    th = [d.th[j] for j in range(n)]
+    nan = np.full(n, np.nan)
+    thermal = dict(on=on, T_w=np.where(on, [s.T_w for s in th], nan), T_h=np.where(on, [s.T_h for s in th], nan),
+                   T_w_peak=np.where(on, [s.T_w_peak for s in th], nan),
+                   over=np.array([bool(s.over) for s in th]) & on,
+                   t_over=np.where(on & np.array([bool(s.over) for s in th]), [s.t_over for s in th], nan),
+                   energy=np.where(on, [s.E for s in th], nan))
     return RunOutputs(
         protection=protection,
+        thermal=thermal,
         n_samples=b.n_samples if n_samples is None else int(n_samples),
         records=b.rec[: b.n_rec] if records is None else records,
         accumulators=_accumulators(d.acc, n),

@@ -48,6 +48,8 @@ VAR_INFO = {
     "switch": ("", "phase switch state s_k (u_k = s_k U0); 0 under the averaged inverter"),
     "i_phase": ("A", "phase current i_k = i_d cos theta_k - i_q sin theta_k"),
     "q_ref": ("rad", "the outer loop's motion q_d at the record's time"),
+    "T_w": ("degC", "winding temperature (docs/thermal.md; NaN: the motor has no thermal network)"),
+    "T_h": ("degC", "housing temperature (one node: the ambient; NaN: no thermal network)"),
 }
 
 class Result:
@@ -118,6 +120,30 @@ def rating_notes(ds: xr.Dataset, sc: Scenario) -> list:
     return notes
 
 
+def thermal_variables(th: dict, sc: Scenario) -> dict:
+    """The per-joint thermal results of a run (docs/thermal.md §5) from its network states (NaN on joints without
+    one): name -> (values, unit, long name)."""
+    n = sc.plant.n
+    nan = np.full(n, np.nan)
+    T_max, T_a = nan.copy(), nan.copy()
+    for j, jp in enumerate(sc.plant.joints):
+        if jp.motor.thermal is not None:
+            T_max[j], T_a[j] = jp.motor.thermal.T_max, jp.motor.thermal.T_ambient
+    rise = th["T_w_peak"] - T_a
+    with np.errstate(invalid="ignore", divide="ignore"):
+        margin = np.where(rise > 0, (T_max - T_a) / np.where(rise > 0, rise, 1.0), np.inf)
+    margin = np.where(th["on"], margin, np.nan)
+    return {
+        "peak_T_w": (th["T_w_peak"], "degC", "the largest winding temperature over every sample"),
+        "T_max": (T_max, "degC", "the winding's maximum temperature"),
+        "thermal_margin": (margin, "", "(T_max - T_a) / (peak T_w - T_a): >= 1 the winding stayed within T_max"),
+        "time_to_T_max": (th["t_over"], "s", "when T_w first reached T_max (NaN: never)"),
+        "final_T_w": (th["T_w"], "degC", "winding temperature at the end of the run"),
+        "final_T_h": (th["T_h"], "degC", "housing temperature at the end of the run"),
+        "copper_loss_energy": (th["energy"], "J", "copper loss energy of the thermal network, sum of P T_s"),
+    }
+
+
 def write_netcdf(ds: xr.Dataset, path) -> Path:
     """Write ``ds`` to netCDF-4 atomically (temporary file, then rename)."""
     try:
@@ -150,6 +176,10 @@ def _dataset(out: RunOutputs, sc: Scenario) -> xr.Dataset:
         if v in ("s1", "s2", "s3", "i_a", "i_b", "i_c", "v_a", "v_b", "v_c"):
             continue
         if v == "q_ref" and sc.outer is None:  # recorded as 0 without an outer loop
+            continue
+        if v in ("T_w", "T_h"):  # recorded as 0 without a thermal network: only with one, NaN on joints without
+            if out.thermal is not None and out.thermal["on"].any():
+                data[v] = (("time", "joint"), np.where(out.thermal["on"][None, :], rec[:, idx[v], :], np.nan))
             continue
         data[v] = (("time", "joint"), rec[:, idx[v], :])
     data["switch"] = (("time", "joint", "phase"),
@@ -212,6 +242,8 @@ def _dataset(out: RunOutputs, sc: Scenario) -> xr.Dataset:
                            "time of the trip (its sample k T_s); NaN: no trip"),
             "fault_current": (pr["trip_i"], "A", "max_k |i_k| at the trip"),
         })
+    if out.thermal is not None and out.thermal["on"].any():
+        per_joint.update(thermal_variables(out.thermal, sc))
     for name, (vals, unit, long) in per_joint.items():
         data[name] = ("joint", np.asarray(vals, dtype=float), {"units": unit, "long_name": long})
     for name in STATE_NAMES:
