@@ -41,7 +41,7 @@ def test_constant_loss_gives_the_two_node_analytic_response_within_1e_9():
     assert err_w < 1e-9 and err_h < 1e-9, (err_w, err_h)
     # the steady state (3000 s more, in steps of 1 s) is (R_th1 + R_th2) P over ambient
     s = CThermal(th, R, 1.0).run(np.full(3000, I * I), state=s)[2]
-    assert s.T_w - 25.0 == pytest.approx((6.64 + 2.55) * 1.5 * R * I * I, rel=1e-6)
+    assert s["T_w"] - 25.0 == pytest.approx((6.64 + 2.55) * 1.5 * R * I * I, rel=1e-6)
 
 
 def test_the_step_is_exact_whatever_its_length():
@@ -49,7 +49,7 @@ def test_the_step_is_exact_whatever_its_length():
     th = Thermal(**EC45, alpha_R=0.0)
     a = CThermal(th, 1.0, 1e-3).run(np.full(1000, 4.0))[2]
     b = CThermal(th, 1.0, 1.0).run(np.full(1, 4.0))[2]
-    assert a.T_w == pytest.approx(b.T_w, rel=1e-13) and a.T_h == pytest.approx(b.T_h, rel=1e-13)
+    assert a["T_w"] == pytest.approx(b["T_w"], rel=1e-13) and a["T_h"] == pytest.approx(b["T_h"], rel=1e-13)
 
 
 def test_continuous_current_with_R_of_T_holds_the_winding_at_T_max_within_0_1_percent():
@@ -62,7 +62,7 @@ def test_continuous_current_with_R_of_T_holds_the_winding_at_T_max_within_0_1_pe
     assert th.continuous_current(R) == pytest.approx(I_c, rel=1e-12)
     net = CThermal(th, R, 0.5)
     T_w, _, s = net.run(np.full(8000, I_c ** 2))  # 4000 s, 20 slow time constants
-    assert abs(s.T_w - 125.0) / dT < 1e-3, s.T_w
+    assert abs(s["T_w"] - 125.0) / dT < 1e-3, s["T_w"]
     # the periodic steady state of the held current is that point (its fixed point, solved directly)
     T_w0, T_h0 = net.periodic(np.full(1, I_c ** 2))
     assert T_w0 == pytest.approx(125.0, abs=1e-9)
@@ -78,8 +78,8 @@ def test_one_node_time_to_T_max_under_overload_within_0_1_percent():
     dT_end = 6.64 * 1.5 * R * I * I
     t_ref = -43.1 * math.log(1 - 100.0 / dT_end)
     _, _, s = CThermal(th, R, 0.01).run(np.full(20_000, I * I))
-    assert s.over and abs(s.t_over - t_ref) / t_ref < 1e-3, (s.t_over, t_ref)
-    assert abs(s.t_over - t_ref) / t_ref < 1e-6  # the crossing is interpolated inside its step
+    assert s["over"] and abs(s["t_over"] - t_ref) / t_ref < 1e-3, (s["t_over"], t_ref)
+    assert abs(s["t_over"] - t_ref) / t_ref < 1e-6  # the crossing is interpolated inside its step
 
 
 def test_periodic_steady_state_is_the_fixed_point_of_a_period_and_the_limit_of_many():
@@ -89,11 +89,11 @@ def test_periodic_steady_state_is_the_fixed_point_of_a_period_and_the_limit_of_m
     i2 = np.where(t < 1.0, 9.0, 0.25)
     T_w0, T_h0 = net.periodic(i2)
     _, _, s = net.run(i2, state=net.start(T_w0, T_h0))
-    assert s.T_w == pytest.approx(T_w0, abs=1e-9) and s.T_h == pytest.approx(T_h0, abs=1e-9)
+    assert s["T_w"] == pytest.approx(T_w0, abs=1e-9) and s["T_h"] == pytest.approx(T_h0, abs=1e-9)
     s = net.start()
     for _ in range(2000):  # 5000 s from cold
         _, _, s = net.run(i2, state=s)
-    assert s.T_w == pytest.approx(T_w0, abs=1e-6)
+    assert s["T_w"] == pytest.approx(T_w0, abs=1e-6)
 
 
 def test_a_thermal_runaway_has_no_periodic_steady_state():
@@ -130,7 +130,7 @@ def test_the_plant_advances_each_network_by_the_same_step_fed_with_its_own_curre
         T_w, T_h, s = net.run(0.5 * (i2 + i2_end))
         assert np.array_equal(T_w, ds.T_w.sel(joint=jj).values)  # bit for bit: the same C step
         assert np.array_equal(T_h, ds.T_h.sel(joint=jj).values)
-        assert s.T_w == float(ds.final_T_w.values[j]) and s.T_w_peak == float(ds.peak_T_w.values[j])
+        assert s["T_w"] == float(ds.final_T_w.values[j]) and s["T_w_peak"] == float(ds.peak_T_w.values[j])
     assert float(ds.peak_T_w.max()) > 25.05  # the currents of the step heat the windings
 
 

@@ -119,3 +119,30 @@ fj_status fj_static_motion(const fj_plant *p, int64_t N, double dt, const double
 #undef OUT
     return FJ_OK;
 }
+
+fj_status fj_static_envelope(const fj_plant *p, int j, int64_t N, const double *theta_dot, double u_lim, double T_w,
+                             double T_h, double *tau_max, double *tau_min, fj_error *err) {
+    if (!p || !theta_dot || !tau_max || !tau_min) return bad(err, "fj_static_envelope (NULL argument)", NULL, 0);
+    if (j < 0 || j >= p->n) return bad(err, "j", "0 .. n - 1", j);
+    if (!(u_lim > 0.0 && isfinite(u_lim))) return bad(err, "u_lim", "a finite number > 0", u_lim);
+    const fj_joint *jp = &p->joint[j];
+    double R = jp->R, kappa = 1.0;
+    const double Tw[1] = {T_w}, Th[1] = {T_h};
+    if (isfinite(T_w)) at_temperature(p, j, Tw, isfinite(T_h) ? Th : NULL, 0, &R, &kappa);
+    const double lam = jp->lambda0 * kappa, gkt = jp->gamma * p->k_t[j] * kappa;
+    for (int64_t k = 0; k < N; ++k) {
+        /* (R^2 + L^2 w^2) i^2 + 2 R lam w i + lam^2 w^2 - u_lim^2 = 0, w = omega_e */
+        const double w = jp->P * jp->gamma * theta_dot[k];
+        const double a = R * R + jp->L * jp->L * w * w, b = R * lam * w, c = lam * lam * w * w - u_lim * u_lim;
+        const double disc = b * b - a * c;
+        if (!(disc >= 0.0) || !(a > 0.0)) {
+            tau_max[k] = tau_min[k] = NAN;
+            continue;
+        }
+        const double r = sqrt(disc);
+        const double i_hi = (-b + r) / a, i_lo = (-b - r) / a;
+        tau_max[k] = gkt * i_hi - jp->k_omega * theta_dot[k];
+        tau_min[k] = gkt * i_lo - jp->k_omega * theta_dot[k];
+    }
+    return FJ_OK;
+}

@@ -39,4 +39,12 @@ fj_status fj_static_voltage(const fj_plant *p, int j, int64_t N, double dt, int6
                             const double *i_d, const double *i_q, const double *T_w, const double *T_h, double *u_d,
                             double *u_q, fj_error *err);
 
+/* The voltage limit in the speed-torque plane (docs/check.md §3): at each steady motor rate theta_dot[k] [rad/s]
+ * the largest and smallest joint torques [N m] the motor holds with |u_dq| <= u_lim [V], i_d = 0, di/dt = 0, at the
+ * temperatures T_w, T_h [C] (NaN: nominal):
+ *   (R i + lambda0 kappa omega_e)^2 + (L omega_e i)^2 = u_lim^2,   tau = gamma k_t kappa i - k_omega theta_dot;
+ * NaN where no current fits (the back-EMF alone exceeds u_lim). */
+fj_status fj_static_envelope(const fj_plant *p, int j, int64_t N, const double *theta_dot, double u_lim, double T_w,
+                             double T_h, double *tau_max, double *tau_min, fj_error *err);
+
 #endif

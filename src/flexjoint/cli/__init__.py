@@ -8,6 +8,7 @@
     flexjoint study switching --out DIR             the paper's controllers at realistic switching rates, and FOC
     flexjoint study arm --robot panda --out DIR     a serial robot doing a pick-and-place task (or --urdf PATH)
     flexjoint drives --robot panda                  the drives sized from a URDF's limits, as data sheets
+    flexjoint check MOTION --robot panda            can the drives do this motion? margins per joint
     flexjoint urdfs                                 the URDFs the robots extra installs
     flexjoint vectors --out DIR                     golden vectors of the controllers (tests/vectors)
     flexjoint embedded --controller F --scenario S --out DIR   a user controller on emulated MCUs
@@ -35,6 +36,8 @@ _COMMANDS = {
                         "bandwidth: torque frequency response; switching: realistic switching rates and FOC; arm: a "
                         "serial robot doing a task)"),
     "drives": (".drives", "the drive of every joint sized from a URDF's limits, printed as data sheets"),
+    "check": (".check", "can the drives do this motion? per joint margins of torque, speed, voltage, current, "
+                        "temperature and gear life (exit status 0 feasible, 1 infeasible)"),
     "urdfs": (".urdfs", "list the URDFs the robots extra installs (for study arm --urdf)"),
     "vectors": (".vectors", "write the controllers' golden vectors (inputs and outputs of closed-loop runs)"),
     "export": (".export", "export a scenario for other tools (fmu: a Co-Simulation FMU, FMI 3.0 or 2.0)"),

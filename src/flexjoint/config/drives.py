@@ -45,11 +45,23 @@ class DriveSheet(_Strict):
     ``I_peak``        A       peak current: the drive's over-current limit (>= I_rated)
     ``U_bus``         V       DC bus voltage U_dc = 2 U0 (> 0)
     ``gear_ratio``    -       gear ratio gamma of the joint (> 0)
+    ``R_th1``         K/W     thermal resistance winding-housing (> 0; optional, with the rest of the
+                              thermal lines: docs/thermal.md)
+    ``R_th2``         K/W     thermal resistance housing-ambient (> 0; optional: one node without it)
+    ``tau_w``         s       thermal time constant of the winding (> 0)
+    ``tau_m``         s       thermal time constant of the motor (> 0; with R_th2)
+    ``T_max``         C       maximum winding temperature
+    ``gear_torque``   N m     the gear's rated output torque at its rated input speed (> 0; optional:
+                              the life estimate of docs/check.md §4)
+    ``gear_speed``    rad/s   the gear's rated input speed (> 0)
+    ``gear_life``     h       the gear's rated life L10 at rated torque and speed (> 0)
+    ``gear_peak``     N m     the gear's limit for repeated peak torque (> 0)
     ``source``        -       where the numbers come from
     ================  ======  =======================================================================
 
     The simulator's joint takes them as R = R_terminal / 2, L = L_terminal / 2 (star, non-salient), lambda0 =
-    k_t / (1.5 P), J = gamma^2 J_rotor, U0 = U_bus / 2 and the inverter's i_peak = I_peak. Data sheets that give
+    k_t / (1.5 P), J = gamma^2 J_rotor, U0 = U_bus / 2, the inverter's i_peak = I_peak and, when the sheet has its
+    thermal lines, the motor's ``thermal`` network (R_th1, R_th2, tau_w, tau_m, T_max). Data sheets that give
     k_t for block commutation (maxon's) are taken as they are: for sinusoidal commutation the torque per ampere of
     amplitude differs by a few per cent.
     """
@@ -63,6 +75,15 @@ class DriveSheet(_Strict):
     I_peak: float = Field(..., gt=0, description="peak current, the drive's over-current limit [A]")
     U_bus: float = Field(..., gt=0, description="DC bus voltage [V]")
     gear_ratio: float = Field(..., gt=0, description="gear ratio [-]")
+    R_th1: Optional[float] = Field(None, gt=0, description="thermal resistance winding-housing [K/W]")
+    R_th2: Optional[float] = Field(None, gt=0, description="thermal resistance housing-ambient [K/W]")
+    tau_w: Optional[float] = Field(None, gt=0, description="thermal time constant of the winding [s]")
+    tau_m: Optional[float] = Field(None, gt=0, description="thermal time constant of the motor [s]")
+    T_max: Optional[float] = Field(None, description="maximum winding temperature [C]")
+    gear_torque: Optional[float] = Field(None, gt=0, description="gear rated output torque at rated speed [N m]")
+    gear_speed: Optional[float] = Field(None, gt=0, description="gear rated input speed [rad/s]")
+    gear_life: Optional[float] = Field(None, gt=0, description="gear rated life L10 [h]")
+    gear_peak: Optional[float] = Field(None, gt=0, description="gear limit for repeated peak torque [N m]")
     source: str = Field("", description="where the numbers come from")
 
     @model_validator(mode="after")
@@ -70,21 +91,55 @@ class DriveSheet(_Strict):
         if self.I_peak < self.I_rated:
             raise ValueError(f"sheet.I_peak = {self.I_peak!r} A is below I_rated = {self.I_rated!r} A; allowed: "
                              "I_peak >= I_rated")
+        given = [f for f in THERMAL_LINES if getattr(self, f) is not None]
+        if given and any(getattr(self, f) is None for f in ("R_th1", "tau_w", "T_max")):
+            missing = [f for f in ("R_th1", "tau_w", "T_max") if getattr(self, f) is None]
+            raise ValueError(f"sheet: thermal lines {given} without {missing}; allowed: R_th1, tau_w and T_max "
+                             "(and R_th2 with tau_m for the housing node), or none")
+        gear = [f for f in GEAR_LINES if getattr(self, f) is not None]
+        if gear and len(gear) != len(GEAR_LINES):
+            raise ValueError(f"sheet: gear lines {gear} without {[f for f in GEAR_LINES if f not in gear]}; allowed: "
+                             f"all of {list(GEAR_LINES)}, or none")
         return self
+
+    @property
+    def thermal(self) -> Optional[dict]:
+        """The motor's thermal network as the sheet gives it (``Thermal`` fields), None without thermal lines."""
+        if self.R_th1 is None:
+            return None
+        return {f: getattr(self, f) for f in THERMAL_LINES if getattr(self, f) is not None}
+
+    @property
+    def has_gear(self) -> bool:
+        return self.gear_torque is not None
 
     def joint_fields(self) -> Dict[str, object]:
         """The :class:`~flexjoint.config.plant.Joint` fields this sheet sets (nested ``motor`` and ``inverter``)."""
-        return dict(J=self.gear_ratio ** 2 * self.J_rotor, gamma=self.gear_ratio,
-                    motor=dict(R=0.5 * self.R_terminal, L=0.5 * self.L_terminal,
-                               lambda0=self.k_t / (1.5 * self.pole_pairs), P=self.pole_pairs),
+        motor = dict(R=0.5 * self.R_terminal, L=0.5 * self.L_terminal, lambda0=self.k_t / (1.5 * self.pole_pairs),
+                     P=self.pole_pairs)
+        if self.thermal is not None:
+            motor["thermal"] = self.thermal
+        return dict(J=self.gear_ratio ** 2 * self.J_rotor, gamma=self.gear_ratio, motor=motor,
                     inverter=dict(U0=0.5 * self.U_bus, i_peak=self.I_peak))
 
     def rows(self) -> List[tuple]:
-        """(field, value, unit) rows, for printing."""
+        """(field, value, unit) rows, for printing (the thermal and gear lines as NaN where the sheet has none)."""
+        nan = math.nan
+        v = (lambda f: nan if getattr(self, f) is None else getattr(self, f))  # noqa: E731
         return [("R_terminal", self.R_terminal, "ohm"), ("L_terminal", self.L_terminal * 1e3, "mH"),
                 ("k_t", self.k_t, "N m/A"), ("pole_pairs", self.pole_pairs, "-"),
                 ("J_rotor", self.J_rotor * 1e4, "kg cm^2"), ("I_rated", self.I_rated, "A"),
-                ("I_peak", self.I_peak, "A"), ("U_bus", self.U_bus, "V"), ("gear_ratio", self.gear_ratio, "-")]
+                ("I_peak", self.I_peak, "A"), ("U_bus", self.U_bus, "V"), ("gear_ratio", self.gear_ratio, "-"),
+                ("R_th1", v("R_th1"), "K/W"), ("R_th2", v("R_th2"), "K/W"), ("tau_w", v("tau_w"), "s"),
+                ("tau_m", v("tau_m"), "s"), ("T_max", v("T_max"), "C"), ("gear_torque", v("gear_torque"), "N m"),
+                ("gear_speed", v("gear_speed"), "rad/s"), ("gear_life", v("gear_life"), "h"),
+                ("gear_peak", v("gear_peak"), "N m")]
+
+
+#: the thermal lines of a data sheet (DriveSheet fields, the names of config.plant.Thermal's)
+THERMAL_LINES = ("R_th1", "R_th2", "tau_w", "tau_m", "T_max")
+#: the gear lines of a data sheet
+GEAR_LINES = ("gear_torque", "gear_speed", "gear_life", "gear_peak")
 
 
 #: maxon EC 45 flat, 43.5 mm, brushless, 70 W (part numbers 651614-651621): values at nominal voltage of its 24, 36
@@ -103,8 +158,20 @@ EC45_FLAT = {
 }
 EC45_FLAT_J_ROTOR = 181e-7   # 181 g cm^2 [kg m^2]
 EC45_FLAT_POLE_PAIRS = 8.0
-#: thermal data of the same frame (for a thermal model; not used by the sizing rule)
+#: thermal data of the same frame (catalogue lines 17-22): R_th1 winding-housing [K/W], R_th2 housing-ambient [K/W],
+#: tau_w winding [s], tau_m motor [s], T_max [C]; the same for every winding (the copper volume is the frame's)
 EC45_FLAT_THERMAL = dict(R_th1=6.64, R_th2=2.55, tau_w=43.1, tau_m=127.0, T_max=125.0)
+
+#: the strain-wave gear of the sizing rule (docs/check.md §4). The life equation and its constants are the Harmonic
+#: Drive CSF/CSG catalogue's ("Cup Type Component Sets & Housed Units, CSF & CSG Series", Technical Terms, Life:
+#: L_h = L_n (T_r / T_av)^3 (N_r / N_av), rated life L10 = 7 000 h (CSF) and 10 000 h (CSG, the high-torque series
+#: taken here), rated input speed 2 000 r/min). The ratio of the limit for repeated peak torque to the rated torque
+#: is an assumption (about that of the catalogue's ratio-100 sizes).
+GEAR_RATED_SPEED = 2000.0 * 2.0 * math.pi / 60.0   # [rad/s] at the input (the motor)
+GEAR_RATED_LIFE = 10000.0                           # L10 [h]
+GEAR_PEAK_TO_RATED = 2.5                            # limit for repeated peak torque / rated torque (assumption)
+GEAR_SOURCE = ("Harmonic Drive CSF/CSG catalogue, life of the wave generator (L10 = 10 000 h for CSG at rated "
+               "torque and 2 000 r/min input); repeated-peak to rated torque 2.5: an assumption")
 
 
 def ec45_flat_sheet(winding: int = 48, gear_ratio: float = 100.0) -> DriveSheet:
@@ -115,7 +182,7 @@ def ec45_flat_sheet(winding: int = 48, gear_ratio: float = 100.0) -> DriveSheet:
     w = EC45_FLAT[winding]
     return DriveSheet(R_terminal=w["R_terminal"], L_terminal=w["L_terminal"], k_t=w["k_t"],
                       pole_pairs=EC45_FLAT_POLE_PAIRS, J_rotor=EC45_FLAT_J_ROTOR, I_rated=w["I_n"],
-                      I_peak=PEAK_TO_RATED * w["I_n"], U_bus=w["U_n"], gear_ratio=gear_ratio,
+                      I_peak=PEAK_TO_RATED * w["I_n"], U_bus=w["U_n"], gear_ratio=gear_ratio, **EC45_FLAT_THERMAL,
                       source=f"{EC45_FLAT_SOURCE}, {winding} V winding")
 
 
@@ -149,7 +216,12 @@ def size_drive(effort: float, velocity: float, name: str = "joint", bus: float =
        SVPWM linear range U_bus / sqrt 3; every term of |u| is proportional to w, so w = 0.85 (U_bus / sqrt 3) / |u|
        at w = 1;
     4. the ratings: I_rated = T_c / k_t, I_peak = 1.25 I (:data:`PEAK_HEADROOM`), the bus ``bus`` (a standard 24 or
-       48 V bus).
+       48 V bus);
+    5. the thermal lines (docs/thermal.md §6): the frame's (:data:`EC45_FLAT_THERMAL`) with both thermal
+       resistances divided by s (the areas through which the heat leaves grow with the stack, the heat capacities
+       too, so the time constants stay) and the turns left out (the copper volume is the same);
+    6. the gear's lines (docs/check.md §4): its limit for repeated peak torque the effort limit, its rated torque
+       that over :data:`GEAR_PEAK_TO_RATED`, rated at 2 000 r/min input for L10 = 10 000 h.
 
     Raises ConfigError for a limit that is missing, not finite or not > 0."""
     for what, v in (("effort", effort), ("velocity", velocity)):
@@ -172,11 +244,15 @@ def size_drive(effort: float, velocity: float, name: str = "joint", bus: float =
     w = VOLTAGE_SHARE * (bus / math.sqrt(3.0)) / u1
     k_t = w * k1
     I_eff = T_pk / k_t
+    th = EC45_FLAT_THERMAL
     return DriveSheet(R_terminal=2.0 * w * w * R1, L_terminal=2.0 * w * w * L1, k_t=k_t,
                       pole_pairs=EC45_FLAT_POLE_PAIRS, J_rotor=s * EC45_FLAT_J_ROTOR, I_rated=T_c / k_t,
                       I_peak=PEAK_HEADROOM * I_eff, U_bus=bus, gear_ratio=gear_ratio,
+                      R_th1=th["R_th1"] / s, R_th2=th["R_th2"] / s, tau_w=th["tau_w"], tau_m=th["tau_m"],
+                      T_max=th["T_max"], gear_torque=effort / GEAR_PEAK_TO_RATED, gear_speed=GEAR_RATED_SPEED,
+                      gear_life=GEAR_RATED_LIFE, gear_peak=effort,
                       source=f"sizing rule (docs/task.md §2): {EC45_FLAT_SOURCE}, 48 V winding, stack x {s:.3g}, "
-                             f"turns x {w:.3g}")
+                             f"turns x {w:.3g}; gear: {GEAR_SOURCE}")
 
 
 #: the other joint data of the sizing rule (docs/task.md §2): stiffness and losses from the URDF limits
@@ -203,12 +279,14 @@ def sized_joint(effort: Optional[float], velocity: Optional[float], name: str = 
 
 
 def sheet_table(names: List[str], sheets: List[DriveSheet]) -> str:
-    """The sheets as a text table, one column per joint."""
+    """The sheets as a text table, one column per joint (a line no sheet has is left out)."""
     rows = sheets[0].rows() if sheets else []
     width = max([len(n) for n in names] + [10])
     head = f"{'':<18}" + "".join(f"{n:>{width + 2}}" for n in names)
     lines = [head]
     for i, (field, _, unit) in enumerate(rows):
+        if all(math.isnan(s.rows()[i][1]) for s in sheets):
+            continue
         cells = "".join(f"{s.rows()[i][1]:>{width + 2}.4g}" for s in sheets)
         lines.append(f"{field + ' [' + unit + ']':<18}{cells}")
     return "\n".join(lines)

@@ -43,6 +43,8 @@ class MinJerk(_Strict):
     ``via``          -     stop     stop,        at rest at every point, or through the inner points with the
                                     smooth       weighted mean slope of the adjacent segments
     ``t_start``      s     0        >= 0         the motion starts here (the first point held before)
+    ``time_scale``   -     1        > 0          every duration times this (2: the same path at half the speed;
+                                                 a sweep's axis for the fastest feasible motion)
     ===============  ====  =======  ===========  =============================================================
     """
 
@@ -51,6 +53,7 @@ class MinJerk(_Strict):
     durations: List[Annotated[float, Field(gt=0)]] = Field(..., description="segment durations [s]")
     via: Literal["stop", "smooth"] = Field("stop", description="at rest at each point, or smooth through them")
     t_start: float = Field(0.0, ge=0, description="start time [s]")
+    time_scale: float = Field(1.0, gt=0, description="every duration times this [-]")
 
     @model_validator(mode="after")
     def _shapes(self):
@@ -69,20 +72,24 @@ class MinJerk(_Strict):
     def n(self) -> int:
         return len(self.points[0])
 
+    def _durations(self) -> np.ndarray:
+        """The segments' durations as played (times ``time_scale``) [s]."""
+        return self.time_scale * np.asarray(self.durations, float)
+
     @property
     def end(self) -> float:
         """The time the motion ends [s]."""
-        return self.t_start + float(sum(self.durations))
+        return self.t_start + float(sum(self._durations().tolist()))
 
     def knots(self) -> np.ndarray:
         """The times of the points [s]."""
-        return self.t_start + np.concatenate([[0.0], np.cumsum(self.durations)])
+        return self.t_start + np.concatenate([[0.0], np.cumsum(self._durations())])
 
     def _velocities(self) -> np.ndarray:
         P = np.asarray(self.points, float)
         V = np.zeros_like(P)
         if self.via == "smooth" and len(P) > 2:
-            T = np.asarray(self.durations, float)
+            T = self._durations()
             m = np.diff(P, axis=0) / T[:, None]
             for i in range(1, len(P) - 1):
                 w = (m[i - 1] * T[i] + m[i] * T[i - 1]) / (T[i - 1] + T[i])
@@ -130,6 +137,8 @@ class TableMotion(_Strict):
     ``t``        s     required  the times of the rows
     ``q``        rad   required  one row of joint angles per time
     ``columns``  -     none      the joint names of the file's columns (matched to the arm's joints)
+    ``time_scale`` -   1         every time after the first times this (> 0; 2: the same path at half the
+                                 speed)
     ===========  ====  ========  ============================================================================
     """
 
@@ -138,6 +147,7 @@ class TableMotion(_Strict):
     t: List[float] = Field(..., description="times of the rows [s]")
     q: List[List[float]] = Field(..., description="joint angles, one row per time [rad]")
     columns: Optional[List[str]] = Field(None, description="joint names of the columns")
+    time_scale: float = Field(1.0, gt=0, description="every time after the first times this [-]")
 
     @model_validator(mode="before")
     @classmethod
@@ -166,21 +176,25 @@ class TableMotion(_Strict):
 
     @property
     def end(self) -> float:
-        return float(self.t[-1])
+        return float(self.knots()[-1])
 
     def knots(self) -> np.ndarray:
-        return np.asarray(self.t, float)
+        """The rows' times as played (``time_scale`` about the first) [s]."""
+        T = np.asarray(self.t, float)
+        return T[0] + self.time_scale * (T - T[0])
 
     def sample(self, t) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q, q_dot, q_ddot at the times ``t`` [s]: arrays of shape (len(t), n)."""
         from scipy.interpolate import CubicSpline
 
         t = np.atleast_1d(np.asarray(t, float))
+        s = self.time_scale
         T, Q = np.asarray(self.t, float), np.asarray(self.q, float)
         sp = CubicSpline(T, Q, axis=0, bc_type="not-a-knot")
-        tc = np.clip(t, T[0], T[-1])
-        inside = ((t >= T[0]) & (t <= T[-1]))[:, None]
-        return sp(tc), inside * sp(tc, 1), inside * sp(tc, 2)
+        u = T[0] + (t - T[0]) / s if s != 1.0 else t  # the time of the table played at this one
+        tc = np.clip(u, T[0], T[-1])
+        inside = ((u >= T[0]) & (u <= T[-1]))[:, None]
+        return sp(tc), inside * sp(tc, 1) / s, inside * sp(tc, 2) / (s * s)
 
 
 #: a motion, chosen by its ``type``

@@ -439,16 +439,23 @@ class Joint(_Strict):
         sheet = data["sheet"]
         sheet = sheet if isinstance(sheet, DriveSheet) else DriveSheet.model_validate(sheet)
         out = dict(data)
+
+        def merge(path, given, val):
+            # the sheet's values into the given table; a value given as well (not None) must equal the sheet's
+            given = given.model_dump() if hasattr(given, "model_dump") else dict(given or {})
+            for k, v in val.items():
+                if isinstance(v, dict):
+                    given[k] = merge(f"{path}.{k}", given.get(k), v)
+                    continue
+                if given.get(k) is not None and given[k] != v:
+                    raise ValueError(f"{path}.{k} = {given[k]!r} and the joint's sheet gives {v!r}: set it in one "
+                                     "place (change the sheet, or remove `sheet` to set the field yourself)")
+                given[k] = v
+            return given
+
         for key, val in sheet.joint_fields().items():
             if isinstance(val, dict):
-                given = out.get(key)
-                given = given.model_dump() if hasattr(given, "model_dump") else dict(given or {})
-                for k, v in val.items():
-                    if k in given and given[k] != v:
-                        raise ValueError(f"{key}.{k} = {given[k]!r} and the joint's sheet gives {v!r}: set it in one "
-                                         "place (change the sheet, or remove `sheet` to set the field yourself)")
-                    given[k] = v
-                out[key] = given
+                out[key] = merge(key, out.get(key), val)
             else:
                 if key in out and out[key] != val:
                     raise ValueError(f"{key} = {out[key]!r} and the joint's sheet gives {val!r}: set it in one place "

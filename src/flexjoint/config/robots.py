@@ -23,7 +23,7 @@ from typing import Dict, Mapping, Optional, Sequence, Union
 
 from ..errors import ConfigError
 from ._toml import read_toml
-from .drives import BUS, DriveSheet, sized_joint
+from .drives import BUS, THERMAL_LINES, DriveSheet, sized_joint
 from .plant import Arm, Joint, Plant, SerialArm
 
 #: preset name -> (URDF path inside the example-robot-data package's data folder, joints to lock)
@@ -130,15 +130,24 @@ def plant_from_urdf(path, lock: Union[None, Sequence[str], Mapping[str, float]] 
                 base.pop(key, None)
             base["inverter"] = {k: v for k, v in base["inverter"].items() if k not in ("U0", "i_peak")}
         elif any(k in fields for k in _SHEET_SETS) or any(k in fields.get(g, {}) for g, ks in _SHEET_SETS_IN.items()
-                                                        for k in ks):
+                                                        for k in ks) or \
+                set((fields.get("motor", {}) or {}).get("thermal", {}) or {}) & set(THERMAL_LINES):
             base.pop("sheet", None)
-        for k, v in fields.items():
-            base[k] = dict(base[k], **v) if isinstance(v, Mapping) and isinstance(base.get(k), dict) else v
+        base = _lay(base, fields)
         try:
             js.append(validate(Joint, base))
         except ConfigError as e:
             raise ConfigError(str(e).replace("invalid scenario:", f"joint parameters of {name!r}:", 1)) from None
     return validate(Plant, dict(arm=arm, joints=js))
+
+
+def _lay(base: dict, over: Mapping) -> dict:
+    """``over`` laid over ``base``: tables merged key by key (the motor's thermal table inside the motor's too), other
+    values replaced."""
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _lay(out[k], v) if isinstance(v, Mapping) and isinstance(out.get(k), dict) else v
+    return out
 
 
 #: the Joint fields a data sheet sets (DriveSheet.joint_fields), at the top and inside motor and inverter

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..config.plant import Plant, Thermal
 from ..errors import ConfigError
-from ._core import ffi, lib
+from ._core import DEFINES, ffi, lib
 from .build import _c_plant, fill_thermal
 
 #: the variables of fj_static_motion's output, in the order of the fj_static_var enum (FJ_STATIC_TAU -> "tau")
@@ -50,7 +50,7 @@ def static_motion(plant, dt: float, q, qd, qdd, T_w=None, T_h=None) -> dict:
     temps = []
     for T in (T_w, T_h):
         temps.append(None if T is None else np.ascontiguousarray(np.asarray(T, dtype=float).reshape(N, n)))
-    out = np.zeros((N, lib.FJ_STATIC_NVAR, n))
+    out = np.zeros((N, DEFINES["FJ_STATIC_NVAR"], n))
     err = ffi.new("fj_error *")
     st = lib.fj_static_motion(cp.c, N, float(dt), _p(arrs[0]), _p(arrs[1]), _p(arrs[2]),
                               _p(temps[0]) if temps[0] is not None else ffi.NULL,
@@ -77,6 +77,12 @@ def static_voltage(plant, j: int, dt: float, theta_dot, i_d, i_q, T_w=None, T_h=
     return ud, uq
 
 
+def _state_dict(s) -> dict:
+    """An ``fj_thermal_state`` as a plain dict (field -> number)."""
+    return {name: (int(getattr(s, name)) if f.type.cname == "int" else float(getattr(s, name)))
+            for name, f in ffi.typeof("fj_thermal_state").fields}
+
+
 class CThermal:
     """One motor's thermal network in C (``fj_thermal``, its step of ``dt`` seconds derived by ``fj_thermal_init``)
     for a winding of nominal phase resistance ``R`` [ohm]."""
@@ -94,8 +100,9 @@ class CThermal:
         lib.fj_thermal_init(self.p, float(dt), self.c)
         self.R, self.dt, self.thermal = float(R), float(dt), thermal
 
-    def start(self, T_w0: Optional[float] = None, T_h0: Optional[float] = None):
-        """A state at the network's initial temperatures, or at ``T_w0``, ``T_h0`` [C] (``fj_thermal_reset``)."""
+    def start(self, T_w0: Optional[float] = None, T_h0: Optional[float] = None) -> dict:
+        """A state at the network's initial temperatures, or at ``T_w0``, ``T_h0`` [C] (``fj_thermal_reset``), as a
+        dict of the ``fj_thermal_state`` fields (T_w, T_h, T_w_peak, over, t_over, P, E, R, kappa, ...)."""
         p = ffi.new("fj_thermal *", self.p[0])
         if T_w0 is not None:
             p.T_w0 = float(T_w0)
@@ -103,18 +110,18 @@ class CThermal:
             p.T_h0 = float(T_h0)
         s = ffi.new("fj_thermal_state *")
         lib.fj_thermal_reset(p, self.R, s)
-        return s
+        return _state_dict(s)
 
-    def run(self, i2, state=None, t0: float = 0.0, derate: bool = False) -> tuple:
-        """The network over the steps of mean current square ``i2`` [A^2] from ``state`` (None: :meth:`start`),
-        the time of the state ``t0`` [s]: (T_w, T_h) at the start of each step [C] and the state at the end
-        (``T_w``, ``T_h``, ``T_w_peak``, ``over``, ``t_over``, ``E``, ...). ``derate``: the currents are those at
-        the nominal torque constant (scaled by 1 / kappa^2)."""
+    def run(self, i2, state: Optional[dict] = None, t0: float = 0.0, derate: bool = False) -> tuple:
+        """The network over the steps of mean current square ``i2`` [A^2] from ``state`` (a dict of
+        :meth:`start` or of an earlier run; None: :meth:`start`), the time of the state ``t0`` [s]: (T_w, T_h) at
+        the start of each step [C] and the state at the end (a dict). ``derate``: the currents are those at the
+        nominal torque constant (scaled by 1 / kappa^2)."""
         q = np.ascontiguousarray(np.asarray(i2, dtype=float).reshape(-1))
-        s = self.start() if state is None else state
+        s = ffi.new("fj_thermal_state *", self.start() if state is None else state)
         Tw, Th = np.zeros(q.size), np.zeros(q.size)
         lib.fj_thermal_run(self.p, self.c, self.R, q.size, _p(q), 1, int(bool(derate)), float(t0), s, _p(Tw), _p(Th))
-        return Tw, Th, s
+        return Tw, Th, _state_dict(s)
 
     def periodic(self, i2, derate: bool = False) -> tuple:
         """(T_w0, T_h0) [C]: the start of a period of ``i2`` that the period brings back (the periodic steady
@@ -133,3 +140,19 @@ class CThermal:
         """The eigenvalues of the network's matrix A [1/s] (one node: -1/tau_w and 0)."""
         lam = getattr(self.c, "lambda")
         return float(lam[0]), float(lam[1])
+
+
+def voltage_envelope(plant, j: int, theta_dot, u_lim: float, T_w: float = float("nan"),
+                     T_h: float = float("nan")) -> tuple:
+    """(tau_max, tau_min) [N m]: the joint torques joint ``j``'s motor holds at the steady motor rates
+    ``theta_dot`` [rad/s] within the dq voltage ``u_lim`` [V] (``fj_static_envelope``), at the temperatures
+    ``T_w``, ``T_h`` [C] (NaN: nominal); NaN where the back-EMF alone is beyond ``u_lim``."""
+    cp = plant if isinstance(plant, CPlant) else CPlant(plant)
+    w = np.ascontiguousarray(np.asarray(theta_dot, dtype=float).reshape(-1))
+    hi, lo = np.zeros(w.size), np.zeros(w.size)
+    err = ffi.new("fj_error *")
+    st = lib.fj_static_envelope(cp.c, int(j), w.size, _p(w), float(u_lim), float(T_w), float(T_h), _p(hi), _p(lo),
+                                err)
+    if st != lib.FJ_OK:
+        _rejected(err, st, "voltage envelope")
+    return hi, lo

@@ -44,7 +44,11 @@ ENERGY_FLOOR = 1e-9
 _MAY_BE_NAN = {"rms_error_steady_full", "max_error_steady_full", "switching_rate", "sliding_lost_fraction",
                "dq_clipped_fraction", "inverter_loss", "inverter_loss_switching", "band_d", "band_q",
                # the over-current record: NaN without a rating or a trip (docs/task.md §4)
-               "rated_peak_current", "peak_i_phase", "fault_time", "fault_current"}
+               "rated_peak_current", "peak_i_phase", "fault_time", "fault_current",
+               # the thermal results: NaN on a joint without a network, time_to_T_max NaN while T_w stays below T_max,
+               # the margin infinite while the winding does not warm (docs/thermal.md §5)
+               "peak_T_w", "T_max", "thermal_margin", "time_to_T_max", "final_T_w", "final_T_h",
+               "copper_loss_energy"}
 
 
 class PlausibilityWarning(UserWarning):

@@ -102,12 +102,15 @@ def pick_and_place(plant: Plant, home: Sequence[float]) -> dict:
 
 
 def task_scenarios(name: str, plant: Plant, home, controllers=CONTROLLERS, duration: Optional[float] = None,
-                   sample_time: float = SWITCHED_SAMPLE_TIME, foc_sample_time: Optional[float] = None) -> Dict:
-    """The study's scenario of every controller (completed: tuned drives, impedance, equilibrium start)."""
+                   sample_time: float = SWITCHED_SAMPLE_TIME, foc_sample_time: Optional[float] = None,
+                   motion: Optional[dict] = None, outer_rate: float = OUTER_RATE) -> Dict:
+    """The study's scenario of every controller (completed: tuned drives, impedance, equilibrium start), on the
+    pick-and-place motion or on ``motion`` (a motion table; ``home`` its first point)."""
     from ..sim import complete, tune
 
-    motion = pick_and_place(plant, home)  # checked against the URDF's limits as each scenario is built
-    T = float(sum(motion["durations"])) if duration is None else duration
+    if motion is None:
+        motion = pick_and_place(plant, home)  # checked against the URDF's limits as each scenario is built
+    T = float(_motion_end(motion)) if duration is None else duration
     out = {}
     for kind in controllers:
         joints = []
@@ -119,11 +122,20 @@ def task_scenarios(name: str, plant: Plant, home, controllers=CONTROLLERS, durat
         T_s = (foc_sample_time or 1.0 / (inv.updates * inv.f_pwm)) if kind == "foc" else sample_time
         sc = Scenario.build(dict(
             name=f"{name}-{kind}", plant=dict(arm=plant.arm.model_dump(exclude_none=True), joints=joints),
-            controllers=[dict(type="short")] * plant.n, outer=dict(type="impedance", rate=OUTER_RATE),
+            controllers=[dict(type="short")] * plant.n, outer=dict(type="impedance", rate=outer_rate),
             motion=motion, initial=dict(q=list(map(float, home))),
             settings=dict(duration=T, sample_time=T_s, record_rate=min(RECORD_RATE, 1.0 / T_s), t_steady=0.0)))
         out[kind] = complete(tune(sc, kind))
     return out
+
+
+def _motion_end(motion: dict) -> float:
+    """When a motion table ends [s] (its model's ``end``)."""
+    from pydantic import TypeAdapter
+
+    from ..config.motions import Motion
+
+    return TypeAdapter(Motion).validate_python(motion).end
 
 
 def arm_study(out_dir, robot: Optional[str] = "panda", urdf=None, lock: Optional[Sequence[str]] = None,

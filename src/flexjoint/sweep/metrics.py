@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Dict, List, Optional, Sequence
 
+from ..analysis.feasibility import MARGINS, simulated_margins
 from ..analysis.metrics import UNITS, emf_ratio, run_metrics
 from ..config.scenario import Scenario
 
@@ -27,6 +28,9 @@ ACCUMULATOR_METRICS = {
 DERIVED_METRICS = ("emf_ratio",)
 DEFAULT_METRICS = ["rms_error", "rms_error_steady", "max_error_steady", "peak_iq", "emf_ratio",
                    "sliding_lost_fraction", "switching_rate"]
+#: the margins of docs/check.md (limit / demand, >= 1 feasible) from a run's records, and the smallest of a joint's
+#: (``min_margin``): ``<margin>_margin`` for each of flexjoint.analysis.feasibility.MARGINS
+MARGIN_METRICS = [f"{m}_margin" for m in MARGINS] + ["min_margin"]
 #: dataset variables accepted under their own names too (e.g. ``rms_error_full``)
 _RAW_VARS = set(ACCUMULATOR_METRICS.values())
 _ACC_NAMES = set(ACCUMULATOR_METRICS) | set(DERIVED_METRICS) | _RAW_VARS
@@ -46,7 +50,7 @@ def _run_metrics_columns() -> set:
 def available_metrics(base: Optional[Scenario] = None) -> List[str]:
     """Names accepted in a spec's ``metrics`` list: the accumulator metrics, and with a ``base`` scenario the
     shape metrics of run_metrics too (they need its recorded time series)."""
-    names = set(ACCUMULATOR_METRICS) | set(DERIVED_METRICS) | _RAW_VARS
+    names = set(ACCUMULATOR_METRICS) | set(DERIVED_METRICS) | _RAW_VARS | set(MARGIN_METRICS)
     if base is not None:
         names |= _run_metrics_columns()
     return sorted(names)
@@ -60,10 +64,18 @@ def _extract_metrics(result, names: Sequence[str], use_rm: bool) -> Dict[str, Li
     n = ds.sizes["joint"]
     out: Dict[str, List[float]] = {}
     rm = None
-    if use_rm and any(m not in _ACC_NAMES for m in names):
+    if use_rm and any(m not in _ACC_NAMES and m not in MARGIN_METRICS for m in names):
         rm = run_metrics(result).sort_values("joint").reset_index(drop=True)
+    margins = None
+    if any(m in MARGIN_METRICS for m in names):
+        margins = simulated_margins(result).pivot(index="joint", columns="margin", values="value").sort_index()
     for name in names:
-        if name == "emf_ratio":
+        if name in MARGIN_METRICS:
+            if name == "min_margin":
+                out[name] = [float(v) for v in margins.min(axis=1, skipna=True).values]
+            else:
+                out[name] = [float(v) for v in margins[name[:-len("_margin")]].values]
+        elif name == "emf_ratio":
             # emf_ratio = peak |lambda0 omega_e| / ((4/3) U0)   [-]  (docs/model.md §5, inverter)
             out[name] = [emf_ratio(float(e), float(u)) for e, u in zip(ds["peak_abs_emf"].values, ds["u_max"].values)]
         elif name in _ACC_NAMES:

@@ -16,7 +16,7 @@ from ..config.settings import Settings
 from ..config.presets import CASES, SCENARIO_PRESETS
 from ..config.scenario import Scenario
 from ..errors import ConfigError
-from .metrics import _ACC_NAMES, DEFAULT_METRICS, _run_metrics_columns, available_metrics
+from .metrics import _ACC_NAMES, DEFAULT_METRICS, MARGIN_METRICS, _run_metrics_columns, available_metrics
 from .paths import _CASE_PATH, _locations, check_path
 
 _TOP_KEYS = {"name", "description", "base", "axis", "montecarlo", "seed", "metrics", "keep_timeseries",
@@ -119,10 +119,15 @@ class SweepSpec:
     runs: List[Run] = field(default_factory=list)
     #: success.tracks_within: an absolute bound of the success metric in its own unit (replaces the percentage)
     success_abs: Optional[float] = None
+    #: success.at_least: the bound success_abs is a lower one (a margin, docs/check.md: metric >= bound on every
+    #: joint) instead of an upper one
+    success_at_least: bool = False
 
     @property
     def success_label(self) -> str:
-        """'within 0.5 N m' or 'within 5 %'."""
+        """'within 0.5 N m', 'within 5 %' or 'at least 1'."""
+        if self.success_at_least:
+            return f"at least {self.success_abs:g}"
         if self.success_abs is not None:
             from ..analysis.metrics import UNITS
 
@@ -131,7 +136,9 @@ class SweepSpec:
 
     @property
     def success_column(self) -> str:
-        """The summary column of the success fraction: tracks_within_5pct, tracks_within_0.5Nm."""
+        """The summary column of the success fraction: tracks_within_5pct, tracks_within_0.5Nm, at_least_1."""
+        if self.success_at_least:
+            return f"at_least_{self.success_abs:g}"
         if self.success_abs is not None:
             from ..analysis.metrics import UNITS
 
@@ -153,10 +160,15 @@ class SweepSpec:
         return bool((set(self.metrics) - _ACC_NAMES) & _run_metrics_columns())
 
     @property
+    def use_margins(self) -> bool:
+        """Whether some requested metric is a margin of docs/check.md (computed from the records)."""
+        return bool(set(self.metrics) & set(MARGIN_METRICS))
+
+    @property
     def record(self) -> bool:
-        """Whether runs must record time series: for kept time series and for run_metrics (which reads them);
-        the accumulator metrics need no recording."""
-        return self.keep_timeseries or self.use_run_metrics
+        """Whether runs must record time series: for kept time series, for run_metrics and the margins (which read
+        them); the accumulator metrics need no recording."""
+        return self.keep_timeseries or self.use_run_metrics or self.use_margins
 
     @property
     def n_joints(self) -> int:
@@ -416,7 +428,7 @@ def read_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepSp
     if batch is not None and _num(batch, "batch_size", integer=True) < 1:
         raise ConfigError(f"batch_size = {batch}: must be an integer >= 1")
     succ = data.get("success", {}) or {}
-    _check_keys(succ, {"metric", "within_percent", "tracks_within"}, "success")
+    _check_keys(succ, {"metric", "within_percent", "tracks_within", "at_least"}, "success")
     s_metric = succ.get("metric", "rms_error_steady")
     if s_metric not in avail:
         raise ConfigError(f"success.metric = {s_metric!r}: unknown metric; allowed: {', '.join(sorted(avail))}")
@@ -426,6 +438,14 @@ def read_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepSp
     if s_metric not in metrics:
         metrics = list(metrics) + [s_metric]
     s_abs = _tracks_within(succ, s_metric) if "tracks_within" in succ else None
+    at_least = "at_least" in succ
+    if at_least:
+        if "tracks_within" in succ or "within_percent" in succ:
+            raise ConfigError("success: give at_least (a lower bound, for a margin) or tracks_within / within_percent "
+                              "(upper bounds), not both")
+        s_abs = float(_num(succ["at_least"], "success.at_least"))
+        if not np.isfinite(s_abs):
+            raise ConfigError(f"success.at_least = {succ['at_least']!r}: must be a finite number")
 
     n_grid = 1
     for a in axes:
@@ -436,7 +456,7 @@ def read_spec(data: dict, base_dir: Path | str = ".", text: str = "") -> SweepSp
     spec = SweepSpec(name=str(data.get("name", "sweep")), text=text, base=base, axes=axes, mc_samples=mc_samples,
                      mc_params=mc_params, seed=seed, metrics=list(metrics), keep_timeseries=keep, batch_size=batch,
                      success_metric=s_metric, success_percent=float(s_pct),
-                     success_abs=s_abs)
+                     success_abs=s_abs, success_at_least=at_least)
     return spec
 
 

@@ -11,6 +11,10 @@ def tracks_within(df, spec: SweepSpec):
     """Boolean Series: the run is ok and, on every joint, ``success.metric`` <= within_percent % of that joint's
     reference amplitude (or <= ``success.tracks_within``, an absolute bound in the metric's unit)."""
     ok = df["status"] == "ok"
+    if spec.success_at_least:  # a margin: metric >= the bound on every joint (a NaN margin, no limit known, passes)
+        for j in range(1, spec.n_joints + 1):
+            ok &= ~(df[f"{spec.success_metric}.j{j}"] < spec.success_abs)
+        return ok
     if spec.success_abs is not None:
         for j in range(1, spec.n_joints + 1):
             ok &= (df[f"{spec.success_metric}.j{j}"] <= spec.success_abs).fillna(False)
@@ -53,10 +57,11 @@ def summarize(df, spec: SweepSpec):
 
 
 def threshold_crossings(df, spec: SweepSpec, x: str, by: str = "controller") -> list:
-    """Where the worse joint's median ``success.metric`` crosses the absolute bound ``success.tracks_within``
-    along the numeric axis ``x``, per ``by`` group (and per case when the sweep has several): linear interpolation
-    between the two grid points around the crossing (in log x when the axis is log spaced). Returns dicts
-    (group, case, x, direction 'below'/'above': the side of x on which the bound is NOT met, sentence)."""
+    """Where the worse joint's median ``success.metric`` crosses the absolute bound ``success.tracks_within`` (or,
+    ``success.at_least``, the lower bound of a margin: the worse joint is then the smaller value) along the numeric
+    axis ``x``, per ``by`` group (and per case when the sweep has several): linear interpolation between the two
+    grid points around the crossing (in log x when the axis is log spaced). Returns dicts (group, case, x,
+    direction 'below'/'above': the side of x on which the bound is NOT met, sentence)."""
     import numpy as np
 
     if spec.success_abs is None or x not in df or df[x].dtype.kind not in "fiu":
@@ -68,7 +73,8 @@ def threshold_crossings(df, spec: SweepSpec, x: str, by: str = "controller") -> 
     ok = df[df["status"] == "ok"].copy()
     if ok.empty or not cols:
         return []
-    ok["_worst"] = ok[cols].max(axis=1, skipna=False)
+    lower = spec.success_at_least
+    ok["_worst"] = ok[cols].min(axis=1, skipna=True) if lower else ok[cols].max(axis=1, skipna=False)
     keys = [by] + (["case"] if "case" in ok and ok["case"].nunique() > 1 else [])
     out = []
     for key, g in ok.groupby(keys, sort=True):
@@ -78,6 +84,8 @@ def threshold_crossings(df, spec: SweepSpec, x: str, by: str = "controller") -> 
         logx = xs.size > 1 and (xs > 0).all() and xs.max() / xs.min() >= 20
         for i in range(len(xs) - 1):
             a, b = ys[i] - thr, ys[i + 1] - thr
+            if lower:  # a margin misses where it is below the bound
+                a, b = -a, -b
             if not (np.isfinite(a) and np.isfinite(b)) or a * b > 0 or a == b:
                 continue
             f = a / (a - b)
@@ -88,8 +96,10 @@ def threshold_crossings(df, spec: SweepSpec, x: str, by: str = "controller") -> 
             direction = "below" if a > 0 else "above"  # the bound is missed on that side of xc
             grp = ", ".join(str(k) for k in key)
             unit = UNITS.get(m, "")
+            what = (f"misses {m} >= {thr:g} {unit}".rstrip() if lower else
+                    f"stops tracking within {thr:g} {unit}")
             out.append(dict(group=key[0], case=key[1] if len(key) > 1 else None, x=xc, direction=direction,
-                            sentence=f"{grp} stops tracking within {thr:g} {unit} {direction} {x} \u2248 {xc:.4g} "
+                            sentence=f"{grp} {what} {direction} {x} \u2248 {xc:.4g} "
                                      f"({m} of the worse joint, median over the Monte Carlo samples, "
                                      f"interpolated between {xs[i]:g} and {xs[i + 1]:g})"))
     return out
