@@ -289,6 +289,7 @@ def static_check(plant: Plant, motion, dt: float = DT, repeats: int = 1, periodi
     sig["T_w"], sig["T_h"] = T_w, T_h
     # I2t: i^2 low-passed by the winding's time constant over the same repetitions
     i2f = np.full((N, n), np.nan)
+    i2t_0 = np.full(n, np.nan)  # the filter at the start of the last repetition (a simulated run starts there)
     for j, jp in enumerate(plant.joints):
         th = jp.motor.thermal
         if th is None:
@@ -299,6 +300,7 @@ def static_check(plant: Plant, motion, dt: float = DT, repeats: int = 1, periodi
         s = f.start(*f.periodic(i2)) if periodic else f.start()
         peak = np.zeros(N)
         for _ in range(1 if periodic else repeats):
+            i2t_0[j] = s["T_w"]
             x, _, s = f.run(i2, s)
             peak = np.maximum(peak, x)
         i2f[:, j] = peak
@@ -308,20 +310,21 @@ def static_check(plant: Plant, motion, dt: float = DT, repeats: int = 1, periodi
     table = margin_table(plant, signals, torque_rate, life_hours)
     seconds = time.perf_counter() - t_start
     return StaticCheck(plant=plant, t=t, signals=sig, table=table, verdict=verdicts(table),
-                       thermal=dict(t_all=t_all, T_w_all=T_w_all, T_w0=T_w0, T_h0=T_h0), repeats=repeats,
+                       thermal=dict(t_all=t_all, T_w_all=T_w_all, T_w0=T_w0, T_h0=T_h0, i2t_0=i2t_0), repeats=repeats,
                        periodic=periodic, seconds=seconds)
 
 
 # ---------------------------------------------------------------------------------------------- a closed-loop run
 def simulated_margins(result, torque_rate: Optional[Sequence[Optional[float]]] = None,
                       life_hours: float = LIFE_HOURS, t_from: Optional[float] = None,
-                      t_to: Optional[float] = None) -> pd.DataFrame:
+                      t_to: Optional[float] = None, i2t_start: Optional[Sequence[float]] = None) -> pd.DataFrame:
     """The margins of :data:`MARGINS` from a run's records (docs/check.md §5): torque, its rate, the rates and
     currents as recorded, the dq voltage the recorded currents needed (``fj_static_voltage`` on them, at the
     recorded temperatures), the peak current over every sample (the inverter's record, where it has a rating),
     the thermal network's peak and its crossing of T_max, I2t from the recorded currents; over the records from
     ``t_from`` to ``t_to`` [s] (default: the scenario's motion, start to end, as the static check takes it; the
-    whole run without a motion)."""
+    whole run without a motion); ``i2t_start`` the I2t filter's values at the start [A^2] (default 0: cold; the
+    check passes the static check's at the start of the repetition it evaluates)."""
     sc, ds = result.scenario, result.dataset
     plant = sc.plant
     t = ds["time"].values
@@ -355,7 +358,8 @@ def simulated_margins(result, torque_rate: Optional[Sequence[Optional[float]]] =
         t_peak[j] = float(t[int(np.argmax(get("T_w")[:, j]))])
         f = _i2t_net(th, dt_r)
         q2 = np.append(0.5 * (i2[:-1, j] + i2[1:, j]), i2[-1, j])
-        i2f[:, j] = f.run(q2)[0]
+        x0 = 0.0 if i2t_start is None or not math.isfinite(i2t_start[j]) else float(i2t_start[j])
+        i2f[:, j] = f.run(q2, f.start(x0))[0]
     peak_i = ds["peak_i_phase"].values if "peak_i_phase" in ds else None
     s = Signals(t=t, tau=get("tau"), tau_dot=get("tau_dot"), q_dot=get("q_dot"), theta_dot=thd,
                 i_abs=np.sqrt(i2), u_abs=u_abs, rise_peak=rise, t_T_max=t_over, i2_filtered=i2f, t_rise_peak=t_peak,

@@ -192,7 +192,7 @@ def _simulated(res: CheckResult, name, plant, motion, controller, rates, life_ho
         warnings.simplefilter("ignore", UserWarning)
         result = simulate(sc, progress=progress)
     wall = time.perf_counter() - t0
-    sim = _f.simulated_margins(result, rates, life_hours)
+    sim = _f.simulated_margins(result, rates, life_hours, i2t_start=st.thermal["i2t_0"])
     res.result = result
     res.simulated = sim
     res.comparison = _f.side_by_side(st.table, sim)
