@@ -2,6 +2,7 @@
 #include "fj.h"
 #include "fj_paper_model.h"
 #include "fj_drive_open.h"
+#include "fj_thermal_impl.h"
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -33,6 +34,7 @@ static void paper_model(fj_model *m, const char *ctrl) {
 static void test_protection(const double *x0);
 static void test_finite_inputs(const double *x0);
 static void test_task(const double *x0);
+static void test_thermal(const double *x0);
 
 /* M(q) of fj_arm_terms is symmetric and positive definite and matches model.md §2 stretched out (q2 = 0);
  * C satisfies the Christoffel identity; G vanishes hanging straight down; an unknown arm kind is refused. */
@@ -282,6 +284,59 @@ static void test_finite_inputs(const double *x0) {
     CHECK(fj_step(&m, &d, 3) == FJ_ENONFINITE && d.fail_src == FJ_FAIL_STATE, "state NaN: src %d", d.fail_src);
 }
 
+/* The motors' thermal network (docs/thermal.md): the one-node step against its closed form, the two-node steady
+ * state, and a network with alpha_R = 0 leaving the paper's DSMC run bit for bit while its winding warms. */
+static void test_thermal(const double *x0) {
+    fj_thermal p;
+    memset(&p, 0, sizeof p);
+    p.kind = FJ_THERMAL_ONE;
+    p.R_th1 = 2.0, p.tau_w = 10.0, p.T_max = 1000.0, p.T_ambient = 25.0, p.T_ref = 25.0, p.T_w0 = 25.0;
+    fj_error err;
+    CHECK(fj_thermal_check(&p, 0, &err) == FJ_OK, "thermal check: %s", err.field);
+    fj_thermal_coeffs c;
+    fj_thermal_init(&p, 1e-3, &c);
+    fj_thermal_state s;
+    fj_thermal_reset(&p, 1.0, &s);
+    /* P = (3/2) R i^2 = 6 W: T_w - T_a = R_th1 P (1 - e^(-t / tau_w)) */
+    for (int k = 0; k < 20000; ++k) fj_thermal_step(&p, &c, 1.0, &s, 4.0, 1e-3 * k);
+    const double want = 2.0 * 6.0 * (1.0 - exp(-20.0 / 10.0));
+    CHECK(fabs((s.T_w - 25.0) - want) < 1e-12 * want, "one node: rise %.17g vs %.17g", s.T_w - 25.0, want);
+    CHECK(fabs(s.E - 6.0 * 20.0) < 1e-9, "loss energy %g", s.E);
+    p.kind = FJ_THERMAL_TWO;
+    p.R_th2 = 3.0, p.tau_m = 50.0, p.T_h0 = 25.0;
+    fj_thermal_init(&p, 1.0, &c);
+    fj_thermal_reset(&p, 1.0, &s);
+    for (int k = 0; k < 5000; ++k) fj_thermal_step(&p, &c, 1.0, &s, 4.0, k);
+    CHECK(fabs((s.T_w - 25.0) - 5.0 * 6.0) < 1e-9 && fabs((s.T_h - 25.0) - 3.0 * 6.0) < 1e-9,
+          "two nodes: steady rises %g %g (want 30, 18)", s.T_w - 25.0, s.T_h - 25.0);
+    p.tau_m = -1.0;
+    CHECK(fj_thermal_check(&p, 1, &err) == FJ_EARG && strcmp(err.field, "joint[1].thermal.tau_m (must be a finite "
+                                                                         "number > 0)") == 0, "err %s", err.field);
+    /* in the plant */
+    static fj_model m0, m1;
+    static fj_data d0, d1;
+    paper_model(&m0, "dsmc");
+    paper_model(&m1, "dsmc");
+    for (int j = 0; j < 2; ++j) {
+        fj_thermal *t = &m1.plant.thermal[j];
+        memset(t, 0, sizeof *t);
+        t->kind = FJ_THERMAL_TWO;
+        t->R_th1 = 0.5, t->R_th2 = 0.5, t->tau_w = 0.01, t->tau_m = 0.1, t->T_max = 200.0, t->T_ambient = 25.0;
+        t->T_ref = 25.0, t->T_w0 = 25.0, t->T_h0 = 25.0; /* alpha_R = alpha_k = 0 */
+    }
+    CHECK(fj_model_init(&m0, &d0) == FJ_OK && fj_model_init(&m1, &d1) == FJ_OK, "init: %s", d1.err.field);
+    CHECK(fj_data_reset(&m0, &d0, x0, 12) == FJ_OK && fj_data_reset(&m1, &d1, x0, 12) == FJ_OK, "reset");
+    CHECK(fj_step(&m0, &d0, 5000) == FJ_OK && fj_step(&m1, &d1, 2000) == FJ_OK && fj_step(&m1, &d1, 3000) == FJ_OK,
+          "run");
+    CHECK(memcmp(d0.x, d1.x, sizeof(double) * 16) == 0, "a network with alpha_R = 0 changed the run");
+    CHECK(d1.th[0].T_w > 25.0 && d1.th[0].T_w_peak >= d1.th[0].T_w && d1.th[0].E > 0.0, "T_w %g", d1.th[0].T_w);
+    CHECK(d0.th[0].T_w == 0.0 && m0.plant.c.thermal_any == 0, "a model without a network has a thermal state");
+    /* the kind changed after init is refused */
+    m1.plant.thermal[1].kind = FJ_THERMAL_ONE;
+    CHECK(fj_step(&m1, &d1, 1) == FJ_EARG && strstr(d1.err.field, "joint[1].thermal.kind") == d1.err.field,
+          "changed thermal kind: %s", d1.err.field);
+}
+
 int main(void) {
     static fj_model m;
     static fj_data d;
@@ -295,6 +350,7 @@ int main(void) {
         double tau = m.plant.joint[j].k * (d.x[4 + j] - d.x[j]);
         CHECK(fabs(tau - 10.0) < 0.2, "joint %d tau = %g", j, tau);
     }
+    test_thermal(x0);
     /* a negative stiffness is rejected and named */
     paper_model(&m, "dsmc");
     m.plant.joint[1].k = -5.0;
