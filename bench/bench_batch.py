@@ -2,7 +2,9 @@
 side by side in one process:
 
 1. the Panda (7 joints, serial arm, DSMC on every joint, T_s = 1 us, RK4, switched inverter; a 2 N m, 4 Hz sine on
-   every joint): 16 runs whose joint stiffness and motor constants are drawn +-10 % about the preset's, stepped scalar
+   every joint; the sized drives without their sheets and without the over-current protection, once without and once
+   with their motors' thermal networks): 16 runs whose joint stiffness and motor constants are drawn +-10 % about the
+   preset's, stepped scalar
    (fj_step, one run after the other) and batched (fj_batch_step), interleaved: `REPS` rounds of scalar then batched
    from the same initial states, the best thread CPU time of each giving the ratio (the paper robot's numbers are
    bench/fj_bench_batch.c's, the C benchmark);
@@ -36,16 +38,19 @@ from flexjoint.core.build import _Built
 REPS = 3
 
 
-def panda_scenarios(n_runs: int, duration: float) -> list:
+def panda_scenarios(n_runs: int, duration: float, thermal: bool) -> list:
+    """The Panda with its sized drives, stiffness, R and lambda0 drawn per run (so without the sheets, which fix R
+    and lambda0), with or without the drives' thermal networks; the over-current protection off (i_peak = 0)."""
     rng = np.random.default_rng(21)
     base = presets.arm("panda").model_dump()
     out = []
     for _ in range(n_runs):
         plant = dict(base)
-        plant["joints"] = [dict(j, k=j["k"] * rng.uniform(0.9, 1.1),
+        plant["joints"] = [dict({k: v for k, v in j.items() if k != "sheet"}, k=j["k"] * rng.uniform(0.9, 1.1),
                                 motor=dict(j["motor"], R=j["motor"]["R"] * rng.uniform(0.9, 1.1),
                                            lambda0=j["motor"]["lambda0"] * rng.uniform(0.9, 1.1),
-                                           thermal=None))
+                                           thermal=j["motor"]["thermal"] if thermal else None),
+                                inverter=dict(j["inverter"], i_peak=0.0))
                            for j in base["joints"]]
         n = len(plant["joints"])
         out.append(fj.Scenario.build(dict(name="panda", plant=plant, controllers=[dict(type="dsmc")] * n,
@@ -151,17 +156,19 @@ def main() -> int:
     args = ap.parse_args()
     ok = True
     print(f"batched lanes: {best_isa()} ({lanes_per_vector('auto')} lanes per vector) is this CPU's best")
-    scs = panda_scenarios(16, 0.01)
-    for isa in [i for i in ("avx512", "avx2", "portable") if lib.fj_batch_width(
-            {"avx512": lib.FJ_ISA_AVX512, "avx2": lib.FJ_ISA_AVX2, "portable": lib.FJ_ISA_PORTABLE}[i])]:
-        if isa != "portable" and {"avx512": 3, "avx2": 2}[isa] > lib.fj_batch_isa_best():
-            continue
-        n = 10_000
-        ts, tb, same = lanes_against_scalar(scs, n, isa)
-        ok &= same
-        k = len(scs) * n
-        print(f"panda (7 joints, DSMC) {isa}: scalar {ts / k * 1e9:.0f} ns/sample, batched {tb / k * 1e9:.0f} "
-              f"ns/sample per lane, {ts / tb:.2f}x" + ("" if same else "  (LANES DIFFER FROM THE SCALAR RUNS)"))
+    for thermal in (False, True):
+        scs = panda_scenarios(16, 0.01, thermal)
+        what = "with the drives' thermal networks" if thermal else "DSMC"
+        for isa in [i for i in ("avx512", "avx2", "portable") if lib.fj_batch_width(
+                {"avx512": lib.FJ_ISA_AVX512, "avx2": lib.FJ_ISA_AVX2, "portable": lib.FJ_ISA_PORTABLE}[i])]:
+            if isa != "portable" and {"avx512": 3, "avx2": 2}[isa] > lib.fj_batch_isa_best():
+                continue
+            n = 10_000
+            ts, tb, same = lanes_against_scalar(scs, n, isa)
+            ok &= same
+            k = len(scs) * n
+            print(f"panda (7 joints, {what}) {isa}: scalar {ts / k * 1e9:.0f} ns/sample, batched {tb / k * 1e9:.0f} "
+                  f"ns/sample per lane, {ts / tb:.2f}x" + ("" if same else "  (LANES DIFFER FROM THE SCALAR RUNS)"))
     ok &= monte_carlo(args.mc_runs)
     return 0 if ok else 1
 

@@ -106,7 +106,8 @@ def _drive(kind: str, rng) -> dict:
     return dict(type=kind)
 
 
-def paper_lanes(kind: str, n: int, seed: int = 0, sensing: bool = False, damped: bool = False, losses: bool = False):
+def paper_lanes(kind: str, n: int, seed: int = 0, sensing: bool = False, damped: bool = False, losses: bool = False,
+                thermal: bool = False):
     """n paper-robot scenarios with drive ``kind`` and every parameter drawn (stiffness, inertia, motor, supply,
     friction, gains, references, initial state, record rate, steady window)."""
     rng = np.random.default_rng(seed)
@@ -130,6 +131,10 @@ def paper_lanes(kind: str, n: int, seed: int = 0, sensing: bool = False, damped:
             inv["U0"] = float(rng.uniform(80, 200))
             if not losses:
                 inv.update(V0=0.0, r_on=0.0, E_sw=0.0)
+            if thermal:  # a small, fast network so that R(T_w) and k_t(T_m) move within the run
+                m["thermal"] = dict(R_th1=float(rng.uniform(1, 3)), R_th2=float(rng.uniform(0.5, 1)),
+                                    tau_w=float(rng.uniform(1e-3, 1e-2)), tau_m=float(rng.uniform(0.05, 0.2)),
+                                    T_max=150.0, T_w0=float(rng.uniform(20, 90)), alpha_k=-0.001)
             if pwm:
                 inv.update(kind="pwm_averaged", f_pwm=20000.0, updates=2, dead_time=float(rng.choice([0.0, 1e-6])))
         d["controllers"] = [_drive(kind, rng) for _ in range(2)]
@@ -182,18 +187,18 @@ def test_every_instruction_set_gives_the_scalar_bits(kind, isa):
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
-@pytest.mark.parametrize("variant", ["sensing", "damped", "losses"])
+@pytest.mark.parametrize("variant", ["sensing", "damped", "losses", "thermal"])
 def test_lane_by_lane_paths_equal_simulate(variant):
     """The sensing layer (lane by lane), damped joints (the n-joint path with the arm table's entry), inverter
-    losses."""
+    losses, the motors' thermal networks (each lane's networks between its samples, docs/thermal.md §3)."""
     check_lanes(paper_lanes("sme" if variant != "losses" else "dsmc", 6, seed=5, **{variant: True}))
 
 
 def _serial(robot_plant, n_runs: int, seed: int, drive: str = "dsmc", protected: bool = False,
             thermal: bool = False):
     """Scenarios of a serial robot, each joint's stiffness and winding resistance drawn (the drives' data sheets
-    left out, since R is drawn; the over-current protection off unless ``protected`` and the motors' thermal networks
-    off unless ``thermal``: the lanes refuse both)."""
+    left out, since R is drawn; the over-current protection off unless ``protected``: the lanes refuse it; the
+    motors' thermal networks, which the sized drives give, off unless ``thermal``)."""
     rng = np.random.default_rng(seed)
     base = robot_plant.model_dump()
     n = len(base["joints"])
@@ -222,9 +227,6 @@ def test_what_the_lanes_refuse_runs_scalar_and_says_why():
     task = [sc.with_updates(references=None) for sc in _serial(presets.arm("panda"), 2, seed=3)]
     res = check_lanes(task, expect_batched=False)
     assert all(r.scenario.outer is not None and "outer" in r.batch.note for r in res), [r.batch.note for r in res]
-    # the motors' thermal networks (the sized drives give them, docs/thermal.md)
-    res = check_lanes(_serial(presets.arm("panda"), 2, seed=4, thermal=True), expect_batched=False)
-    assert all("joint[0].thermal" in r.batch.note for r in res), [r.batch.note for r in res]
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
@@ -232,6 +234,19 @@ def test_what_the_lanes_refuse_runs_scalar_and_says_why():
 def test_serial_arm_in_lanes_equals_simulate(drive):
     """The Panda (7 joints, its ABA in lanes), every lane with its own stiffness and motor resistance."""
     check_lanes(_serial(presets.arm("panda"), 5, seed=11, drive=drive))
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_thermal_networks_in_lanes_equal_simulate_and_go_with_their_kind():
+    """The Panda with its sized drives' networks (winding and housing, R(T_w) fed back) in lanes, each lane bit for
+    bit its scalar run; runs without a network batch apart from those with one (the key), since a network steps
+    the batch one sample at a time."""
+    hot = _serial(presets.arm("panda"), 3, seed=4, thermal=True)
+    cold = _serial(presets.arm("panda"), 2, seed=5)
+    res = check_lanes(hot + cold)
+    assert [r.batch.lanes for r in res] == [3, 3, 3, 2, 2]
+    assert all(np.isfinite(r.dataset.T_w.values).all() for r in res[:3])
+    assert "T_w" not in res[3].dataset
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
@@ -288,10 +303,12 @@ def test_isa_is_checked():
 
 # ---------------------------------------------------------------------------------------------- failures
 @pytest.mark.filterwarnings("ignore::UserWarning")
-def test_a_diverging_lane_stops_alone_with_its_scalar_error():
+@pytest.mark.parametrize("thermal", [False, True])
+def test_a_diverging_lane_stops_alone_with_its_scalar_error(thermal):
     """A spring far too stiff for the step (RK4 unstable) in two lanes: those stop with the time and state their
-    scalar runs report, the other lanes finish, as simulate() runs them."""
-    scs = paper_lanes("dsmc", 6, seed=9)
+    scalar runs report, the other lanes finish, as simulate() runs them (with thermal networks: the stopped lanes'
+    networks stop with them)."""
+    scs = paper_lanes("dsmc", 6, seed=9, thermal=thermal)
     bad = {1, 4}
     for i in bad:
         d = scs[i].to_dict()

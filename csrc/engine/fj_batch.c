@@ -2,6 +2,8 @@
  * batch, the lanes' parameters widened into the batch, and the choice of the lane kernel by the CPU's instruction
  * sets (the kernels are csrc/engine/lanes/fj_batch_lanes.c, compiled once per set). */
 #include "fj_batch_impl.h"
+#include "fj_plant_impl.h"
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -80,13 +82,6 @@ int fj_batch_supports(const fj_model *m, fj_error *why) {
         return 0;
     }
     for (int j = 0; j < m->n; ++j)
-        if (m->plant.thermal[j].kind != FJ_THERMAL_NONE) {
-            char f[96];
-            snprintf(f, sizeof f, "joint[%d].thermal (a thermal network: the thermal stage after each sample)", j);
-            fj_err_set(why, f, NULL, m->plant.thermal[j].kind);
-            return 0;
-        }
-    for (int j = 0; j < m->n; ++j)
         if (m->inv_c[j].guard) {
             char f[96];
             snprintf(f, sizeof f, "inverter[%d].i_peak (an over-current protection checks every sample)", j);
@@ -123,6 +118,8 @@ int fj_batch_key(const fj_model *m, int64_t *key, int n_key) {
         k[c++] = m->inv_c[j].kind;
         k[c++] = m->sensing[j].kind;
     }
+    /* a thermal network adds a stage after each sample (lane by lane): such lanes go together */
+    k[c++] = m->plant.c.thermal_any;
     if (c > n_key || !key) return -1;
     memcpy(key, k, sizeof(int64_t) * (size_t)c);
     return c;
@@ -226,15 +223,7 @@ fj_status fj_batch_init(fj_batch *b, fj_model *const *m, fj_data *const *d, int 
 }
 
 /* ------------------------------------------------------------------ stepping, resetting */
-fj_status fj_batch_step(fj_batch *b, int64_t n_samples) {
-    if (!b) return FJ_EARG;
-    if (b->magic != FJ_MAGIC) return FJ_EINIT;
-    memset(&b->err, 0, sizeof b->err);
-    if (n_samples < 0) return fj_err_set(&b->err, "n_samples", ">= 0", (double)n_samples);
-    for (int l = 0; l < b->n_lanes; ++l) {
-        const fj_status st = lane_ready(b->m[l], b->d[l], l, &b->err);
-        if (st != FJ_OK) return st;
-    }
+static fj_status run_kernel(fj_batch *b, int64_t n_samples) {
     switch (b->isa) {
 #ifdef FJ_LANES_AVX512
     case FJ_ISA_AVX512: return fj_batch_run_avx512(b, n_samples);
@@ -244,6 +233,43 @@ fj_status fj_batch_step(fj_batch *b, int64_t n_samples) {
 #endif
     default: return fj_batch_run_portable(b, n_samples);
     }
+}
+
+void fj_batch_lane_thermal(fj_batch *b, int l) {
+    const fj_model *m = b->m[l];
+    const fj_data *d = b->d[l];
+    const size_t W = (size_t)b->width;
+    double *img = fj_batch_group_params(b, l / b->width);
+    const size_t e = (size_t)(l % b->width);
+    fj_plant_coeffs c; /* only joint j's four fields are written and read */
+    for (int j = 0; j < m->n; ++j) {
+        if (m->plant.thermal[j].kind == FJ_THERMAL_NONE) continue;
+        c.ideal[j] = 0; /* the lanes take no ideal drive (fj_batch_supports) */
+        fj_plant_coeffs_thermal(&m->plant, j, d->th[j].R, d->th[j].kappa, &c);
+        const size_t base = offsetof(fj_batch_params, plant) + offsetof(fj_plant, c);
+        const size_t jo = (size_t)j * sizeof(double);
+        img[(base + offsetof(fj_plant_coeffs, R15) + jo) / 8 * W + e] = c.R15[j];
+        img[(base + offsetof(fj_plant_coeffs, RL) + jo) / 8 * W + e] = c.RL[j];
+        img[(base + offsetof(fj_plant_coeffs, gkt) + jo) / 8 * W + e] = c.gkt[j];
+        img[(base + offsetof(fj_plant_coeffs, lamL) + jo) / 8 * W + e] = c.lamL[j];
+    }
+}
+
+fj_status fj_batch_step(fj_batch *b, int64_t n_samples) {
+    if (!b) return FJ_EARG;
+    if (b->magic != FJ_MAGIC) return FJ_EINIT;
+    memset(&b->err, 0, sizeof b->err);
+    if (n_samples < 0) return fj_err_set(&b->err, "n_samples", ">= 0", (double)n_samples);
+    for (int l = 0; l < b->n_lanes; ++l) {
+        const fj_status st = lane_ready(b->m[l], b->d[l], l, &b->err);
+        if (st != FJ_OK) return st;
+    }
+    /* a thermal network (lane 0's structure is every lane's, fj_batch_key): each lane's coefficients at the
+     * temperatures its data holds now (a reset lane's too); the kernel keeps them after each sample */
+    if (b->m[0]->plant.c.thermal_any)
+        for (int l = 0; l < b->n_lanes; ++l)
+            if (b->status[l] == FJ_OK) fj_batch_lane_thermal(b, l);
+    return run_kernel(b, n_samples);
 }
 
 fj_status fj_batch_reset(fj_batch *b, uint32_t mask, const double *x0, int nx0) {

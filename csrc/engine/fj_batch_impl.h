@@ -47,6 +47,11 @@ fj_status fj_batch_run_portable(fj_batch *b, int64_t n_samples);
 fj_status fj_batch_run_avx2(fj_batch *b, int64_t n_samples);
 fj_status fj_batch_run_avx512(fj_batch *b, int64_t n_samples);
 
+/* The thermal stage's part in lanes (docs/batch.md §3): lane l's plant coefficients in its group's widened
+ * parameters set at the temperatures its data holds (d->th: R(T_w), k_t(T_m)), the fields fj_plant_coeffs_thermal
+ * sets, of each joint with a network. fj_batch_step calls it at the start of a call, the kernel after each sample. */
+void fj_batch_lane_thermal(fj_batch *b, int l);
+
 /* fj_step's failure reports (fj_step.c), shared with the lanes so that a lane stops with the report its scalar run
  * gives: the state went non-finite (x_last at t_k, x_bad at t_k + T_s), or the reference, measurement or drive
  * output of sample k did (ref: each joint's reference of that sample). */

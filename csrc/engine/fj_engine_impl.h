@@ -86,6 +86,22 @@ int fj_data_sane(const fj_data *d, fj_error *err);
 /* The plant's coefficients of the next sample with a thermal network (fj_step_thermal.c): the model's, with R(T_w)
  * and k_t(T_m) of each thermal joint's state in d->th; without one, the model's. */
 void fj_thermal_coeffs_now(const fj_model *m, const fj_data *d, fj_plant_coeffs *c);
+/* The thermal stage of one sample in three parts, shared by fj_run_thermal and the batched lanes (fj_batch.c):
+ * begin (before the sample, from the currents i_d, i_q at t_k = k T_s and the record count row0: each network's
+ * i_d^2 + i_q^2), record (after it: T_w, T_h of t_k into the row the sample wrote, if it wrote one) and end (each
+ * network over the sample with the trapezoid of its loss, i_d, i_q the currents at t_k + T_s; d->th[j].R and .kappa
+ * are then those of the next sample, for fj_plant_coeffs_thermal). */
+typedef struct {
+    int on[FJ_MAX_JOINTS], n_on; /* the joints with a network */
+    double i2[FJ_MAX_JOINTS];    /* i_d^2 + i_q^2 at t_k [A^2] */
+    double t;                    /* t_k [s] */
+    int64_t row0;                /* rec_count before the sample */
+} fj_thermal_sample;
+void fj_thermal_begin(const fj_model *m, const double *i_d, const double *i_q, int64_t k, int64_t row0,
+                      fj_thermal_sample *s);
+void fj_thermal_record(const fj_model *m, fj_data *d, const fj_thermal_sample *s);
+void fj_thermal_end(const fj_model *m, fj_data *d, const fj_thermal_sample *s, const double *i_d,
+                    const double *i_q);
 
 /* Validate reference j (FJ_EARG / FJ_EKIND with err naming "ref[j].<field>"). */
 fj_status fj_ref_check(const fj_ref *r, int j, fj_error *err);

@@ -76,7 +76,9 @@ static inline void fj_mech_at(const fj_plant *pl, const double *x, double *dx) {
 
 /* Joint j's coefficients at its motor's temperatures (docs/thermal.md §3): the resistance R(T_w) [ohm] in R15 and
  * RL, the torque constant k_t kappa in gkt and the flux lambda0 kappa in lamL. With R the nominal one and kappa = 1
- * these are fj_plant_init's values bit for bit. An ideal torque source's (fj_plant_set_ideal) stay as they are. */
+ * these are fj_plant_init's values bit for bit. An ideal torque source's (fj_plant_set_ideal) stay as they are. The
+ * batched lanes copy these four fields into a lane's parameters (fj_batch.c, lane_thermal_coeffs): a field added
+ * here goes there too. */
 static inline void fj_plant_coeffs_thermal(const fj_plant *pl, int j, double R, double kappa, fj_plant_coeffs *c) {
     if (c->ideal[j]) return;
     const fj_joint *jp = &pl->joint[j];

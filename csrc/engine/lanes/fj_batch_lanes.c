@@ -87,6 +87,9 @@ typedef struct {
     int any_loss[FJ_LN];             /* some lane of the group has the inverter's losses on */
     int sense_model[FJ_LN];
     int any_sense_model;
+    int thermal;                     /* a thermal network on some motor: the thermal stage after each sample */
+    fj_batch *b;                     /* the batch (its lanes' widened coefficients, for the thermal stage) */
+    fj_thermal_sample ths[W];        /* each lane's thermal stage of the current sample */
     int ref_mode[FJ_LN];
     int ref_same[FJ_LN];             /* an earlier joint whose reference equals this one's in every lane, or -1 */
     fj_vd ra[FJ_LN], rb[FJ_LN], rc[FJ_LN], rd[FJ_LN];
@@ -367,6 +370,29 @@ static __attribute__((noinline)) void records(grp *G, work *w, smp *S, const int
     }
 }
 
+/* the thermal stage (fj_step_thermal.c) lane by lane: before the sample, each live lane's currents at t_k */
+static __attribute__((noinline)) void thermal_begin(grp *G, const work *w, const int n) {
+    for (int l = 0; l < W; ++l) {
+        if (!((G->live >> l) & 1u)) continue;
+        double i_d[FJ_MAX_JOINTS], i_q[FJ_MAX_JOINTS];
+        for (int j = 0; j < n; ++j) i_d[j] = w->x[4 * n + j][l], i_q[j] = w->x[5 * n + j][l];
+        fj_thermal_begin(G->m[l], i_d, i_q, w->k[l], G->d[l]->rec_count, &G->ths[l]);
+    }
+}
+/* after it: the temperatures into the row of every lane that was live (live0), then each lane that is still live
+ * advances its networks and its coefficients of the next sample */
+static __attribute__((noinline)) void thermal_end(grp *G, const work *w, const int n, unsigned live0) {
+    for (int l = 0; l < W; ++l) {
+        if (!((live0 >> l) & 1u)) continue;
+        fj_thermal_record(G->m[l], G->d[l], &G->ths[l]);
+        if (!((G->live >> l) & 1u)) continue; /* stopped in this sample: no network step, as fj_run_thermal */
+        double i_d[FJ_MAX_JOINTS], i_q[FJ_MAX_JOINTS];
+        for (int j = 0; j < n; ++j) i_d[j] = w->x[4 * n + j][l], i_q[j] = w->x[5 * n + j][l];
+        fj_thermal_end(G->m[l], G->d[l], &G->ths[l], i_d, i_q);
+        fj_batch_lane_thermal(G->b, G->lane[l]);
+    }
+}
+
 /* the lanes that record this sample (fj_step's check: a record instant, a buffer with room) */
 static __attribute__((noinline)) unsigned record_lanes(grp *G, work *w, smp *S) {
     unsigned rec = fj_vbits(S->live & (w->rec_phase == 0));
@@ -500,6 +526,8 @@ static inline FJ_ALWAYS_INLINE void run_group(grp *G, work *w, smp *S, int64_t n
     S->a[2] = S->h;
     const fj_vd h6 = S->h / 6.0;
     for (int64_t step = 0; step < n_samples && G->live; ++step) {
+        const unsigned live0 = G->live;
+        if (G->thermal) thermal_begin(G, w, n);
         /* sense: the mechanics at t_k (k1's mechanical part, q_ddot for tau_ddot) and the references */
         S->t = S->kd * P->T_s;
         fj_start_deriv_lanes(p, &G->arm, x, S->sq, S->cq, S->th, S->k[0], n, planar2);
@@ -546,6 +574,7 @@ static inline FJ_ALWAYS_INLINE void run_group(grp *G, work *w, smp *S, int64_t n
         }
         w->k += 1;
         S->kd += 1.0;
+        if (G->thermal) thermal_end(G, w, n, live0);
     }
 }
 
@@ -594,6 +623,8 @@ static int group_init(fj_batch *b, int g, grp *G, int *status) {
     G->n_sub = m0->n_sub;
     G->planar2 = m0->plant.arm.kind == FJ_ARM_PLANAR2 && m0->path == FJ_PATH_AUTO && !m0->plant.c.damped;
     G->P = (const fj_batch_params_lanes *)(const void *)fj_batch_group_params(b, g);
+    G->b = b;
+    G->thermal = m0->plant.c.thermal_any;
     G->arm.a = &G->P->plant.arm;
     G->arm.s = &m0->plant.arm;
     for (int j = 0; j < n; ++j) {
