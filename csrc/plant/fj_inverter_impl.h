@@ -219,11 +219,7 @@ static inline void fj_inverter_pwm(const fj_inverter *p, const fj_inverter_coeff
  * the peak phase current, the samples over the rating and the trip's sample and current. Only when c->guard. */
 static inline int fj_inverter_guard(const fj_inverter *p, fj_inverter_state *s, int64_t k, double c_e, double s_e,
                                     double i_d, double i_q) {
-    double ip[3];
-    fj_phase_currents(c_e, s_e, i_d, i_q, ip);
-    double m = fabs(ip[0]);
-    m = fabs(ip[1]) > m ? fabs(ip[1]) : m;
-    m = fabs(ip[2]) > m ? fabs(ip[2]) : m;
+    const double m = fj_phase_peak(c_e, s_e, i_d, i_q);
     s->peak_i = m > s->peak_i ? m : s->peak_i;
     const int over = m > p->i_peak;
     s->n_over += over;

@@ -1,7 +1,7 @@
 /* Template (csrc/base/fj_inst_impl.h): the arithmetic of one joint's inverter over a sample (docs/model.md §5,
- * docs/drives.md §3), over the value type FJ_V: device losses, phase currents, the averaged inverter's hexagon.
- * Instantiated for double by fj_inverter_impl.h and for the batched lanes by the lane units of csrc/engine/lanes/.
- * Needs the instance's fjc_transform_tpl_impl.h. No include guard. */
+ * docs/drives.md §3), over the value type FJ_V: device losses, phase currents and their peak, the averaged inverter's
+ * hexagon. Instantiated for double by fj_inverter_impl.h and for the batched lanes by the lane units of
+ * csrc/engine/lanes/. Needs the instance's fjc_transform_tpl_impl.h. No include guard. */
 
 /* conduction power of a leg carrying i [W] */
 static inline FJ_VINLINE FJ_V FJ_VN(fj_inv_cond)(const FJ_VT(fj_inverter_loss) *l, FJ_V i) {
@@ -18,6 +18,17 @@ static inline FJ_VINLINE void FJ_VN(fj_phase_currents)(FJ_V c, FJ_V s, FJ_V i_d,
     FJ_V ia, ib;
     FJ_VN(fjc_inv_park)(c, s, i_d, i_q, &ia, &ib);
     FJ_VN(fjc_inv_clarke)(ia, ib, ip);
+}
+
+/* the largest phase current magnitude max_k |i_k| at the true angle: what the over-current protection compares
+ * with the rated peak (fj_inverter_guard) */
+static inline FJ_VINLINE FJ_V FJ_VN(fj_phase_peak)(FJ_V c, FJ_V s, FJ_V i_d, FJ_V i_q) {
+    FJ_V ip[3];
+    FJ_VN(fj_phase_currents)(c, s, i_d, i_q, ip);
+    FJ_V m = FJ_VABS(ip[0]);
+    m = FJ_VSEL(FJ_VABS(ip[1]) > m, FJ_VABS(ip[1]), m);
+    m = FJ_VSEL(FJ_VABS(ip[2]) > m, FJ_VABS(ip[2]), m);
+    return m;
 }
 
 /* Loss energy of one sample: conduction at the currents of t_k held over T_s, plus E_sw per leg transition
