@@ -70,22 +70,12 @@ int fj_batch_supports(const fj_model *m, fj_error *why) {
                    m->plant.arm.kind);
         return 0;
     }
-    if (m->outer.kind != FJ_OUTER_NONE) {
-        fj_err_set(why, "outer.kind (a robot-level outer loop, run between pieces of the sample loop)", NULL,
-                   m->outer.kind);
-        return 0;
-    }
     if (m->plant.c.ideal_any) {
         fj_err_set(why, "drive kind ideal (an ideal joint-torque source)", NULL, 0.0);
         return 0;
     }
-    for (int j = 0; j < m->n; ++j)
-        if (m->inv_c[j].guard) {
-            char f[96];
-            snprintf(f, sizeof f, "inverter[%d].i_peak (an over-current protection checks every sample)", j);
-            fj_err_set(why, f, NULL, m->plant.inverter[j].i_peak);
-            return 0;
-        }
+    /* the outer loop (its updates lane by lane at the update instants) and the over-current protection (lane masks)
+     * run in lanes */
     return 1;
 }
 
@@ -94,12 +84,17 @@ int fj_batch_key(const fj_model *m, int64_t *key, int n_key) {
     int c = 0;
     const fj_arm *a = &m->plant.arm;
     const int n = m->n;
-    k[c++] = 1; /* the key's layout */
+    const int outer = m->outer.kind != FJ_OUTER_NONE;
+    k[c++] = 2; /* the key's layout */
     k[c++] = n;
     k[c++] = a->kind;
-    k[c++] = a->kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO && !m->plant.c.damped; /* the planar fast path */
+    /* the planar fast path (fj_step runs an outer loop's pieces on the n-joint path) */
+    k[c++] = a->kind == FJ_ARM_PLANAR2 && m->path == FJ_PATH_AUTO && !m->plant.c.damped && !outer;
     k[c++] = m->plant.c.cs;
     k[c++] = m->n_sub;
+    /* the outer loop's kind and its update period in samples (the lanes update in step) */
+    k[c++] = m->outer.kind;
+    k[c++] = outer ? m->outer.every : 0;
     if (a->kind == FJ_ARM_SERIAL) {
         k[c++] = a->algo;
         k[c++] = a->allz_;

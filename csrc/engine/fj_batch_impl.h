@@ -52,5 +52,8 @@ fj_status fj_batch_run_avx512(fj_batch *b, int64_t n_samples);
  * output of sample k did (ref: each joint's reference of that sample). */
 fj_status fj_diverged(const fj_model *m, fj_data *d, const double *x_last, const double *x_bad);
 fj_status fj_diverged_inputs(const fj_model *m, fj_data *d, const double *x, const fjc_ref *const *ref);
+/* fj_step's motion column of the record rows under an outer loop (fj_step_cold.c): the q_ref of rows row0 ..
+ * rec_count - 1, written from sample k0 on */
+void fj_record_motion(const fj_model *m, fj_data *d, int64_t k0, int64_t row0);
 
 #endif

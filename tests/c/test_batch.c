@@ -263,6 +263,82 @@ static void mk_serial_crba(fj_model *m, int l, double *x0) {
     mk_serial(m, l, x0);
     m->plant.arm.algo = FJ_SERIAL_CRBA;
 }
+/* ------------------------------------------------------------------ the over-current protection
+ * A rated peak current on each inverter with the protection `prot` (-1: trip, clamp and off mixed across the lanes
+ * and joints); the ratings drawn so that some lanes pass them early, some late and some never, and every fourth
+ * lane without a rating (its inverter not checked). */
+static void protect(fj_model *m, int l, int prot, double lo, double hi) {
+    for (int j = 0; j < m->plant.n; ++j) {
+        fj_inverter *inv = &m->plant.inverter[j];
+        inv->i_peak = (l + j) % 4 == 3 ? 0.0 : uni(lo, hi);
+        inv->protection = prot >= 0 ? prot : (l + 2 * j) % 3;
+    }
+}
+static void mk_trip(fj_model *m, int l, double *x0) {
+    paper_lane(m, "dsmc", l, x0);
+    protect(m, l, FJ_PROTECT_TRIP, 0.5, 12.0);
+}
+static void mk_clamp(fj_model *m, int l, double *x0) {
+    paper_lane(m, "sme", l, x0);
+    protect(m, l, FJ_PROTECT_CLAMP, 0.5, 12.0);
+}
+static void mk_off(fj_model *m, int l, double *x0) {
+    paper_lane(m, "pd", l, x0);
+    protect(m, l, FJ_PROTECT_OFF, 0.5, 12.0);
+}
+/* the averaged inverter under an open-loop dq ramp (a drive without lanes), the protections mixed */
+static double dq_ramp[4 * 2] = {0.0, 0.0, 0.0, 0.0, 3e-3, -20.0, 150.0, 0.0};
+static void mk_protect_avg(fj_model *m, int l, double *x0) {
+    paper_lane(m, "dsmc", l, x0);
+    for (int j = 0; j < 2; ++j) {
+        m->drive[j].kind = fj_drive_find("open_dq");
+        fj_open_params *op = (fj_open_params *)&m->drive[j].p;
+        memset(op, 0, sizeof *op);
+        op->table = dq_ramp, op->n_table = 2;
+    }
+    protect(m, l, -1, 0.5, 15.0);
+}
+/* FOC on the PWM carrier's averaged model, the protections mixed */
+static void mk_protect_foc(fj_model *m, int l, double *x0) {
+    mk_foc_avg(m, l, x0);
+    protect(m, l, -1, 0.2, 8.0);
+}
+
+/* ------------------------------------------------------------------ the outer loop
+ * joint impedance with gravity compensation and feed-forward around a motion (rows of q_d, q_dot_d, q_ddot_d every
+ * 1e-4 s), updated every `every` samples; each lane its own gains */
+static double motion2[40 * 6], motion3[40 * 9];
+static void motion_table(double *rows, int n, const double *q0) {
+    for (int i = 0; i < 40; ++i) {
+        const double t = 1e-4 * i, w = 2.0 * M_PI * 150.0;
+        for (int j = 0; j < n; ++j) {
+            const double a = 0.05 * (j + 1);
+            rows[3 * n * i + j] = q0[j] + a * sin(w * t);
+            rows[3 * n * i + n + j] = a * w * cos(w * t);
+            rows[3 * n * i + 2 * n + j] = -a * w * w * sin(w * t);
+        }
+    }
+}
+static void outer_on(fj_model *m, double *rows, int64_t every) {
+    fj_outer *o = &m->outer;
+    o->kind = FJ_OUTER_IMPEDANCE;
+    o->every = every;
+    o->gravity = 1;
+    o->feedforward = 1;
+    for (int j = 0; j < m->plant.n; ++j) o->K[j] = uni(50.0, 400.0), o->D[j] = uni(1.0, 20.0);
+    o->motion = rows, o->n_motion = 40, o->t0 = 0.0, o->dt = 1e-4;
+}
+static void mk_outer(fj_model *m, int l, double *x0) {
+    paper_lane(m, "dsmc", l, x0);
+    outer_on(m, motion2, 23);
+}
+/* a robot doing a task: a serial arm under the outer loop, its inverters protected */
+static void mk_task(fj_model *m, int l, double *x0) {
+    mk_serial(m, l, x0);
+    outer_on(m, motion3, 17);
+    protect(m, l, -1, 0.5, 10.0);
+}
+
 /* some lanes diverge (a spring far too stiff for the step: RK4 is unstable), the others go on */
 static void mk_diverge(fj_model *m, int l, double *x0) {
     paper_lane(m, "dsmc", l, x0);
@@ -276,6 +352,9 @@ static const scenario SCENARIOS[] = {
     {"damped joints", mk_damped, 3000}, {"sensing", mk_sensing, 3000}, {"serial arm", mk_serial, 2000},
     {"serial arm, CRBA", mk_serial_crba, 1000},
     {"diverging lanes", mk_diverge, 3000},
+    {"protection: trip", mk_trip, 6000}, {"protection: clamp", mk_clamp, 6000}, {"protection: off", mk_off, 3000},
+    {"protection, averaged inverter", mk_protect_avg, 3000}, {"protection, pwm averaged", mk_protect_foc, 800},
+    {"outer loop", mk_outer, 3000}, {"task: serial arm, outer loop, protection", mk_task, 2000},
 };
 
 static int same_inv(const fj_inverter_state *a, const fj_inverter_state *b) {
@@ -283,7 +362,9 @@ static int same_inv(const fj_inverter_state *a, const fj_inverter_state *b) {
            a->leg_valid == b->leg_valid && same_bits(a->duty_next, b->duty_next, 3) &&
            same_bits(a->duty, b->duty, 3) && same_bits(a->duty_prev, b->duty_prev, 3) &&
            same_bits(&a->cos_e, &b->cos_e, 1) && same_bits(&a->sin_e, &b->sin_e, 1) && a->n_bp == b->n_bp &&
-           same_bits(a->bp, b->bp, a->n_bp) && same_bits(a->v, b->v, 3) && same_bits(&a->p_loss, &b->p_loss, 1);
+           same_bits(a->bp, b->bp, a->n_bp) && same_bits(a->v, b->v, 3) && same_bits(&a->p_loss, &b->p_loss, 1) &&
+           same_bits(&a->peak_i, &b->peak_i, 1) && a->n_over == b->n_over && a->n_blocked == b->n_blocked &&
+           a->tripped == b->tripped && a->trip_k == b->trip_k && same_bits(&a->trip_i, &b->trip_i, 1);
 }
 
 /* lane data a equals scalar data b, bit for bit; names the first field that differs */
@@ -301,7 +382,9 @@ static const char *diff_data(const fj_model *m, const fj_data *a, const fj_data 
         if (!same_inv(&a->inv[j], &b->inv[j])) return "inverter state";
         if (memcmp(&a->sens[j], &b->sens[j], sizeof(fj_sensor_state)) != 0) return "sensing state";
         if (!same_bits(&a->u_d[j], &b->u_d[j], 1) || !same_bits(&a->u_q[j], &b->u_q[j], 1)) return "u_dq";
+        if (!same_bits(&a->ref_ext[j].tau_d, &b->ref_ext[j].tau_d, 4)) return "ref_ext";
     }
+    if (!same_bits(a->outer.tau_d, b->outer.tau_d, n) || a->outer.n_updates != b->outer.n_updates) return "outer";
     if (a->rec_count != b->rec_count) return "rec_count";
     if (!same_bits(a->rec, b->rec, a->rec_count * FJ_NREC * n)) return "records";
     if (!same_bits(&a->fail_t, &b->fail_t, 1) || a->fail_k != b->fail_k || a->fail_src != b->fail_src) return "fail";
@@ -346,6 +429,41 @@ static void compare(bench *B, const char *isa, const char *what, int n_lanes) {
     }
 }
 
+/* the protection scenarios do what they are for: lanes that trip at different samples and lanes that do not, samples
+ * clamped, samples over the rating only counted (checked on the scalar runs, which the lanes equal) */
+static void check_protection(const bench *B, const char *name, int n_lanes) {
+    int tripped = 0, untripped = 0, clamped = 0, unclamped = 0, counted = 0, trip_ks = 0;
+    int64_t first_k = -1;
+    for (int l = 0; l < n_lanes; ++l)
+        for (int j = 0; j < B->m[l].n; ++j) {
+            const fj_inverter_state *is = &B->s[l].inv[j];
+            const fj_inverter *inv = &B->m[l].plant.inverter[j];
+            if (!(inv->i_peak > 0.0)) {
+                CHECK(is->n_over == 0 && is->n_blocked == 0 && !is->tripped, "%s: lane %d without a rating checked",
+                      name, l);
+                continue;
+            }
+            if (inv->protection == FJ_PROTECT_TRIP) {
+                tripped += is->tripped, untripped += !is->tripped;
+                if (is->tripped && is->trip_k != first_k) trip_ks += 1, first_k = first_k < 0 ? is->trip_k : first_k;
+            }
+            if (inv->protection == FJ_PROTECT_CLAMP) clamped += is->n_blocked > 0, unclamped += is->n_blocked == 0;
+            if (inv->protection == FJ_PROTECT_OFF) {
+                counted += is->n_over > 0;
+                CHECK(is->n_blocked == 0, "%s: lane %d blocked with the protection off", name, l);
+            }
+        }
+    const int trip = strstr(name, "clamp") == NULL && strstr(name, "off") == NULL;
+    const int clamp = strstr(name, "trip") == NULL && strstr(name, "off") == NULL;
+    if (trip)
+        CHECK(tripped >= 2 && untripped >= 1 && trip_ks >= 2, "%s: %d inverters tripped (at %d samples), %d did not",
+              name, tripped, trip_ks, untripped);
+    if (clamp) CHECK(clamped >= 1 && unclamped >= 1, "%s: %d inverters clamped, %d not", name, clamped, unclamped);
+    if (strstr(name, "off")) CHECK(counted >= 1, "%s: no sample over the rating counted", name);
+    printf("  %s: %d tripped (%d distinct samples), %d under the rating; %d clamped, %d not; %d off and over\n",
+           name, tripped, trip_ks, untripped, clamped, unclamped, counted);
+}
+
 static void test_runs(const char *isa_name, int isa) {
     static bench B;
     fj_model *mp[MAXL];
@@ -376,6 +494,11 @@ static void test_runs(const char *isa_name, int isa) {
         CHECK(st == (any_bad ? FJ_ENONFINITE : FJ_OK), "%s, %s: fj_batch_step returned %d", isa_name, sc->name, st);
         compare(&B, isa_name, sc->name, n_lanes);
         if (strcmp(sc->name, "diverging lanes") == 0) CHECK(any_bad, "%s: no lane diverged", sc->name);
+        if (strstr(sc->name, "protection") && isa == FJ_ISA_PORTABLE) check_protection(&B, sc->name, n_lanes);
+        if (B.m[0].outer.kind != FJ_OUTER_NONE)
+            for (int l = 0; l < n_lanes; ++l)
+                CHECK(B.s[l].outer.n_updates == (n + B.m[l].outer.every - 1) / B.m[l].outer.every,
+                      "%s: lane %d made %lld outer updates", sc->name, l, (long long)B.s[l].outer.n_updates);
         /* reset some lanes by mask with new initial states: they start over, the others go on */
         const uint32_t mask = 0x5u;
         double x0s[MAXL * FJ_MAX_STATE];
@@ -433,6 +556,36 @@ static void test_external(const char *isa_name, int isa) {
     unbuild(&B, 8);
 }
 
+/* under an outer loop, a lane whose state is not finite when a call starts: fj_step makes the loop's update first if
+ * the sample is an update instant, and checks nothing when no sample is asked for */
+static void test_outer_entry(const char *isa_name, int isa) {
+    static bench B;
+    fj_model *mp[MAXL];
+    fj_data *dp[MAXL];
+    for (int l = 0; l < MAXL; ++l) mp[l] = &B.m[l], dp[l] = &B.d[l];
+    const scenario sc = {"outer entry", mk_outer, 0};
+    rng_state = 91;
+    build(&B, &sc, 5, 400);
+    fj_error err;
+    CHECK(fj_batch_init(&B.b, mp, dp, 5, isa, &err) == FJ_OK, "outer entry: %s", err.field);
+    const int64_t every = B.m[0].outer.every;
+    fj_batch_step(&B.b, 2 * every);
+    for (int l = 0; l < 5; ++l) B.st[l] = fj_step(&B.m[l], &B.s[l], 2 * every);
+    B.d[1].x[0] = B.s[1].x[0] = NAN; /* at an update instant */
+    CHECK(fj_batch_step(&B.b, 0) == FJ_OK, "outer entry: 0 samples checks nothing");
+    for (int l = 0; l < 5; ++l) B.st[l] = fj_step(&B.m[l], &B.s[l], 0);
+    compare(&B, isa_name, "outer loop, 0 samples", 5);
+    fj_batch_step(&B.b, 3);
+    for (int l = 0; l < 5; ++l) B.st[l] = fj_step(&B.m[l], &B.s[l], 3);
+    B.d[3].x[1] = B.s[3].x[1] = INFINITY; /* between update instants */
+    fj_batch_step(&B.b, every);
+    for (int l = 0; l < 5; ++l)
+        if (B.st[l] == FJ_OK) B.st[l] = fj_step(&B.m[l], &B.s[l], every);
+    CHECK(B.st[1] == FJ_ENONFINITE && B.st[3] == FJ_ENONFINITE && B.st[0] == FJ_OK, "outer entry: statuses");
+    compare(&B, isa_name, "outer loop, a non-finite state at entry", 5);
+    unbuild(&B, 5);
+}
+
 /* what the lanes refuse, and the structure key */
 static void test_refusals(void) {
     static fj_model m[2];
@@ -462,6 +615,29 @@ static void test_refusals(void) {
     CHECK(fj_model_init(&m[0], &d[0]) == FJ_OK, "pwm model: %s", d[0].err.field);
     CHECK(!fj_batch_supports(&m[0], &err) && strstr(err.field, "inverter[0].kind = pwm"), "pwm refused: %s",
           err.field);
+    /* an outer loop and the over-current protection run in lanes; the loop's period is part of the structure, and
+     * the planar arm under it takes the n-joint path */
+    mk_task(&m[0], 0, x0);
+    CHECK(fj_model_init(&m[0], &d[0]) == FJ_OK, "task model: %s", d[0].err.field);
+    CHECK(fj_batch_supports(&m[0], &err), "an outer loop and protected inverters run in lanes: %s", err.field);
+    mk_outer(&m[0], 0, x0);
+    mk_outer(&m[1], 1, x0);
+    m[1].outer.every = 24;
+    for (int l = 0; l < 2; ++l) CHECK(fj_model_init(&m[l], &d[l]) == FJ_OK, "outer model: %s", d[l].err.field);
+    fj_batch_key(&m[0], k0, FJ_BATCH_KEY_MAX);
+    fj_batch_key(&m[1], k1, FJ_BATCH_KEY_MAX);
+    CHECK(memcmp(k0, k1, 8 * (size_t)fj_batch_key(&m[0], k0, FJ_BATCH_KEY_MAX)) != 0,
+          "outer loops of other periods must not share a batch");
+    CHECK(k0[3] == 0, "the planar arm under an outer loop: not the fast path");
+    mk_dsmc(&m[1], 1, x0);
+    fj_model_init(&m[1], &d[1]);
+    fj_batch_key(&m[1], k1, FJ_BATCH_KEY_MAX);
+    CHECK(k1[3] == 1 && memcmp(k0, k1, 8 * (size_t)n0) != 0, "with and without an outer loop: other structures");
+    /* the ideal drive is refused, with the reason */
+    mk_dsmc(&m[0], 0, x0);
+    m[0].drive[1].kind = fj_drive_find("ideal");
+    CHECK(fj_model_init(&m[0], &d[0]) == FJ_OK, "ideal model: %s", d[0].err.field);
+    CHECK(!fj_batch_supports(&m[0], &err) && strstr(err.field, "ideal"), "ideal refused: %s", err.field);
     CHECK(fj_batch_init(&b, mp, dp, 0, FJ_ISA_AUTO, &err) == FJ_EARG && strstr(err.field, "n_lanes"), "0 lanes");
     CHECK(fj_batch_init(&b, mp, dp, 1, 99, &err) == FJ_EARG && strstr(err.field, "isa"), "unknown isa");
     fj_data_reset(&m[1], &d[1], x0, 12);
@@ -477,6 +653,9 @@ int main(void) {
         ref_table[4 * i] = 50.0 * sin(0.3 * i);
         ref_table[4 * i + 1] = 15.0 * cos(0.3 * i);
     }
+    const double q2[2] = {-M_PI / 2, 0.0}, q3[3] = {0.0, 0.0, 0.0};
+    motion_table(motion2, 2, q2);
+    motion_table(motion3, 3, q3);
     struct {
         const char *name;
         int isa;
@@ -504,6 +683,7 @@ int main(void) {
         test_math(isas[i].name, isas[i].f);
         test_runs(isas[i].name, isas[i].isa);
         test_external(isas[i].name, isas[i].isa);
+        test_outer_entry(isas[i].name, isas[i].isa);
         printf("test_batch: %s (%d lanes per vector) checked\n", isas[i].name, fj_batch_width(isas[i].isa));
     }
     CHECK(ran >= 1, "no instruction set ran");

@@ -1,9 +1,15 @@
 /* The lane kernel (docs/batch.md §3): fj_step's sample loop for FJ_LANES lanes side by side, compiled once per
  * instruction set (FJ_LANE_ISA, FJ_LANES lanes per vector, -ffp-contract=off). Every stage computes with the lane
  * instances of the scalar engine's formula templates, so each lane does the IEEE operations of its scalar run in the
- * same order and gets the same bits. Per sample, at t_k, per joint j, as fj_step.c:
+ * same order and gets the same bits. Per sample, at t_k, as fj_step.c:
+ *   task       at the outer loop's update instants, each lane's law (fj_outer_update) from its own state, lane by
+ *              lane: its output the lane's external references until the next update (fj_step's run_outer);
+ * then per joint j:
  *   sense      the true signals (lanes); what the drive sees: the same under ideal sensing, else the lane's scalar
  *              sensing layer (fj_sense), lane by lane;
+ *   guard      the over-current protection in the lanes with a rated peak current (fj_inverter_guard's test and
+ *              bookkeeping, lanes): the blocked lanes are a mask; their drive does not run, their inverter applies
+ *              the zero vector;
  *   drive      the drive's lane step (its plug-in has lanes) or its table entry, lane by lane;
  *   inverter   switched and averaged in lanes; the PWM carrier's averaged kind lane by lane (with the drive, at its
  *              update instants), through the scalar inverter;
@@ -52,6 +58,10 @@ typedef struct {
     fj_vd inv_s[FJ_LN][3];           /* switched and averaged inverters: the switch states held (+1.0 / -1.0) */
     fj_vd p_loss[FJ_LN];
     fj_accum_lanes acc[FJ_LN];
+    /* the over-current protection (fj_inverter_state's last fields; tripped as a lane mask) */
+    fj_vd peak_i[FJ_LN], trip_i[FJ_LN];
+    fj_vm n_over[FJ_LN], n_blocked[FJ_LN], tripped[FJ_LN], trip_k[FJ_LN];
+    fj_vm outer_phase;               /* samples since the outer loop's last update instant */
 } work;
 
 /* lane l of a lane image (nbytes of scalar struct: 8-byte words) from / to the scalar struct */
@@ -90,7 +100,12 @@ typedef struct {
     int ref_mode[FJ_LN];
     int ref_same[FJ_LN];             /* an earlier joint whose reference equals this one's in every lane, or -1 */
     fj_vd ra[FJ_LN], rb[FJ_LN], rc[FJ_LN], rd[FJ_LN];
-    fjc_ref_lanes ext[FJ_LN];
+    fjc_ref_lanes ext[FJ_LN];        /* the external references (under an outer loop: its output, set at updates) */
+    int any_guard[FJ_LN];            /* some lane of the group has a rated peak current on inverter j */
+    fj_vm guard[FJ_LN];              /* the lanes whose inverter j has one (fj_inverter_coeffs.guard) */
+    fj_vm prot_trip[FJ_LN], prot_clamp[FJ_LN]; /* ... and whose protection trips, or clamps */
+    int outer;                       /* the lanes have an outer loop (fj_batch_key: of one kind and period) */
+    int64_t every;                   /* its update period [samples] */
 } grp;
 
 /* ------------------------------------------------------------------ conversions between lanes and scalars */
@@ -146,6 +161,13 @@ static void store_lane(const grp *G, const work *w, int l) {
             for (int i = 0; i < 3; ++i) d->inv[j].s[i] = (int8_t)w->inv_s[j][i][l];
             d->inv[j].p_loss = w->p_loss[j][l];
         }
+        fj_inverter_state *is = &d->inv[j];
+        is->peak_i = w->peak_i[j][l];
+        is->n_over = w->n_over[j][l];
+        is->n_blocked = w->n_blocked[j][l];
+        is->tripped = w->tripped[j][l] != 0;
+        is->trip_k = w->trip_k[j][l];
+        is->trip_i = w->trip_i[j][l];
     }
 }
 static void load_lane(const grp *G, work *w, int l) {
@@ -155,6 +177,7 @@ static void load_lane(const grp *G, work *w, int l) {
     for (int i = 0; i < nx; ++i) w->x[i][l] = d->x[i];
     w->k[l] = d->k;
     w->rec_phase[l] = d->k % G->m[l]->record_every;
+    w->outer_phase[l] = G->outer ? d->k % G->every : 0;
     for (int j = 0; j < n; ++j) {
         w->u_d[j][l] = d->u_d[j];
         w->u_q[j][l] = d->u_q[j];
@@ -165,6 +188,13 @@ static void load_lane(const grp *G, work *w, int l) {
         for (int i = 0; i < 3; ++i) w->inv_s[j][i][l] = (double)d->inv[j].s[i];
         w->p_loss[j][l] = d->inv[j].p_loss;
         lane_get(&w->acc[j], l, &d->acc[j], sizeof(fj_accum));
+        const fj_inverter_state *is = &d->inv[j];
+        w->peak_i[j][l] = is->peak_i;
+        w->n_over[j][l] = is->n_over;
+        w->n_blocked[j][l] = is->n_blocked;
+        w->tripped[j][l] = is->tripped ? -1 : 0;
+        w->trip_k[j][l] = is->trip_k;
+        w->trip_i[j][l] = is->trip_i;
     }
 }
 static void clone_dead(const grp *G, work *w) {
@@ -253,6 +283,7 @@ typedef struct {
     fjc_ref_lanes ref[FJ_MAX_JOINTS];
     fjc_meas_lanes truth[FJ_MAX_JOINTS], meas[FJ_MAX_JOINTS];
     fj_vd fin;                       /* 0 in a lane while its references, measurements, drive outputs are finite */
+    fj_vm block;                     /* the lanes whose protection blocks this sample of the joint in progress */
     unsigned rec;                    /* the lanes that record this sample */
     fj_elec_in_lanes u;
     fj_vd h, a[3];                   /* the step; the steps to the stage points after k1, k2, k3 */
@@ -272,10 +303,11 @@ static __attribute__((noinline)) void sense_by_lane(grp *G, work *w, smp *S, int
         }
 }
 
-/* a drive without lanes: its table entry, lane by lane */
-static __attribute__((noinline)) void drive_by_lane(grp *G, work *w, smp *S, int j, const fjc_meas_lanes *me) {
+/* a drive without lanes: its table entry, lane by lane (not in the lanes whose protection blocks the sample) */
+static __attribute__((noinline)) void drive_by_lane(grp *G, work *w, smp *S, int j, const fjc_meas_lanes *me,
+                                                    unsigned blocked) {
     for (int l = 0; l < W; ++l) {
-        if (!((G->live >> l) & 1u)) continue;
+        if (!((G->live >> l) & 1u) || ((blocked >> l) & 1u)) continue;
         const fj_model *m = G->m[l];
         fj_data *d = G->d[l];
         fjc_meas ml;
@@ -288,11 +320,14 @@ static __attribute__((noinline)) void drive_by_lane(grp *G, work *w, smp *S, int
 }
 
 /* the PWM carrier's averaged inverter with its drive at the update instants, lane by lane (the scalar inverter;
- * GCC sees fj_inverter_pwm's piece walk inlined here and cannot tell that prev[] is set at its first piece) */
+ * GCC sees fj_inverter_pwm's piece walk inlined here and cannot tell that prev[] is set at its first piece); in the
+ * lanes whose protection blocks the sample (bits of `blocked`) every duty register at 0 from its start and no drive,
+ * as fj_stage_guard */
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 static __attribute__((noinline)) void pwm_by_lane(grp *G, work *w, smp *S, int j, const fjc_meas_lanes *me,
-                                                  fj_vm *n_tr, fj_vd *e_loss, fj_vd *e_sw) {
+                                                  unsigned blocked, fj_vm *n_tr, fj_vd *e_loss, fj_vd *e_sw) {
+    static const double zero[3] = {0.0, 0.0, 0.0};
     fj_accum_lanes *a = &w->acc[j];
     for (int l = 0; l < W; ++l) {
         if (!((G->live >> l) & 1u)) continue;
@@ -304,14 +339,17 @@ static __attribute__((noinline)) void pwm_by_lane(grp *G, work *w, smp *S, int j
         meas_get(me, l, &ml);
         meas_get(&S->truth[j], l, &tl);
         fj_inverter_out o;
-        const int update = fj_inverter_begin(&m->inv_c[j], is, w->k[l]);
-        if (update) {
+        const int blk = (blocked >> l) & 1u;
+        const int update = fj_inverter_begin(&m->inv_c[j], is, w->k[l]) && !blk;
+        if (blk) {
+            fj_inverter_block_pwm(is);
+        } else if (update) {
             G->def[j]->step(&m->drive[j].p, &m->drive_c[j], &d->drive[j], S->t[l], &ml, &d->out[j], cmd);
             a->n_dq_clipped[l] += cmd->clipped;
         }
         double ud, uq;
-        fj_inverter_pwm(&m->plant.inverter[j], &m->inv_c[j], is, w->k[l], update, cmd->duty, tl.cos_e, tl.sin_e,
-                        tl.i_d, tl.i_q, m->T_s, &ud, &uq, &o);
+        fj_inverter_pwm(&m->plant.inverter[j], &m->inv_c[j], is, w->k[l], update, blk ? zero : cmd->duty, tl.cos_e,
+                        tl.sin_e, tl.i_d, tl.i_q, m->T_s, &ud, &uq, &o);
         w->u_d[j][l] = ud;
         w->u_q[j][l] = uq;
         out_put(&w->out[j], l, &d->out[j]);
@@ -364,6 +402,8 @@ static __attribute__((noinline)) void records(grp *G, work *w, smp *S, const int
             fj_record_row(m, d, j, &tl, &ml, &ol, row, n);
         }
         d->rec_count++;
+        /* under an outer loop the row's q_ref is the motion's q_d of its t_k (fj_step: after each piece) */
+        if (G->outer) fj_record_motion(m, d, w->k[l], d->rec_count - 1);
     }
 }
 
@@ -380,6 +420,70 @@ static __attribute__((noinline)) void lane_states(grp *G, work *w, smp *S, const
         if ((G->live >> l) & 1u) x_get(w->x, l, S->xl[l], (FJ_NX_PER_JOINT + FJ_NE_PER_JOINT) * n);
 }
 
+/* the over-current protection of inverter j at t_k in the lanes that have a rated peak current (fj_inverter_guard):
+ * the peak phase current, the samples over the rating, the trip (latched) with its sample and current; S->block:
+ * the lanes whose sample is blocked (tripped, or clamped this sample) */
+static __attribute__((noinline)) void guard_lanes(grp *G, work *w, smp *S, int j) {
+    const fjc_meas_lanes *tr = &S->truth[j];
+    const fj_vm on = G->guard[j];
+    const fj_vd m = fj_phase_peak_lanes(tr->cos_e, tr->sin_e, tr->i_d, tr->i_q);
+    w->peak_i[j] = fj_vsel(on & (m > w->peak_i[j]), m, w->peak_i[j]);
+    const fj_vm over = on & (m > G->P->plant.inverter[j].i_peak);
+    w->n_over[j] -= over;
+    const fj_vm trip = over & G->prot_trip[j] & ~w->tripped[j];
+    w->tripped[j] |= trip;
+    w->trip_k[j] = fj_vsel_i(trip, w->k, w->trip_k[j]);
+    w->trip_i[j] = fj_vsel(trip, m, w->trip_i[j]);
+    S->block = on & (w->tripped[j] | (G->prot_clamp[j] & over));
+    w->n_blocked[j] -= S->block;
+}
+
+/* a drive with lanes while some lanes are blocked: its step in the others (none if all are blocked), the blocked
+ * lanes keeping their drive state, output and command as fj_step's blocked sample does */
+static __attribute__((noinline)) void drive_lanes_blocked(grp *G, work *w, smp *S, int j, const fjc_meas_lanes *me) {
+    if (!fj_vany(S->live & ~S->block)) return;
+    const fj_batch_params_lanes *P = G->P;
+    const fj_vm b = S->block;
+    fj_drive_state_lanes ds = w->drive[j];
+    fjc_out_lanes out = w->out[j];
+    fj_cmd_lanes cmd;
+    cmd.u_d = w->cmd_u_d[j];
+    cmd.u_q = w->cmd_u_q[j];
+    G->ldef[j]->step(&P->drive_p[j], &P->drive_c[j], &ds, S->t, me, &out, &cmd);
+    for (int i = 0; i < FJ_DRIVE_STATE_WORDS; ++i) w->drive[j].w[i] = fj_vsel(b, w->drive[j].w[i], ds.w[i]);
+    fjc_out_lanes *o = &w->out[j];
+    for (int i = 0; i < 3; ++i) o->s[i] = fj_vsel(b, o->s[i], out.s[i]);
+    o->sigma_d = fj_vsel(b, o->sigma_d, out.sigma_d);
+    o->sigma_q = fj_vsel(b, o->sigma_q, out.sigma_q);
+    o->i_q_ref = fj_vsel(b, o->i_q_ref, out.i_q_ref);
+    o->aux = fj_vsel(b, o->aux, out.aux);
+    w->cmd_u_d[j] = fj_vsel(b, w->cmd_u_d[j], cmd.u_d);
+    w->cmd_u_q[j] = fj_vsel(b, w->cmd_u_q[j], cmd.u_q);
+}
+
+/* one update of lane l's outer loop at t from its state x (fj_outer_update), its output every joint's external
+ * reference until the next update (fj_step.c: run_outer) */
+static void outer_lane(const fj_model *m, fj_data *d, double t, const double *x) {
+    fj_outer_update(&m->outer, &m->plant.arm, m->n, t, x, x + m->n, &d->outer);
+    for (int j = 0; j < m->n; ++j) {
+        fjc_ref *r = &d->ref_ext[j];
+        r->tau_d = d->outer.tau_d[j];
+        r->tau_d_dot = r->tau_d_ddot = r->tau_d_dddot = 0.0;
+    }
+}
+/* task: the outer loop's update in the lanes at an update instant, lane by lane, into the group's external
+ * references */
+static __attribute__((noinline)) void outer_lanes(grp *G, work *w, smp *S, const int n) {
+    const unsigned due = fj_vbits(S->live & (w->outer_phase == 0));
+    for (int l = 0; l < W; ++l) {
+        if (!((due >> l) & 1u)) continue;
+        double xl[2 * FJ_MAX_JOINTS];
+        x_get(w->x, l, xl, 2 * n);
+        outer_lane(G->m[l], G->d[l], S->t[l], xl);
+        for (int j = 0; j < n; ++j) ref_put(&G->ext[j], l, &G->d[l]->ref_ext[j]);
+    }
+}
+
 /* sense, drive, inverter, account of joint j */
 static inline FJ_ALWAYS_INLINE void joint_sample(grp *G, work *w, smp *S, int j, const int n, const int planar2) {
     const fj_batch_params_lanes *P = G->P;
@@ -392,6 +496,10 @@ static inline FJ_ALWAYS_INLINE void joint_sample(grp *G, work *w, smp *S, int j,
         me = &S->meas[j];
     }
     me->ref = S->ref[j];
+    /* the over-current protection (the lanes with a rated peak current): S->block, the lanes it blocks */
+    const int guarded = G->any_guard[j];
+    if (guarded) guard_lanes(G, w, S, j);
+    const int blocking = guarded && fj_vany(S->block);
     /* drive and inverter */
     const fjc_meas_lanes *tr = &S->truth[j];
     fj_accum_lanes *a = &w->acc[j];
@@ -399,15 +507,17 @@ static inline FJ_ALWAYS_INLINE void joint_sample(grp *G, work *w, smp *S, int j,
     if (G->inv_kind[j] == FJ_INV_PWM_AVERAGED) {
         fj_vm n_tr = fj_vsplat_i(0);
         fj_vd e_loss = fj_vsplat(0.0), e_sw = fj_vsplat(0.0);
-        pwm_by_lane(G, w, S, j, me, &n_tr, &e_loss, &e_sw);
+        pwm_by_lane(G, w, S, j, me, blocking ? fj_vbits(S->block) : 0u, &n_tr, &e_loss, &e_sw);
         a->n_transitions += n_tr;
         if (G->any_loss[j]) {
             a->e_inv = fj_vsel(P->loss_on[j], a->e_inv + e_loss, a->e_inv);
             a->e_inv_sw = fj_vsel(P->loss_on[j], a->e_inv_sw + e_sw, a->e_inv_sw);
         }
     } else {
-        /* the drive's update: its lanes, or lane by lane through its table entry */
-        if (G->ldef[j]) {
+        /* the drive's update: its lanes, or lane by lane through its table entry (not in the blocked lanes) */
+        if (blocking && G->ldef[j]) {
+            drive_lanes_blocked(G, w, S, j, me);
+        } else if (G->ldef[j]) {
             fj_cmd_lanes cmd;
             cmd.u_d = w->cmd_u_d[j];
             cmd.u_q = w->cmd_u_q[j];
@@ -415,11 +525,17 @@ static inline FJ_ALWAYS_INLINE void joint_sample(grp *G, work *w, smp *S, int j,
             w->cmd_u_d[j] = cmd.u_d;
             w->cmd_u_q[j] = cmd.u_q;
         } else {
-            drive_by_lane(G, w, S, j, me);
+            drive_by_lane(G, w, S, j, me, blocking ? fj_vbits(S->block) : 0u);
         }
         if (G->inv_kind[j] == FJ_INV_SWITCHED) {
-            /* u_k = s_k U0 held over the sample (fj_inverter_switched); transitions from the second sample */
+            /* u_k = s_k U0 held over the sample (fj_inverter_switched); transitions from the second sample; a blocked
+             * lane's switches all low (-1) */
             const fj_vd *sn = w->out[j].s;
+            fj_vd s_blk[3];
+            if (blocking) {
+                for (int i = 0; i < 3; ++i) s_blk[i] = fj_vsel(S->block, fj_vsplat(-1.0), sn[i]);
+                sn = s_blk;
+            }
             fj_vd *sp = w->inv_s[j];
             fjc_park_lanes(tr->cos_e, tr->sin_e, ip->U0 * sn[0], ip->U0 * sn[1], ip->U0 * sn[2], &w->u_d[j],
                            &w->u_q[j]);
@@ -430,9 +546,16 @@ static inline FJ_ALWAYS_INLINE void joint_sample(grp *G, work *w, smp *S, int j,
             if (G->any_loss[j]) losses(G, w, S, j, tr_i);
             for (int i = 0; i < 3; ++i) sp[i] = sn[i];
         } else {
-            /* averaged: the dq command clipped to the hexagon (fj_inverter_averaged) */
+            /* averaged: the dq command clipped to the hexagon (fj_inverter_averaged); a blocked lane's command 0,
+             * its clipping not counted */
             fj_vd ud = w->cmd_u_d[j], uq = w->cmd_u_q[j];
-            a->n_dq_clipped -= fj_avg_inverter_cs_lanes(tr->cos_e, tr->sin_e, ip->U0, &ud, &uq);
+            fj_vm keep = fj_vsplat_i(-1);
+            if (blocking) {
+                ud = fj_vsel(S->block, fj_vsplat(0.0), ud);
+                uq = fj_vsel(S->block, fj_vsplat(0.0), uq);
+                keep = ~S->block;
+            }
+            a->n_dq_clipped -= fj_avg_inverter_cs_lanes(tr->cos_e, tr->sin_e, ip->U0, &ud, &uq) & keep;
             w->u_d[j] = ud;
             w->u_q[j] = uq;
             if (G->any_loss[j]) losses(G, w, S, j, NULL);
@@ -502,6 +625,8 @@ static inline FJ_ALWAYS_INLINE void run_group(grp *G, work *w, smp *S, int64_t n
     for (int64_t step = 0; step < n_samples && G->live; ++step) {
         /* sense: the mechanics at t_k (k1's mechanical part, q_ddot for tau_ddot) and the references */
         S->t = S->kd * P->T_s;
+        /* task: the outer loop's update in the lanes at an update instant */
+        if (G->outer && fj_vany(S->live & (w->outer_phase == 0))) outer_lanes(G, w, S, n);
         fj_start_deriv_lanes(p, &G->arm, x, S->sq, S->cq, S->th, S->k[0], n, planar2);
         eval_refs(G, S->t, S->ref);
         S->rec = fj_vany(S->live & (w->rec_phase == 0)) ? record_lanes(G, w, S) : 0u;
@@ -513,6 +638,10 @@ static inline FJ_ALWAYS_INLINE void run_group(grp *G, work *w, smp *S, int64_t n
         if (S->rec) records(G, w, S, n);
         w->rec_phase += 1;
         w->rec_phase = fj_vsel_i(w->rec_phase == P->record_every, fj_vsplat_i(0), w->rec_phase);
+        if (G->outer) {
+            w->outer_phase += 1;
+            w->outer_phase = fj_vsel_i(w->outer_phase == fj_vsplat_i(G->every), fj_vsplat_i(0), w->outer_phase);
+        }
         /* integrate: n_sub RK4 steps over [t_k, t_k + T_s) with the held voltages; the first reuses k1's
          * mechanics */
         fj_elec_in_set_lanes(p, n, w->u_d, w->u_q, &S->u);
@@ -592,7 +721,10 @@ static int group_init(fj_batch *b, int g, grp *G, int *status) {
     const int n = m0->n;
     G->n = n;
     G->n_sub = m0->n_sub;
-    G->planar2 = m0->plant.arm.kind == FJ_ARM_PLANAR2 && m0->path == FJ_PATH_AUTO && !m0->plant.c.damped;
+    G->outer = m0->outer.kind != FJ_OUTER_NONE;
+    G->every = G->outer ? m0->outer.every : 1;
+    /* (fj_step runs an outer loop's pieces on the n-joint path) */
+    G->planar2 = m0->plant.arm.kind == FJ_ARM_PLANAR2 && m0->path == FJ_PATH_AUTO && !m0->plant.c.damped && !G->outer;
     G->P = (const fj_batch_params_lanes *)(const void *)fj_batch_group_params(b, g);
     G->arm.a = &G->P->plant.arm;
     G->arm.s = &m0->plant.arm;
@@ -601,7 +733,16 @@ static int group_init(fj_batch *b, int g, grp *G, int *status) {
         G->inv_kind[j] = m0->inv_c[j].kind;
         G->ldef[j] = G->inv_kind[j] == FJ_INV_PWM_AVERAGED ? NULL : lanes_of(m0->drive[j].kind);
         G->sense_model[j] = m0->sensing[j].kind != FJ_SENSE_IDEAL;
-        for (int l = 0; l < W; ++l) G->any_loss[j] |= G->m[l]->inv_c[j].loss_on;
+        for (int l = 0; l < W; ++l) {
+            const fj_model *ml = G->m[l];
+            G->any_loss[j] |= ml->inv_c[j].loss_on;
+            /* the over-current protection: which lanes check, and what they do over the rating */
+            const int prot = ml->plant.inverter[j].protection;
+            G->guard[j][l] = ml->inv_c[j].guard ? -1 : 0;
+            G->prot_trip[j][l] = prot == FJ_PROTECT_TRIP ? -1 : 0;
+            G->prot_clamp[j][l] = prot == FJ_PROTECT_CLAMP ? -1 : 0;
+            G->any_guard[j] |= ml->inv_c[j].guard != 0;
+        }
         G->any_sense_model |= G->sense_model[j];
         /* the reference: vectors where every lane has the same kind of step, sine or external value */
         const int kind = m0->ref[j].kind;
@@ -633,14 +774,19 @@ typedef struct {
 } scratch;
 FJ_STATIC_ASSERT(sizeof(scratch) <= FJ_BATCH_SCRATCH_BYTES, fj_batch_scratch_fits);
 
-/* a lane whose state is not finite stops at once (fj_step's first check) */
-static void check_entry(fj_batch *b, int g, int *status) {
+/* a lane whose state is not finite stops at once (fj_step's first check; under an outer loop the first piece's,
+ * after the loop's update if the first sample is an update instant, and none if no sample is asked for) */
+static void check_entry(fj_batch *b, int g, int *status, int64_t n_samples) {
     for (int l = 0; l < W; ++l) {
         const int L = g * W + l;
         if (L >= b->n_lanes || status[L] != FJ_OK) continue;
         fj_data *d = b->d[L];
         const fj_model *m = b->m[L];
         if (!fj_all_finite(d->x, m->nx)) {
+            if (m->outer.kind != FJ_OUTER_NONE) {
+                if (n_samples == 0) continue;
+                if (d->k % m->outer.every == 0) outer_lane(m, d, (double)d->k * m->T_s, d->x);
+            }
             d->t = (double)d->k * m->T_s;
             d->fail_t = d->t;
             d->fail_k = d->k;
@@ -673,7 +819,7 @@ fj_status FJ_LSYM(fj_batch_run)(fj_batch *b, int64_t n_samples) {
     scratch *sc = fj_batch_scratch(b);
     for (int g = 0; g < groups; ++g) {
         grp G;
-        check_entry(b, g, status);
+        check_entry(b, g, status, n_samples);
         if (!group_init(b, g, &G, status)) continue;
         load_group(&G, &sc->w);
         if (G.planar2) run_planar2(&G, &sc->w, &sc->S, n_samples, status);

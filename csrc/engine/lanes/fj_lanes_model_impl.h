@@ -89,7 +89,7 @@ typedef struct {
     fj_vd dead_time;
     fj_inverter_loss_lanes loss;
     fj_vd i_peak;
-    int protection; /* the over-current protection, which the lanes refuse (fj_batch_supports) */
+    int protection; /* the over-current protection's reaction: lane masks of the kernel (group_init) */
     char pad2_[FJ_LGAP(fj_inverter, i_peak, protection, sizeof(fj_vd)) + FJ_LANES * 8 - 4];
 } fj_inverter_lanes;
 FJ_LANES_AT(fj_inverter, U0);
@@ -109,7 +109,7 @@ typedef struct {
     int updates;
     char pad1_[FJ_LGAP(fj_inverter_coeffs, updates, T_c, 4)];
     fj_vd T_c, T_u, half, dt_fpwm;
-    int guard; /* the over-current protection's check, which the lanes refuse (fj_batch_supports) */
+    int guard; /* the over-current protection's check: a lane mask of the kernel (group_init) */
     char pad2_[FJ_LANES * 8 - 4];
 } fj_inverter_coeffs_lanes;
 FJ_LANES_AT(fj_inverter_coeffs, U_dc);
