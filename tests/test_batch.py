@@ -189,9 +189,9 @@ def test_lane_by_lane_paths_equal_simulate(variant):
     check_lanes(paper_lanes("sme" if variant != "losses" else "dsmc", 6, seed=5, **{variant: True}))
 
 
-def _serial(robot_plant, n_runs: int, seed: int, drive: str = "dsmc", protected: bool = False):
+def _serial(robot_plant, n_runs: int, seed: int, drive: str = "dsmc"):
     """Scenarios of a serial robot, each joint's stiffness and winding resistance drawn (the drives' data sheets
-    left out, since R is drawn; the over-current protection off unless ``protected``: the lanes refuse it)."""
+    left out, since R is drawn; the over-current protection off: _protect draws ratings)."""
     rng = np.random.default_rng(seed)
     base = robot_plant.model_dump()
     n = len(base["joints"])
@@ -199,8 +199,7 @@ def _serial(robot_plant, n_runs: int, seed: int, drive: str = "dsmc", protected:
     for i in range(n_runs):
         plant = dict(base, joints=[dict({k: v for k, v in j.items() if k != "sheet"}, k=j["k"] * rng.uniform(0.8, 1.2),
                                         motor=dict(j["motor"], R=j["motor"]["R"] * rng.uniform(0.8, 1.2)),
-                                        inverter=dict(j["inverter"], i_peak=j["inverter"]["i_peak"] if protected
-                                                      else 0.0))
+                                        inverter=dict(j["inverter"], i_peak=0.0))
                                    for j in base["joints"]])
         out.append(fj.Scenario.build(dict(
             name=f"serial-{i}", plant=plant, controllers=[dict(type=drive)] * n,
@@ -209,16 +208,113 @@ def _serial(robot_plant, n_runs: int, seed: int, drive: str = "dsmc", protected:
     return out
 
 
+def _with_ratings(sc, ratings, protections):
+    d = sc.to_dict()
+    for jp, i_peak, prot in zip(d["plant"]["joints"], ratings, protections):
+        jp["inverter"].update(i_peak=float(i_peak), protection=prot)
+    return fj.Scenario.build(d)
+
+
+def _protect(scs, seed: int):
+    """``scs`` with a rated peak current on each inverter drawn about the peak phase current of the run without a
+    protection (0.3 to 0.9 times it or 1.05 to 1.5 times it, so that some pass their rating early, some late, some
+    never; every fourth inverter without a rating) and the protections trip, clamp and off mixed across runs and joints."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i, sc in enumerate(scs):
+        n = sc.plant.n
+        peak = fj.simulate(_with_ratings(sc, [1e9] * n, ["off"] * n)).per_joint("peak_i_phase")
+        over = [(i // 3 + j) % 2 == 0 for j in range(n)]
+        ratings = [0.0 if (i + j) % 4 == 3 else float(peak[j] * (rng.uniform(0.3, 0.9) if over[j] else
+                                                                 rng.uniform(1.05, 1.5))) for j in range(n)]
+        out.append(_with_ratings(sc, ratings, [["trip", "clamp", "off"][(i + 2 * j) % 3] for j in range(n)]))
+    return out
+
+
+def _protection_seen(res) -> dict:
+    """What the protections did over the runs: inverters tripped (and at how many distinct times), rated trip
+    inverters that did not trip, clamped ones, and ones with the protection off that passed their rating."""
+    seen = dict(tripped=0, times=set(), untripped=0, clamped=0, counted=0)
+    for r in res:
+        get = r.per_joint
+        for j, jp in enumerate(r.scenario.plant.joints):
+            inv = jp.inverter
+            if inv.i_peak <= 0:
+                continue
+            if inv.protection == "trip":
+                if int(get("fault")[j]):
+                    seen["tripped"] += 1
+                    seen["times"].add(float(get("fault_time")[j]))
+                else:
+                    seen["untripped"] += 1
+            seen["clamped"] += inv.protection == "clamp" and int(get("blocked_samples")[j]) > 0
+            seen["counted"] += inv.protection == "off" and int(get("over_rating_samples")[j]) > 0
+    return seen
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+@pytest.mark.parametrize("kind", ["dsmc", "pd", "open_dq", "foc"])
+def test_over_current_protection_in_lanes_equals_simulate(kind):
+    """The over-current protection (a rated peak current, docs/task.md §4) runs in lanes, its blocked samples a lane
+    mask: ratings drawn so that some inverters trip (at samples of their own), some are clamped, some only count and
+    some never pass theirs; switched (DSMC, PD), averaged (an open-loop dq drive, lane by lane) and the PWM carrier's
+    averaged inverter (FOC); every lane its scalar run's bits."""
+    scs = _protect(paper_lanes(kind, 12, seed=31), seed=32)
+    seen = _protection_seen(check_lanes(scs))
+    assert seen["tripped"] >= 2 and len(seen["times"]) >= 2 and seen["untripped"] >= 1, seen
+    assert seen["clamped"] >= 1 and seen["counted"] >= 1, seen
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_outer_loop_in_lanes_equals_simulate():
+    """A robot doing a task in lanes: the Panda under the robot-level outer loop (joint impedance with gravity
+    compensation and the computed-torque feed-forward, docs/task.md §1) around a minimum-jerk motion of its own per
+    run, the impedance gains drawn, its inverters protected (the ratings drawn low enough to trip some); two update
+    rates in one call, which are two structures (two batches); and a Panda without references, which
+    flexjoint.complete gives the loop holding its start pose. Every lane its scalar run's bits."""
+    rng = np.random.default_rng(41)
+    scs = []
+    for i, sc in enumerate(_serial(presets.arm("panda"), 8, seed=42)):
+        c = fj.complete(sc.with_updates(references=None))
+        q0 = np.array(c.initial.q)
+        outer = dict(c.outer.model_dump(), rate=[1e5, 2e4][i % 2],
+                     K=[k * float(rng.uniform(0.5, 2.0)) for k in c.outer.K],
+                     D=[d * float(rng.uniform(0.5, 2.0)) for d in c.outer.D])
+        motion = dict(type="minjerk", points=[q0.tolist(), (q0 + rng.uniform(2e-4, 1e-3, q0.size)).tolist()],
+                      durations=[float(rng.uniform(8e-4, 1.2e-3))], t_start=float(rng.uniform(0.0, 2e-4)))
+        scs.append(c.with_updates(outer=outer, motion=motion))
+    scs = _protect(scs, seed=43)
+    res = check_lanes(scs)
+    assert sorted(r.batch.lanes for r in res) == [4] * 8, [r.batch for r in res]
+    assert all(r.scenario.outer is not None for r in res)
+    seen = _protection_seen(res)
+    assert seen["tripped"] >= 1 and seen["untripped"] >= 1, seen
+    hold = [sc.with_updates(references=None) for sc in _serial(presets.arm("panda"), 3, seed=44)]
+    res = check_lanes(hold)
+    assert all(r.scenario.outer is not None and r.batch.lanes == 3 for r in res), [r.batch for r in res]
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_outer_loop_on_the_planar_arm_in_lanes_equals_simulate():
+    """The paper robot under the outer loop: the lanes take the n-joint path there, as fj_step does; the loop's tau_d
+    held between updates, its gains drawn per run."""
+    rng = np.random.default_rng(45)
+    scs = [sc.with_updates(references=None, outer=dict(type="impedance", rate=5e4,
+                                                      K=[float(rng.uniform(50, 400)) for _ in range(2)],
+                                                      D=[float(rng.uniform(1, 20)) for _ in range(2)]))
+           for sc in paper_lanes("sme", 5, seed=46)]
+    res = check_lanes(scs)
+    assert all(r.batch.lanes == 5 for r in res)
+
+
 @pytest.mark.filterwarnings("ignore::UserWarning")
 def test_what_the_lanes_refuse_runs_scalar_and_says_why():
-    """The over-current protection (a rated peak current, docs/task.md §4) and a robot-level outer loop are not in
-    the lanes: such runs go scalar, with the field named, and keep their bits."""
-    res = check_lanes(_serial(presets.arm("panda"), 2, seed=2, protected=True), expect_batched=False)
-    assert all("i_peak" in r.batch.note for r in res), [r.batch.note for r in res]
-    # no references: the serial arm holds its start pose under joint impedance (flexjoint.complete adds the loop)
-    task = [sc.with_updates(references=None) for sc in _serial(presets.arm("panda"), 2, seed=3)]
-    res = check_lanes(task, expect_batched=False)
-    assert all(r.scenario.outer is not None and "outer" in r.batch.note for r in res), [r.batch.note for r in res]
+    """The ideal drive (an ideal joint-torque source, docs/task.md §5) is not in the lanes: such runs go scalar, with
+    the kind named, and keep their bits."""
+    scs = [sc.with_updates(controllers=[dict(type="ideal")] * 7, references=None)
+           for sc in _serial(presets.arm("panda"), 2, seed=2)]
+    res = check_lanes(scs, expect_batched=False)
+    assert all("ideal" in r.batch.note for r in res), [r.batch.note for r in res]
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
@@ -337,6 +433,32 @@ def test_batch_simulator_equals_simulator_lane_by_lane():
     for i, s in enumerate(ss):
         assert same_bits(bs.result(i), s.result())
     assert bs.running.all() and bs.failure(0) is None
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_batch_simulator_under_an_outer_loop_equals_simulator():
+    """Chunks that end between the outer loop's update instants and a lane reset mid-run (its update phase then
+    apart from the others'): each lane as a Simulator stepped the same way, bit for bit, protections included."""
+    scs = [fj.complete(sc.with_updates(references=None, outer=dict(type="impedance", rate=1e5)))
+           for sc in _serial(presets.arm("panda"), 4, seed=51)]
+    scs = _protect(scs, seed=52)
+    bs = fj.BatchSimulator(scs)
+    ss = [fj.Simulator(sc) for sc in scs]
+    rng = np.random.default_rng(53)
+    for step in range(8):
+        n = int(rng.integers(1, 38))
+        bs.step(n)
+        for s in ss:
+            s.step(n)
+        if step == 3:
+            bs.reset([1])
+            ss[1].reset()
+        st = bs.state
+        for i, s in enumerate(ss):
+            for k, v in s.state.items():
+                assert st[k][i].tobytes() == v.tobytes(), (step, i, k)
+    for i, s in enumerate(ss):
+        assert same_bits(bs.result(i), s.result())
 
 
 @pytest.mark.parametrize("bad, match", [
