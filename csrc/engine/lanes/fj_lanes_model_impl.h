@@ -249,13 +249,22 @@ void FJ_LSYM(fj_serial_aba_z_lanes)(const fj_arm_lanes *a, const fj_arm *as, con
                                      const fj_vd *qd, const fj_vd *tau, const fj_vd *F, fj_vd *qdd);
 
 /* q_ddot of every lane: the serial arm's +z ABA in lanes (the one the scalar dispatch fj_serial_forward_cs takes for
- * it), any other arm by its own dispatch (fj_arm_forward_cs), lane by lane */
+ * it), the planar arm's table entry in lanes (fj_planar2.c's forward: sin/cos of q1, q2 by fj_sincos_rr, then
+ * fj_planar2_forward_cs with the constants fj_planar2_consts_init gives, which fj_plant_init kept in arm2), any
+ * other arm by its own dispatch (fj_arm_forward_cs), lane by lane */
 static inline void fj_arm_forward_cs_lanes(const fj_plant_coeffs_lanes *p, const fj_arm_ctx_lanes *arm,
                                            const fj_vd *q, const fj_vd *sq, const fj_vd *cq, const fj_vd *qd,
                                            const fj_vd *tau, const fj_vd *F, fj_vd *qdd) {
     const int n = arm->s->n;
     if (p->cs && arm->s->allz_ && arm->s->algo == FJ_SERIAL_ABA) {
         FJ_LSYM(fj_serial_aba_z_lanes)(arm->a, arm->s, sq, cq, qd, tau, F, qdd);
+        return;
+    }
+    if (!p->cs && arm->s->kind == FJ_ARM_PLANAR2) {
+        fj_vd s1, c1, s2, c2;
+        fj_sincos_rr_lanes(q[0], &s1, &c1);
+        fj_sincos_rr_lanes(q[1], &s2, &c2);
+        fj_planar2_forward_cs_lanes(&p->arm2, s1, c1, s2, c2, qd, tau, F, qdd);
         return;
     }
     for (int l = 0; l < FJ_LANES; ++l) {
