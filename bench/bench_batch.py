@@ -5,12 +5,16 @@ side by side in one process:
    every joint): 16 runs whose joint stiffness and motor constants are drawn +-10 % about the preset's, stepped scalar
    (fj_step, one run after the other) and batched (fj_batch_step), interleaved: `REPS` rounds of scalar then batched
    from the same initial states, the best thread CPU time of each giving the ratio (the paper robot's numbers are
-   bench/fj_bench_batch.c's, the C benchmark);
+   bench/fj_bench_batch.c's, the C benchmark); and the same Panda doing a task: the robot-level outer loop (joint
+   impedance with gravity compensation and feed-forward at 1 kHz, its gains drawn +-20 % about the tuning rule's)
+   around a minimum-jerk motion of its own per run (its first 10 ms timed), the inverters' over-current protection
+   checking every sample at the sized drives' ratings;
 2. a Monte Carlo sweep of the paper robot (case c, PD, DSMC and SME, stiffness, R and lambda0 drawn, 0.25 s at
    T_s = 2 us each): the same spec run with the batched lanes and with every run scalar (`run_sweep(lanes=False)`),
    one after the other in this process, wall and process CPU time, and the two Parquet outputs compared.
 
-    usage: python bench/bench_batch.py [--mc-runs N]   (default 480; the 10 000-run figure of docs/batch.md: 10002)
+    usage: python bench/bench_batch.py [--mc-runs N]   (default 480; the 10 000-run figure of docs/batch.md: 10002;
+                                                       0: no sweep)
 
 Every lane's final state and accumulators are checked against its scalar run (bit for bit); the script exits with
 status 1 if one differs.
@@ -42,14 +46,44 @@ def panda_scenarios(n_runs: int, duration: float) -> list:
     out = []
     for _ in range(n_runs):
         plant = dict(base)
-        plant["joints"] = [dict(j, k=j["k"] * rng.uniform(0.9, 1.1),
+        # the data sheets left out (the motor constants are drawn here); without the protection (no rating)
+        plant["joints"] = [dict({k: v for k, v in j.items() if k != "sheet"}, k=j["k"] * rng.uniform(0.9, 1.1),
                                 motor=dict(j["motor"], R=j["motor"]["R"] * rng.uniform(0.9, 1.1),
-                                           lambda0=j["motor"]["lambda0"] * rng.uniform(0.9, 1.1)))
+                                           lambda0=j["motor"]["lambda0"] * rng.uniform(0.9, 1.1)),
+                                inverter=dict(j["inverter"], i_peak=0.0))
                            for j in base["joints"]]
         n = len(plant["joints"])
         out.append(fj.Scenario.build(dict(name="panda", plant=plant, controllers=[dict(type="dsmc")] * n,
                                           references=[dict(type="sine", amplitude=2.0, frequency=4.0)] * n,
                                           settings=dict(duration=duration, sample_time=1e-6, record_rate=1e3))))
+    return out
+
+
+def panda_task_scenarios(n_runs: int, duration: float) -> list:
+    """The Panda doing a task: no references, so flexjoint.complete gives it the outer loop (1 kHz) and its tuned
+    gains, drawn +-20 % here; a minimum-jerk motion of 0.05 to 0.1 rad per joint in 0.5 s from the start pose; the
+    drives' ratings (the preset's sizing) kept, so the over-current protection checks every sample."""
+    rng = np.random.default_rng(22)
+    base = presets.arm("panda").model_dump()
+    out = []
+    for _ in range(n_runs):
+        plant = dict(base)
+        # the data sheets left out (the motor constants are drawn here), their ratings kept
+        plant["joints"] = [dict({k: v for k, v in j.items() if k != "sheet"}, k=j["k"] * rng.uniform(0.9, 1.1),
+                                motor=dict(j["motor"], R=j["motor"]["R"] * rng.uniform(0.9, 1.1),
+                                           lambda0=j["motor"]["lambda0"] * rng.uniform(0.9, 1.1)))
+                           for j in base["joints"]]
+        n = len(plant["joints"])
+        sc = fj.complete(fj.Scenario.build(dict(name="panda-task", plant=plant, controllers=[dict(type="dsmc")] * n,
+                                                settings=dict(duration=duration, sample_time=1e-6,
+                                                              record_rate=1e3))))
+        q0 = np.array(sc.initial.q)
+        outer = dict(sc.outer.model_dump(), K=[k * rng.uniform(0.8, 1.2) for k in sc.outer.K],
+                     D=[d * rng.uniform(0.8, 1.2) for d in sc.outer.D])
+        motion = dict(type="minjerk", points=[q0.tolist(), (q0 + rng.uniform(0.05, 0.1, n)).tolist()],
+                      durations=[0.5])
+        out.append(sc.with_updates(outer=outer, motion=motion))
+    assert all(jp.inverter.i_peak > 0 for sc in out for jp in sc.plant.joints)
     return out
 
 
@@ -150,18 +184,20 @@ def main() -> int:
     args = ap.parse_args()
     ok = True
     print(f"batched lanes: {best_isa()} ({lanes_per_vector('auto')} lanes per vector) is this CPU's best")
-    scs = panda_scenarios(16, 0.01)
-    for isa in [i for i in ("avx512", "avx2", "portable") if lib.fj_batch_width(
-            {"avx512": lib.FJ_ISA_AVX512, "avx2": lib.FJ_ISA_AVX2, "portable": lib.FJ_ISA_PORTABLE}[i])]:
-        if isa != "portable" and {"avx512": 3, "avx2": 2}[isa] > lib.fj_batch_isa_best():
-            continue
-        n = 10_000
-        ts, tb, same = lanes_against_scalar(scs, n, isa)
-        ok &= same
-        k = len(scs) * n
-        print(f"panda (7 joints, DSMC) {isa}: scalar {ts / k * 1e9:.0f} ns/sample, batched {tb / k * 1e9:.0f} "
-              f"ns/sample per lane, {ts / tb:.2f}x" + ("" if same else "  (LANES DIFFER FROM THE SCALAR RUNS)"))
-    ok &= monte_carlo(args.mc_runs)
+    for what, scs in (("panda (7 joints, DSMC)", panda_scenarios(16, 0.01)),
+                      ("panda task (outer loop 1 kHz, protection)", panda_task_scenarios(16, 0.01))):
+        for isa in [i for i in ("avx512", "avx2", "portable") if lib.fj_batch_width(
+                {"avx512": lib.FJ_ISA_AVX512, "avx2": lib.FJ_ISA_AVX2, "portable": lib.FJ_ISA_PORTABLE}[i])]:
+            if isa != "portable" and {"avx512": 3, "avx2": 2}[isa] > lib.fj_batch_isa_best():
+                continue
+            n = 10_000
+            ts, tb, same = lanes_against_scalar(scs, n, isa)
+            ok &= same
+            k = len(scs) * n
+            print(f"{what} {isa}: scalar {ts / k * 1e9:.0f} ns/sample, batched {tb / k * 1e9:.0f} "
+                  f"ns/sample per lane, {ts / tb:.2f}x" + ("" if same else "  (LANES DIFFER FROM THE SCALAR RUNS)"))
+    if args.mc_runs > 0:
+        ok &= monte_carlo(args.mc_runs)
     return 0 if ok else 1
 
 
