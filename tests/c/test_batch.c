@@ -433,7 +433,7 @@ static void compare(bench *B, const char *isa, const char *what, int n_lanes) {
  * clamped, samples over the rating only counted (checked on the scalar runs, which the lanes equal) */
 static void check_protection(const bench *B, const char *name, int n_lanes) {
     int tripped = 0, untripped = 0, clamped = 0, unclamped = 0, counted = 0, trip_ks = 0;
-    int64_t first_k = -1;
+    int64_t ks[MAXL * FJ_MAX_JOINTS];
     for (int l = 0; l < n_lanes; ++l)
         for (int j = 0; j < B->m[l].n; ++j) {
             const fj_inverter_state *is = &B->s[l].inv[j];
@@ -445,7 +445,9 @@ static void check_protection(const bench *B, const char *name, int n_lanes) {
             }
             if (inv->protection == FJ_PROTECT_TRIP) {
                 tripped += is->tripped, untripped += !is->tripped;
-                if (is->tripped && is->trip_k != first_k) trip_ks += 1, first_k = first_k < 0 ? is->trip_k : first_k;
+                int seen = 0;
+                for (int i = 0; is->tripped && i < trip_ks; ++i) seen |= ks[i] == is->trip_k;
+                if (is->tripped && !seen) ks[trip_ks++] = is->trip_k;
             }
             if (inv->protection == FJ_PROTECT_CLAMP) clamped += is->n_blocked > 0, unclamped += is->n_blocked == 0;
             if (inv->protection == FJ_PROTECT_OFF) {
