@@ -484,23 +484,11 @@ static __attribute__((noinline)) void outer_lanes(grp *G, work *w, smp *S, const
     }
 }
 
-/* sense, drive, inverter, account of joint j */
-static inline FJ_ALWAYS_INLINE void joint_sample(grp *G, work *w, smp *S, int j, const int n, const int planar2) {
+/* drive and inverter of joint j, the drive seeing me; blocking: some lanes' protection blocks the sample (S->block),
+ * a constant of each instance, so that the sample loop's own copy has none of the blocked lanes' code */
+static inline FJ_ALWAYS_INLINE void drive_inverter(grp *G, work *w, smp *S, int j, const fjc_meas_lanes *me,
+                                                   const int blocking) {
     const fj_batch_params_lanes *P = G->P;
-    const fj_vd *x = w->x;
-    /* sense (ideal: the drive sees the truth, whose reference field is the drive's only) */
-    fj_measure_ideal_impl_lanes(&P->plant, x, S->k[0], j, &S->truth[j], !planar2);
-    fjc_meas_lanes *me = &S->truth[j];
-    if (G->sense_model[j]) {
-        sense_by_lane(G, w, S, j);
-        me = &S->meas[j];
-    }
-    me->ref = S->ref[j];
-    /* the over-current protection (the lanes with a rated peak current): S->block, the lanes it blocks */
-    const int guarded = G->any_guard[j];
-    if (guarded) guard_lanes(G, w, S, j);
-    const int blocking = guarded && fj_vany(S->block);
-    /* drive and inverter */
     const fjc_meas_lanes *tr = &S->truth[j];
     fj_accum_lanes *a = &w->acc[j];
     const fj_inverter_lanes *ip = &P->plant.inverter[j];
@@ -561,6 +549,33 @@ static inline FJ_ALWAYS_INLINE void joint_sample(grp *G, work *w, smp *S, int j,
             if (G->any_loss[j]) losses(G, w, S, j, NULL);
         }
     }
+}
+/* ... in a sample that the protection blocks in some lanes (out of line) */
+static __attribute__((noinline)) void drive_inverter_blocked(grp *G, work *w, smp *S, int j,
+                                                             const fjc_meas_lanes *me) {
+    drive_inverter(G, w, S, j, me, 1);
+}
+
+/* sense, drive, inverter, account of joint j */
+static inline FJ_ALWAYS_INLINE void joint_sample(grp *G, work *w, smp *S, int j, const int n, const int planar2) {
+    const fj_batch_params_lanes *P = G->P;
+    const fj_vd *x = w->x;
+    /* sense (ideal: the drive sees the truth, whose reference field is the drive's only) */
+    fj_measure_ideal_impl_lanes(&P->plant, x, S->k[0], j, &S->truth[j], !planar2);
+    fjc_meas_lanes *me = &S->truth[j];
+    if (G->sense_model[j]) {
+        sense_by_lane(G, w, S, j);
+        me = &S->meas[j];
+    }
+    me->ref = S->ref[j];
+    /* the over-current protection (the lanes with a rated peak current): S->block, the lanes it blocks; then the
+     * drive and the inverter */
+    const int guarded = G->any_guard[j];
+    if (guarded) guard_lanes(G, w, S, j);
+    if (guarded && fj_vany(S->block)) drive_inverter_blocked(G, w, S, j, me);
+    else drive_inverter(G, w, S, j, me, 0);
+    const fjc_meas_lanes *tr = &S->truth[j];
+    fj_accum_lanes *a = &w->acc[j];
     /* account: the accumulators of fj_account, lanes */
     const fj_joint_lanes *jp = &P->plant.joint[j];
     const fjc_out_lanes *out = &w->out[j];
@@ -625,8 +640,8 @@ static inline FJ_ALWAYS_INLINE void run_group(grp *G, work *w, smp *S, int64_t n
     for (int64_t step = 0; step < n_samples && G->live; ++step) {
         /* sense: the mechanics at t_k (k1's mechanical part, q_ddot for tau_ddot) and the references */
         S->t = S->kd * P->T_s;
-        /* task: the outer loop's update in the lanes at an update instant */
-        if (G->outer && fj_vany(S->live & (w->outer_phase == 0))) outer_lanes(G, w, S, n);
+        /* task: the outer loop's update in the lanes at an update instant (never on the planar fast path) */
+        if (!planar2 && G->outer && fj_vany(S->live & (w->outer_phase == 0))) outer_lanes(G, w, S, n);
         fj_start_deriv_lanes(p, &G->arm, x, S->sq, S->cq, S->th, S->k[0], n, planar2);
         eval_refs(G, S->t, S->ref);
         S->rec = fj_vany(S->live & (w->rec_phase == 0)) ? record_lanes(G, w, S) : 0u;
@@ -638,7 +653,7 @@ static inline FJ_ALWAYS_INLINE void run_group(grp *G, work *w, smp *S, int64_t n
         if (S->rec) records(G, w, S, n);
         w->rec_phase += 1;
         w->rec_phase = fj_vsel_i(w->rec_phase == P->record_every, fj_vsplat_i(0), w->rec_phase);
-        if (G->outer) {
+        if (!planar2 && G->outer) {
             w->outer_phase += 1;
             w->outer_phase = fj_vsel_i(w->outer_phase == fj_vsplat_i(G->every), fj_vsplat_i(0), w->outer_phase);
         }
