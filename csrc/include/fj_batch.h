@@ -49,8 +49,9 @@ typedef struct {
 /* Can model m run in a lane? 1 if so; 0 with why->field naming the reason (e.g. "inverter[0].kind = pwm: exact
  * switching instants split each sample at the lane's own instants; runs scalar"). @pre fj_model_init(m). */
 int fj_batch_supports(const fj_model *m, fj_error *why);
-/* The structure of model m as integers (joint count, arm kind and its dynamics path, substeps, per joint the drive,
- * inverter and sensing kinds, ...): models whose keys are equal can share a batch. Writes at most n_key entries and
+/* The structure of model m as integers (joint count, arm kind and its dynamics path, substeps, the outer loop's kind
+ * and update period, per joint the drive, inverter and sensing kinds, ...): models whose keys are equal can share a
+ * batch. Writes at most n_key entries and
  * returns how many it wrote (-1 if n_key is too small). @pre fj_model_init(m). */
 int fj_batch_key(const fj_model *m, int64_t *key, int n_key);
 /* The lanes: n_lanes models (each through fj_model_init, all supported and with equal keys) and their data (each
