@@ -218,7 +218,8 @@ def _with_ratings(sc, ratings, protections):
 def _protect(scs, seed: int):
     """``scs`` with a rated peak current on each inverter drawn about the peak phase current of the run without a
     protection (0.3 to 0.9 times it or 1.05 to 1.5 times it, so that some pass their rating early, some late, some
-    never; every fourth inverter without a rating) and the protections trip, clamp and off mixed across runs and joints."""
+    never; every fourth inverter without a rating) and the protections trip, clamp and off mixed across runs and
+    joints."""
     rng = np.random.default_rng(seed)
     out = []
     for i, sc in enumerate(scs):
