@@ -332,6 +332,13 @@ static void mk_outer(fj_model *m, int l, double *x0) {
     paper_lane(m, "dsmc", l, x0);
     outer_on(m, motion2, 23);
 }
+/* the outer loop over FOC on the PWM carrier's averaged model (its drive at the carrier's updates, lane by lane), the
+ * protections mixed */
+static void mk_outer_foc(fj_model *m, int l, double *x0) {
+    mk_foc_avg(m, l, x0);
+    outer_on(m, motion2, 8);
+    protect(m, l, -1, 1.0, 60.0);
+}
 /* a robot doing a task: a serial arm under the outer loop, its inverters protected */
 static void mk_task(fj_model *m, int l, double *x0) {
     mk_serial(m, l, x0);
@@ -354,7 +361,8 @@ static const scenario SCENARIOS[] = {
     {"diverging lanes", mk_diverge, 3000},
     {"protection: trip", mk_trip, 6000}, {"protection: clamp", mk_clamp, 6000}, {"protection: off", mk_off, 3000},
     {"protection, averaged inverter", mk_protect_avg, 3000}, {"protection, pwm averaged", mk_protect_foc, 800},
-    {"outer loop", mk_outer, 3000}, {"task: serial arm, outer loop, protection", mk_task, 2000},
+    {"outer loop", mk_outer, 3000}, {"outer loop, protection, pwm averaged", mk_outer_foc, 800},
+    {"task: serial arm, outer loop, protection", mk_task, 2000},
 };
 
 static int same_inv(const fj_inverter_state *a, const fj_inverter_state *b) {
