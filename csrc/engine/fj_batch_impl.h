@@ -47,10 +47,18 @@ fj_status fj_batch_run_portable(fj_batch *b, int64_t n_samples);
 fj_status fj_batch_run_avx2(fj_batch *b, int64_t n_samples);
 fj_status fj_batch_run_avx512(fj_batch *b, int64_t n_samples);
 
+/* The thermal stage's part in lanes (docs/batch.md §3): lane l's plant coefficients in its group's widened
+ * parameters set at the temperatures its data holds (d->th: R(T_w), k_t(T_m)), the fields fj_plant_coeffs_thermal
+ * sets, of each joint with a network. fj_batch_step calls it at the start of a call, the kernel after each sample. */
+void fj_batch_lane_thermal(fj_batch *b, int l);
+
 /* fj_step's failure reports (fj_step.c), shared with the lanes so that a lane stops with the report its scalar run
  * gives: the state went non-finite (x_last at t_k, x_bad at t_k + T_s), or the reference, measurement or drive
  * output of sample k did (ref: each joint's reference of that sample). */
 fj_status fj_diverged(const fj_model *m, fj_data *d, const double *x_last, const double *x_bad);
 fj_status fj_diverged_inputs(const fj_model *m, fj_data *d, const double *x, const fjc_ref *const *ref);
+/* fj_step's motion column of the record rows under an outer loop (fj_step_cold.c): the q_ref of rows row0 ..
+ * rec_count - 1, written from sample k0 on */
+void fj_record_motion(const fj_model *m, fj_data *d, int64_t k0, int64_t row0);
 
 #endif

@@ -89,7 +89,7 @@ typedef struct {
     fj_vd dead_time;
     fj_inverter_loss_lanes loss;
     fj_vd i_peak;
-    int protection; /* the over-current protection, which the lanes refuse (fj_batch_supports) */
+    int protection; /* the over-current protection's reaction: lane masks of the kernel (group_init) */
     char pad2_[FJ_LGAP(fj_inverter, i_peak, protection, sizeof(fj_vd)) + FJ_LANES * 8 - 4];
 } fj_inverter_lanes;
 FJ_LANES_AT(fj_inverter, U0);
@@ -109,7 +109,7 @@ typedef struct {
     int updates;
     char pad1_[FJ_LGAP(fj_inverter_coeffs, updates, T_c, 4)];
     fj_vd T_c, T_u, half, dt_fpwm;
-    int guard; /* the over-current protection's check, which the lanes refuse (fj_batch_supports) */
+    int guard; /* the over-current protection's check: a lane mask of the kernel (group_init) */
     char pad2_[FJ_LANES * 8 - 4];
 } fj_inverter_coeffs_lanes;
 FJ_LANES_AT(fj_inverter_coeffs, U_dc);
@@ -159,12 +159,15 @@ typedef struct {
     fj_arm_lanes arm;
     fj_joint_lanes joint[FJ_LN];
     fj_inverter_lanes inverter[FJ_LN];
+    /* thermal[]: the motors' thermal networks, which the lanes refuse (fj_batch_supports) */
+    char thermal_[FJ_LANES * FJ_LN * sizeof(fj_thermal)];
     fj_vd k_t[FJ_LN], u_max[FJ_LN];
     fj_plant_coeffs_lanes c;
 } fj_plant_lanes;
 FJ_LANES_AT(fj_plant, arm);
 FJ_LANES_AT(fj_plant, joint);
 FJ_LANES_AT(fj_plant, inverter);
+FJ_STATIC_ASSERT(offsetof(fj_plant_lanes, thermal_) == FJ_LOFF(offsetof(fj_plant, thermal)), fj_plant_thermal_lanes);
 FJ_LANES_AT(fj_plant, k_t);
 FJ_LANES_AT(fj_plant, u_max);
 FJ_LANES_AT(fj_plant, c);
@@ -249,13 +252,22 @@ void FJ_LSYM(fj_serial_aba_z_lanes)(const fj_arm_lanes *a, const fj_arm *as, con
                                      const fj_vd *qd, const fj_vd *tau, const fj_vd *F, fj_vd *qdd);
 
 /* q_ddot of every lane: the serial arm's +z ABA in lanes (the one the scalar dispatch fj_serial_forward_cs takes for
- * it), any other arm by its own dispatch (fj_arm_forward_cs), lane by lane */
+ * it), the planar arm's table entry in lanes (fj_planar2.c's forward: sin/cos of q1, q2 by fj_sincos_rr, then
+ * fj_planar2_forward_cs with the constants fj_planar2_consts_init gives, which fj_plant_init kept in arm2), any
+ * other arm by its own dispatch (fj_arm_forward_cs), lane by lane */
 static inline void fj_arm_forward_cs_lanes(const fj_plant_coeffs_lanes *p, const fj_arm_ctx_lanes *arm,
                                            const fj_vd *q, const fj_vd *sq, const fj_vd *cq, const fj_vd *qd,
                                            const fj_vd *tau, const fj_vd *F, fj_vd *qdd) {
     const int n = arm->s->n;
     if (p->cs && arm->s->allz_ && arm->s->algo == FJ_SERIAL_ABA) {
         FJ_LSYM(fj_serial_aba_z_lanes)(arm->a, arm->s, sq, cq, qd, tau, F, qdd);
+        return;
+    }
+    if (!p->cs && arm->s->kind == FJ_ARM_PLANAR2) {
+        fj_vd s1, c1, s2, c2;
+        fj_sincos_rr_lanes(q[0], &s1, &c1);
+        fj_sincos_rr_lanes(q[1], &s2, &c2);
+        fj_planar2_forward_cs_lanes(&p->arm2, s1, c1, s2, c2, qd, tau, F, qdd);
         return;
     }
     for (int l = 0; l < FJ_LANES; ++l) {
