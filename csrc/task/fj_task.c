@@ -86,8 +86,8 @@ void fj_outer_update(const fj_outer *o, const fj_arm *a, int n, double t, const 
     if (o->gravity) fj_arm_inverse(a, q, NULL, NULL, 1, g);
     /* M(q_d) q_ddot_d + C(q_d, q_dot_d) q_dot_d: the RNEA along the motion, without gravity */
     if (o->feedforward) fj_arm_inverse(a, q_d, qd_d, qdd_d, 0, ff);
-    /* tau_d = g(q) + K (q_d - q) + D (q_dot_d - q_dot) + ff */
+    /* tau_d = g(q) + K (q_d - q) + D (q_dot_d - q_dot) + ff, plus the caller's residual (0: the law's bits) */
     for (int j = 0; j < n; ++j)
-        s->tau_d[j] = g[j] + o->K[j] * (q_d[j] - q[j]) + o->D[j] * (qd_d[j] - qd[j]) + ff[j];
+        s->tau_d[j] = g[j] + o->K[j] * (q_d[j] - q[j]) + o->D[j] * (qd_d[j] - qd[j]) + ff[j] + s->tau_res[j];
     s->n_updates += 1;
 }

@@ -36,10 +36,12 @@ typedef struct {
     double t0, dt;             /* time of row 0 [s], row spacing [s] > 0 */
 } fj_outer;
 
-/* The outer loop's state: its output, held between updates. */
+/* The outer loop's state: its output, held between updates, and a residual input added to it. */
 typedef struct {
     double tau_d[FJ_MAX_JOINTS];   /* each joint's torque reference since the last update [N m] */
     int64_t n_updates;             /* updates done */
+    double tau_res[FJ_MAX_JOINTS]; /* a residual torque added to each joint's tau_d at every update [N m]: the
+                                    * caller's input (a learning agent's action, fj_env.h), 0 after fj_data_reset */
 } fj_outer_state;
 
 /* Validates the outer loop for the n-joint arm a (FJ_EARG with err naming "outer.<field>"); FJ_OUTER_NONE is
@@ -47,7 +49,8 @@ typedef struct {
 fj_status fj_outer_check(const fj_outer *o, const fj_arm *a, int n, fj_error *err);
 /* The motion at time t [s]: q_d, q_dot_d, q_ddot_d (n values each; the quintic Hermite interpolation above). */
 void fj_outer_motion(const fj_outer *o, int n, double t, double *q_d, double *qd_d, double *qdd_d);
-/* One update at time t from the measured q, q_dot (n values): s->tau_d. @pre fj_outer_check(o) == FJ_OK. */
+/* One update at time t from the measured q, q_dot (n values): s->tau_d (the law plus s->tau_res).
+ * @pre fj_outer_check(o) == FJ_OK. */
 void fj_outer_update(const fj_outer *o, const fj_arm *a, int n, double t, const double *q, const double *qd,
                      fj_outer_state *s);
 

@@ -471,6 +471,15 @@ static void test_task(const double *x0) {
             CHECK(fabs(d.outer.tau_d[j] - G[j]) < 1e-9, "outer: tau_d[%d] = %g, g = %g", j, d.outer.tau_d[j], G[j]);
         }
         CHECK(d.outer.n_updates == 200, "outer: %lld updates", (long long)d.outer.n_updates);
+        /* the residual input: added to tau_d at the next update, zero again after a reset */
+        CHECK(fj_data_reset(&m, &d, xs, 12) == FJ_OK, "reset outer");
+        double tau_law[2] = {d.outer.tau_d[0], d.outer.tau_d[1]};
+        d.outer.tau_res[0] = 2.0;
+        CHECK(fj_step(&m, &d, 1) == FJ_OK, "step outer with a residual");
+        CHECK(d.outer.tau_d[0] == tau_law[0] + 2.0 && d.outer.tau_d[1] == tau_law[1], "residual: tau_d = %.17g, %.17g",
+              d.outer.tau_d[0], d.outer.tau_d[1]);
+        CHECK(d.ref_ext[0].tau_d == tau_law[0] + 2.0, "residual: the drive's reference %.17g", d.ref_ext[0].tau_d);
+        CHECK(fj_data_reset(&m, &d, xs, 12) == FJ_OK && d.outer.tau_res[0] == 0.0, "residual after a reset");
         m.outer.K[0] = -1.0;
         CHECK(fj_model_init(&m, &d) == FJ_EARG && strncmp(d.err.field, "outer.K[0]", 10) == 0, "K < 0: %s",
               d.err.field);
