@@ -11,14 +11,15 @@ single environment and native vector environment, beside gym-electric-motor's PM
 - exact switching beside: leg duties on the PWM inverter with its switching instants, 1 us samples (100 per step),
   single and vector (the lanes do not take exact instants: every run scalar, still one C call per step);
 - the Python overhead beside: a `Simulator` loop of 50-sample steps (DSMC at 1 us) with the torque reference set
-  before each, against the torque environment with the same inner loop and 50 samples per step.
+  before each, against the torque environment with the same inner loop and 50 samples per step;
+- the arm environment (`ArmResidual-v0`: the Panda, FOC, one 1 ms outer-loop period per step), single and vector.
 
 Each figure is the best of `--repeat` rounds (every round measures every row once, gym-electric-motor first) of
 `--steps` environment steps (fewer for the slower rows), by the thread's CPU time (one core) and by wall time. gym-electric-motor runs in the interpreter given by `--gem-python` (or the environment variable
 FLEXJOINT_GEM_PYTHON; default: this interpreter if it imports gym_electric_motor), as a child process running
 this same file with `--gem-child`; it is skipped, and said so, when there is none.
 
-    usage: python bench/bench_envs.py [--steps N] [--repeat R] [--gem-python PATH] [--out FILE.json]
+    usage: python bench/bench_envs.py [--steps N] [--repeat R] [--gem-python PATH] [--out FILE.json] [--rows TEXT]
 """
 
 from __future__ import annotations
@@ -164,6 +165,43 @@ def fj_torque(n_envs: int, steps: int, repeat: int) -> dict:
                 sample_time=env.cfg.T_s)
 
 
+def fj_arm(n_envs: int, steps: int, repeat: int, **cfg) -> dict:
+    """The arm environment (the Panda's pick and place, FOC at 25 us, one outer-loop period of 1 ms per step: 40
+    samples of 7 joints), a small constant residual: single (n_envs = 0) or vector (next-step autoreset)."""
+    import flexjoint.envs as fe
+
+    env = fe.FlexjointVectorEnv(n_envs, "arm", **cfg) if n_envs else fe.FlexjointEnv("arm", **cfg)
+    env.reset(seed=0)
+    a = np.full(env.action_space.shape, 0.05)
+
+    def loop(n):
+        for _ in range(n):
+            _, _, te, tr, _ = env.step(a)
+            if not n_envs and (te or tr):
+                env.reset()
+
+    notes = env.lane_notes[0] if n_envs else "scalar"
+    return dict(_timed(loop, steps, repeat, per_step=max(n_envs, 1)), samples_per_step=env._runs.spec_dict["samples"],
+                sample_time=env.metadata["sample_time"], lanes=notes)
+
+
+def arm_simulator(steps: int, repeat: int) -> dict:
+    """The arm environment's run without the environment: a `Simulator` of its scenario stepped by 40 samples (one
+    outer-loop period) from Python, no records: what the engine costs per step."""
+    import flexjoint as fj
+    from flexjoint.envs.config import make_config, scenario_of
+
+    sim = fj.Simulator(scenario_of(make_config("arm", {})), record=False)
+
+    def loop(n):
+        for k in range(n):
+            if k % 2500 == 2499:
+                sim.reset()
+            sim.step(40)
+
+    return dict(_timed(loop, steps, repeat), samples_per_step=40, sample_time=2.5e-5)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=20000, help="environment steps per round (default 20000)")
@@ -172,6 +210,7 @@ def main():
                     help="the interpreter that has gym-electric-motor")
     ap.add_argument("--gem-child", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--out", help="write the numbers as JSON")
+    ap.add_argument("--rows", default="", help="only the rows whose name contains this (e.g. 'arm')")
     args = ap.parse_args()
     if args.gem_child:
         print(json.dumps(gem_child(args.steps, args.repeat)))
@@ -194,7 +233,14 @@ def main():
         ("Simulator loop: set_reference + step(50), DSMC at 1 us", lambda: simulator_loop(max(S // 4, 200), 1)),
         ("flexjoint single, torque, DSMC inner loop, 50 samples", lambda: fj_torque(0, max(S // 4, 200), 1)),
         ("flexjoint vector x16, torque, DSMC inner loop, 50 samples", lambda: fj_torque(16, max(S // 16, 100), 1)),
+        ("Simulator loop: step(40) of the arm's scenario (Panda, FOC)", lambda: arm_simulator(max(S // 10, 100), 1)),
+        ("flexjoint single, arm (Panda, FOC), 40 samples x 7 joints", lambda: fj_arm(0, max(S // 10, 100), 1)),
+        ("flexjoint vector x16, arm (Panda, FOC), 40 samples x 7 joints", lambda: fj_arm(16, max(S // 40, 50), 1)),
+        ("flexjoint vector x64, arm (Panda, FOC), 40 samples x 7 joints", lambda: fj_arm(64, max(S // 160, 20), 1)),
+        ("flexjoint vector x16, arm (Panda, FOC), scalar runs (lanes=False)", lambda: fj_arm(16, max(S // 40, 50), 1,
+                                                                                           lanes=False)),
     ]
+    plan = [(name, f) for name, f in plan if args.rows in name]
     best: dict = {}
     gem, why = None, ""
     for _ in range(R):

@@ -23,7 +23,8 @@ def test_the_checker_passes_on_every_registered_id(env_id):
     names = env.unwrapped.metadata["channels"]
     assert len(names) == env.observation_space.shape[0]
     # the registered time limit, kept inside too (the C layer truncates at the same step as the wrapper)
-    assert env.spec.max_episode_steps == fe.MAX_EPISODE_STEPS == env.unwrapped.cfg.max_episode_steps
+    want = fe.ARM_EPISODE_STEPS if env_id == "flexjoint/ArmResidual-v0" else fe.MAX_EPISODE_STEPS
+    assert env.spec.max_episode_steps == want == env.unwrapped.cfg.max_episode_steps
 
 
 @pytest.mark.parametrize("env_id", sorted(fe.IDS))
@@ -216,7 +217,7 @@ def test_a_termination_needs_a_reset():
         _, r, term, trunc, info = env.step(np.array([0.0, 1.0]))
         if term:
             break
-    assert term and info["why"] == 0 and info["done"] == "terminated"
+    assert term and info["why"] == "i_limit" and info["done"] == "terminated"
     assert r < -5  # r_end
     with pytest.raises(fe.ResetNeeded, match="its episode ended"):
         env.step(np.zeros(2))
@@ -368,7 +369,7 @@ def test_a_joint_limit_terminates():
         _, r, term, trunc, info = env.step(np.array([0.3]))  # 18 N m on the braked link: about 1 rad/s
         if term:
             break
-    assert term and info["why"] == 1 and 5 < k < 100
+    assert term and info["why"] == "q_limit" and 5 < k < 100
 
 
 def test_pairs_may_be_lists_but_stay_strictly_typed():
@@ -403,3 +404,245 @@ def test_any_action_is_taken_or_refused_without_a_trace():
         assert a_env.observation_space.contains(ra[0])
 
     one()
+
+
+# ---------------------------------------------------------------------------------------------- the ends
+def _run_until_end(env, action, steps):
+    for k in range(steps):
+        _, r, term, trunc, info = env.step(action)
+        if term or trunc:
+            return k, r, term, info
+    return steps, r, term, info
+
+
+def test_the_inverters_rated_peak_is_the_default_current_limit():
+    """A joint whose inverter has a rating i_peak: the episode ends at the step in which a phase current passes it
+    (the inverter's own check of every sample), why 'i_peak'; an explicit i_limit overrides it (|i_dq| after the
+    step). Single and vector."""
+    joint = {"inverter": {"i_peak": 3.0, "protection": "off"}}
+    env = fe.FlexjointEnv(joint=joint, i_ref_max=1.0)
+    lim = env._runs.spec_dict["limit"][0]
+    assert env._runs.spec_dict["limit_names"] == ["i_peak"] and lim["hi"] == 3.0
+    assert env.observation_space.high[0] == 6.0  # currents within 2 i_peak
+    env.reset(seed=0)
+    k, r, term, info = _run_until_end(env, np.array([0.0, 0.3]), 200)
+    assert term and info["why"] == "i_peak" and r < -5
+    explicit = fe.FlexjointEnv(joint=joint, i_ref_max=1.0, i_limit=25.0)
+    assert explicit._runs.spec_dict["limit_names"] == ["i_limit"]
+    explicit.reset(seed=0)
+    k2, _, term2, _ = _run_until_end(explicit, np.array([0.0, 0.3]), 200)
+    assert k2 > k  # 25 A takes longer than 3 A
+    v = fe.FlexjointVectorEnv(2, joint=joint, i_ref_max=1.0, autoreset_mode="disabled")
+    v.reset(seed=[0, 1])
+    for _ in range(200):
+        _, _, term, _, info = v.step(np.array([[0.0, 0.3], [0.0, 0.0]]))
+        if term.any():
+            break
+    assert list(term) == [True, False] and info["why"][0] == "i_peak" and info["_why"][0]
+
+
+THERMAL = {"motor": {"thermal": {"R_th1": 2.0, "tau_w": 0.05, "T_ambient": 25.0, "T_max": 25.5, "T_w0": 25.0}}}
+
+
+def test_the_winding_beyond_t_max_terminates():
+    """A thermal network on the motor: T_w (the run's data) beyond its T_max ends the episode, why 'T_max'; single
+    and vector, the lane the single environment's bits."""
+    env = fe.FlexjointEnv(joint=THERMAL, i_ref_max=1.0)
+    assert env._runs.spec_dict["limit_names"] == ["i_limit", "T_max"]
+    env.reset(seed=0)
+    k, r, term, info = _run_until_end(env, np.array([0.1, 0.0]), 1000)  # a d-axis current: heat, no torque
+    assert term and info["why"] == "T_max" and 2 < k < 1000
+    cold = fe.FlexjointEnv(joint=THERMAL, i_ref_max=1.0)
+    cold.reset(seed=0)
+    assert _run_until_end(cold, np.array([0.0, 0.0]), k + 5)[2] is False  # no current, no heat
+    v = fe.FlexjointVectorEnv(3, joint=THERMAL, i_ref_max=1.0, autoreset_mode="disabled")
+    assert v.lane_notes[0].startswith("batched")
+    v.reset(seed=[0, 0, 0])
+    for kk in range(1000):
+        _, _, term, _, info = v.step(np.array([[0.1, 0.0], [0.0, 0.0], [0.1, 0.0]]))
+        if term.any():
+            break
+    assert kk == k and list(term) == [True, False, True] and info["why"][0] == info["why"][2] == "T_max"
+
+
+# ---------------------------------------------------------------------------------------------- the arm
+ARM = "flexjoint/ArmResidual-v0"
+
+
+@pytest.fixture(scope="module")
+def arm_env():
+    return gym.make(ARM).unwrapped
+
+
+def test_the_arm_environment_tracks_the_pick_and_place(arm_env):
+    """The Panda's pick and place under impedance and FOC, the agent's residual zero: the episode runs to its time
+    limit (2.5 s), the error small; observations named per joint, the limits the URDF's, the rated peaks and T_max."""
+    env = arm_env
+    names = env.metadata["channels"]
+    assert names[0] == "q_d[panda_joint1]" and "q_err[panda_joint7]" in names and "i_q[panda_joint3]" in names
+    assert len(names) == 7 * 7 and env.action_space.shape == (7,)
+    why = env._runs.spec_dict["limit_names"]
+    assert why[:7] == [f"q_limit panda_joint{j}" for j in range(1, 8)]
+    assert why[7:14] == [f"i_peak panda_joint{j}" for j in range(1, 8)]
+    assert why[14:] == [f"T_max panda_joint{j}" for j in range(1, 8)]
+    obs, info = env.reset(seed=0)
+    e = [names.index(f"q_err[panda_joint{j}]") for j in range(1, 8)]
+    worst, ret, k = 0.0, 0.0, 0
+    while True:
+        obs, r, term, trunc, info = env.step(np.zeros(7))
+        worst, ret, k = max(worst, float(np.abs(obs[e]).max())), ret + r, k + 1
+        if term or trunc:
+            break
+    assert trunc and not term and k == fe.ARM_EPISODE_STEPS and worst < 0.05
+    assert info["observations_clipped"] == 0
+
+
+def test_the_residual_moves_the_arm(arm_env):
+    """The residual is added to tau_d: a constant residual on joint 1 drives its error away from the zero
+    residual's, in its direction."""
+    env = arm_env
+    i = env.metadata["channels"].index("q_err[panda_joint1]")
+    out = {}
+    for a in (-1.0, 0.0, 1.0):
+        env.reset(seed=0)
+        act = np.zeros(7)
+        act[0] = a
+        for _ in range(100):
+            obs = env.step(act)[0]
+        out[a] = obs[i]
+    assert out[-1.0] < out[0.0] < out[1.0] and out[1.0] - out[0.0] > 1e-3
+
+
+def test_the_residual_is_added_to_the_outer_loops_output(arm_env):
+    """At the step's update the outer loop's tau_d is its law plus the action times the scale (a fraction of the
+    URDF's effort limit), exactly; the residual is zero after a reset."""
+    env = arm_env
+    d = env._runs.builts[0].d
+    scale = [a["scale"] for a in env._runs.spec_dict["act"]]
+    assert scale == pytest.approx([8.7] * 4 + [1.2] * 3)
+    env.reset(seed=0)
+    env.step(np.zeros(7))
+    law = [d.outer.tau_d[j] for j in range(7)]
+    act = np.linspace(-1.0, 1.0, 7)
+    env.reset(seed=0)
+    env.step(act)
+    assert [d.outer.tau_d[j] for j in range(7)] == [law[j] + scale[j] * act[j] for j in range(7)]
+    env.reset(seed=0)
+    assert [d.outer.tau_res[j] for j in range(7)] == [0.0] * 7
+
+
+def test_an_arm_lane_is_the_single_arm_environment_bit_for_bit(arm_env):
+    """Residuals that differ per lane and per step: every lane of the vector environment (batched lanes, each with
+    the outer loop's update lane by lane) equals the single environment (scalar runs) with the same seeds and
+    actions, across an autoreset; and the lanes equal the vector environment's scalar runs."""
+    n, steps = 3, 120
+    rng = np.random.default_rng(7)
+    acts = rng.uniform(-0.5, 0.5, (steps, n, 7))
+    acts[:, 1] *= 0.2
+    res = {}
+    for lanes in (True, False):
+        v = fe.FlexjointVectorEnv(n, task="arm", lanes=lanes, max_episode_steps=50)
+        assert all(x.startswith("batched" if lanes else "scalar") for x in v.lane_notes), v.lane_notes
+        obs, _ = v.reset(seed=[3, 4, 5])
+        O, R, T = [obs], [], []
+        for k in range(steps):
+            o, r, te, tr, _ = v.step(acts[k])
+            O.append(o), R.append(r), T.append(te | tr)
+        res[lanes] = np.array(O), np.array(R), np.array(T)
+    for x, y in zip(res[True], res[False]):
+        assert np.array_equal(x, y)
+    O, R, T = res[True]
+    single = fe.FlexjointEnv(task="arm", max_episode_steps=50)
+    for i in range(n):
+        obs, _ = single.reset(seed=[3, 4, 5][i])
+        assert np.array_equal(obs, O[0, i])
+        for k in range(50):  # the first episode (the time limit at 50 steps)
+            o, r, te, tr, _ = single.step(acts[k, i])
+            assert np.array_equal(o, O[k + 1, i]) and r == R[k, i] and (te or tr) == T[k, i], (i, k)
+            if te or tr:
+                break
+
+
+def test_the_arm_environments_ends(arm_env):
+    """The arm's ends, each named in info['why']: a joint beyond its position limit (tightened here), a current
+    beyond its rated peak, an explicit i_limit, the winding beyond T_max (lowered);
+    single and vector."""
+    home = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+    tight = [(h - 0.05, h + 0.05) for h in home]
+    env = fe.FlexjointEnv(task="arm", joint_limits=tight)
+    env.reset(seed=0)
+    k, r, term, info = _run_until_end(env, np.zeros(7), 2500)
+    assert term and info["why"].startswith("q_limit") and r < -5
+    # the sized drives' sheets give I_peak (FOC's current loop keeps within it: a lower one shows the end)
+    env = fe.FlexjointEnv(task="arm", joint={"sheet": {"I_peak": 3.0}, "inverter": {"i_peak": 3.0}})
+    assert [c["hi"] for c in env._runs.spec_dict["limit"][7:14]] == [3.0] * 7
+    env.reset(seed=0)
+    k, r, term, info = _run_until_end(env, np.ones(7), 500)
+    assert term and info["why"].startswith("i_peak"), info
+    env = fe.FlexjointEnv(task="arm", i_limit=0.05)
+    env.reset(seed=0)
+    k, r, term, info = _run_until_end(env, np.zeros(7), 500)
+    assert term and info["why"].startswith("i_limit") and k < 5
+    hot = {"sheet": {"T_max": 25.3}, "motor": {"thermal": {"T_max": 25.3}}}  # 0.3 K above the ambient
+    env = fe.FlexjointEnv(task="arm", joint=hot)
+    Tm = [c["hi"] for c, w in zip(env._runs.spec_dict["limit"], env._runs.spec_dict["limit_names"])
+          if w.startswith("T_max")]
+    env.reset(seed=0)
+    k, r, term, info = _run_until_end(env, np.zeros(7), 2500)
+    assert term and info["why"].startswith("T_max"), (info, Tm)
+    v = fe.FlexjointVectorEnv(2, task="arm", joint=hot, autoreset_mode="disabled")
+    v.reset(seed=[0, 0])
+    for kk in range(2500):
+        _, _, te, _, inf = v.step(np.zeros((2, 7)))
+        if te.any():
+            break
+    assert kk == k and te.all() and inf["why"][0] == info["why"]
+
+
+def test_the_arm_is_any_urdf_or_preset():
+    """The robot by preset name or by a URDF's path (its joints frozen by lock): the UR5's six joints, the Panda's
+    URDF with its fingers locked gives the preset's environment."""
+    from flexjoint.config import robots
+
+    ur5 = fe.FlexjointEnv(task="arm", robot="ur5", max_episode_steps=20)
+    assert ur5.action_space.shape == (6,) and ur5.metadata["channels"][0] == "q_d[shoulder_pan_joint]"
+    ur5.reset(seed=0)
+    assert _run_until_end(ur5, np.zeros(6), 30)[0] == 19  # truncated at 20 steps
+    path = robots.robot_urdf("panda")
+    by_path = fe.FlexjointEnv(task="arm", urdf=str(path), lock=list(robots.ROBOTS["panda"][1]), max_episode_steps=20)
+    assert by_path.action_space.shape == (7,)
+    by_path.reset(seed=0)
+    o, r, *_ = by_path.step(np.zeros(7))
+    assert np.isfinite(o).all() and r <= 0
+
+
+def test_bad_arm_input_is_refused(arm_env):
+    env = arm_env
+    env.reset(seed=0)
+    with pytest.raises(fe.ActionError, match="shape"):
+        env.step(np.zeros(6))
+    bad = np.zeros(7)
+    bad[2] = np.nan
+    with pytest.raises(fe.ActionError, match=r"action\[2\] = nan"):
+        env.step(bad)
+    with pytest.raises(fe.ActionError, match=r"action\[0\] = 1.5"):
+        env.step(np.full(7, 1.5))
+    v = fe.FlexjointVectorEnv(2, task="arm", max_episode_steps=5)
+    v.reset(seed=0)
+    before = v._runs.obs.copy()
+    with pytest.raises(fe.ActionError, match=r"shape \(2, 6\); allowed: shape \(2, 7\)"):
+        v.step(np.zeros((2, 6)))
+    bad = np.zeros((2, 7))
+    bad[1, 4] = np.inf
+    with pytest.raises(fe.ActionError, match=r"action\[4\] of run 1 = inf"):
+        v.step(bad)
+    assert np.array_equal(v._runs.obs, before) and v.episode(0)["steps"] == 0  # nothing stepped
+    for kw, what in [(dict(robot="r2d2"), "robot = 'r2d2'"), (dict(robot="panda", urdf="x.urdf"), "both given"),
+                     (dict(command="dq"), "command = 'dq' with task = 'arm'"),
+                     (dict(randomize={"k": (1.0, 2.0)}), "randomize"),
+                     (dict(joint_limits=[(0.0, 1.0)]), "joint_limits has 1 entries"),
+                     (dict(residual_scale=0.0), "residual_scale")]:
+        with pytest.raises(ConfigError, match=what):
+            fe.FlexjointEnv(task="arm", **kw)
+    with pytest.raises(ConfigError, match="command = 'residual'"):
+        fe.FlexjointEnv(task="current", command="residual")

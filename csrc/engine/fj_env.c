@@ -10,6 +10,8 @@
 #include <stdio.h>
 #include <string.h>
 
+_Static_assert(FJ_ENV_MAX_ACT == FJ_MAX_JOINTS, "a residual action per joint");
+
 /* ------------------------------------------------------------------ the seeded generators (splitmix64) */
 static uint64_t next_u64(uint64_t *s) {
     uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
@@ -77,12 +79,15 @@ fj_status fj_env_check(const fj_env_spec *s, fj_error *err) {
     fj_error tmp;
     if (!err) err = &tmp;
     if (!s) return fj_err_set(err, "spec (NULL)", NULL, 0.0);
-    if (s->n_act < 0 || s->n_act > FJ_ENV_MAX_ACT) return bad(err, "n_act", -1, "", "0 .. 8", s->n_act);
-    if (s->n_chan < 0 || s->n_chan > FJ_ENV_MAX_CHAN) return bad(err, "n_chan", -1, "", "0 .. 32", s->n_chan);
+    if (s->n_act < 0 || s->n_act > FJ_ENV_MAX_ACT)
+        return bad(err, "n_act", -1, "", "0 .. 12", s->n_act);
+    if (s->n_chan < 0 || s->n_chan > FJ_ENV_MAX_CHAN)
+        return bad(err, "n_chan", -1, "", "0 .. 128", s->n_chan);
     if (s->n_obs < 1 || s->n_obs > s->n_chan) return bad(err, "n_obs", -1, "", "1 .. n_chan", s->n_obs);
-    if (s->n_terms < 0 || s->n_terms > FJ_ENV_MAX_TERMS) return bad(err, "n_terms", -1, "", "0 .. 16", s->n_terms);
+    if (s->n_terms < 0 || s->n_terms > FJ_ENV_MAX_TERMS)
+        return bad(err, "n_terms", -1, "", "0 .. 40", s->n_terms);
     if (s->n_limits < 0 || s->n_limits > FJ_ENV_MAX_LIMITS)
-        return bad(err, "n_limits", -1, "", "0 .. 16", s->n_limits);
+        return bad(err, "n_limits", -1, "", "0 .. 48", s->n_limits);
     if (s->n_ref < 0 || s->n_ref > FJ_ENV_MAX_REF) return bad(err, "n_ref", -1, "", "0 .. 4", s->n_ref);
     if (s->samples < 1) return bad(err, "samples", -1, "", ">= 1", (double)s->samples);
     if (s->max_steps < 0) return bad(err, "max_steps", -1, "", ">= 0", (double)s->max_steps);
@@ -90,7 +95,8 @@ fj_status fj_env_check(const fj_env_spec *s, fj_error *err) {
     if (!isfinite(s->r_end)) return bad(err, "r_end", -1, "", "a finite number", s->r_end);
     for (int i = 0; i < s->n_act; ++i) {
         const fj_env_act *a = &s->act[i];
-        if (a->kind < FJ_ENV_ACT_U_D || a->kind > FJ_ENV_ACT_TAU_D) return bad(err, "act", i, "kind", "0 .. 3", a->kind);
+        if (a->kind < FJ_ENV_ACT_U_D || a->kind > FJ_ENV_ACT_RESIDUAL)
+            return bad(err, "act", i, "kind", "0 .. 4", a->kind);
         if (a->j < 0 || a->j >= FJ_MAX_JOINTS) return bad(err, "act", i, "j", "a joint", a->j);
         if (a->kind == FJ_ENV_ACT_DUTY && (a->index < 0 || a->index > 2))
             return bad(err, "act", i, "index", "0 .. 2", a->index);
@@ -111,6 +117,10 @@ fj_status fj_env_check(const fj_env_spec *s, fj_error *err) {
                 return bad(err, "chan", i, "at", "an 8-aligned offset of a double in fjc_meas", (double)c->at);
             if (c->j < 0 || c->j >= FJ_MAX_JOINTS) return bad(err, "chan", i, "j", "a joint", c->j);
             break;
+        case FJ_ENV_SRC_MOTION:
+            if (c->at < 0 || c->at > 2) return bad(err, "chan", i, "at", "0 .. 2", (double)c->at);
+            if (c->j < 0 || c->j >= FJ_MAX_JOINTS) return bad(err, "chan", i, "j", "a joint", c->j);
+            break;
         case FJ_ENV_SRC_REF:
             if (c->at < 0 || c->at >= s->n_ref) return bad(err, "chan", i, "at", "0 .. n_ref - 1", (double)c->at);
             break;
@@ -126,7 +136,7 @@ fj_status fj_env_check(const fj_env_spec *s, fj_error *err) {
             if (c->src == FJ_ENV_SRC_RATE && s->chan[c->a].src != FJ_ENV_SRC_DATA)
                 return bad(err, "chan", i, "a", "a DATA channel", c->a);
             break;
-        default: return bad(err, "chan", i, "src", "0 .. 6", c->src);
+        default: return bad(err, "chan", i, "src", "0 .. 7", c->src);
         }
         if (!(c->lo <= c->hi)) return bad(err, "chan", i, "lo", "<= hi", c->lo);
     }
@@ -173,23 +183,33 @@ static fj_status check_run(const fj_env_spec *s, fj_env_set *e, int r) {
         return refuse(e, FJ_ENV_E_SPEC, r, -1, 0.0, "run (model, data or x0 missing, or the model not initialised)");
     if (u->b && (u->lane < 0 || u->lane >= u->b->n_lanes || u->b->m[u->lane] != u->m || u->b->d[u->lane] != u->d))
         return refuse(e, FJ_ENV_E_SPEC, r, -1, u->lane, "run.lane (not this run's lane of run.b)");
-    static const char *const want[] = {"external_dq", "external_dq", "external_duty", NULL};
+    static const char *const want[] = {"external_dq", "external_dq", "external_duty", NULL, NULL};
     for (int i = 0; i < s->n_act; ++i) {
         const fj_env_act *a = &s->act[i];
         if (a->j >= u->m->n) {
             snprintf(f, sizeof f, "act[%d].j (the model has %d joints)", i, u->m->n);
             return refuse(e, FJ_ENV_E_SPEC, r, i, a->j, f);
         }
+        if (a->kind == FJ_ENV_ACT_RESIDUAL && u->m->outer.kind == FJ_OUTER_NONE) {
+            snprintf(f, sizeof f, "act[%d] (a residual torque needs an outer loop; the model has none)", i);
+            return refuse(e, FJ_ENV_E_SPEC, r, i, a->kind, f);
+        }
         if (want[a->kind] && u->m->drive[a->j].kind != fj_drive_find(want[a->kind])) {
             snprintf(f, sizeof f, "act[%d] (joint %d's drive must be %s)", i, a->j, want[a->kind]);
             return refuse(e, FJ_ENV_E_SPEC, r, i, u->m->drive[a->j].kind, f);
         }
     }
-    for (int i = 0; i < s->n_chan; ++i)
-        if (s->chan[i].src == FJ_ENV_SRC_MEAS && s->chan[i].j >= u->m->n) {
+    for (int i = 0; i < s->n_chan; ++i) {
+        const int src = s->chan[i].src;
+        if ((src == FJ_ENV_SRC_MEAS || src == FJ_ENV_SRC_MOTION) && s->chan[i].j >= u->m->n) {
             snprintf(f, sizeof f, "chan[%d].j (the model has %d joints)", i, u->m->n);
             return refuse(e, FJ_ENV_E_SPEC, r, i, s->chan[i].j, f);
         }
+        if (src == FJ_ENV_SRC_MOTION && u->m->outer.kind == FJ_OUTER_NONE) {
+            snprintf(f, sizeof f, "chan[%d] (a motion channel needs an outer loop; the model has none)", i);
+            return refuse(e, FJ_ENV_E_SPEC, r, i, src, f);
+        }
+    }
     return FJ_OK;
 }
 
@@ -214,6 +234,12 @@ static void channels(const fj_env_spec *s, fj_env_run *u, const fjc_meas *meas, 
         case FJ_ENV_SRC_NORM2: v = sqrt(c[h->a] * c[h->a] + c[h->b] * c[h->b]); break;
         case FJ_ENV_SRC_DIFF: v = c[h->a] - c[h->b]; break;
         case FJ_ENV_SRC_RATE: v = fresh ? 0.0 : (c[h->a] - u->start[h->a]) / s->T_step; break;
+        case FJ_ENV_SRC_MOTION: {
+            double m3[3][FJ_MAX_JOINTS];
+            fj_outer_motion(&u->m->outer, u->m->n, (double)u->d->k * u->m->T_s, m3[0], m3[1], m3[2]);
+            v = m3[h->at][h->j];
+            break;
+        }
         default: break;
         }
         c[i] = v;
@@ -324,6 +350,7 @@ static void apply(const fj_env_spec *s, fj_env_run *u, const double *a) {
             u->d->ref_ext[k->j].tau_d = val;
             u->d->ref_ext[k->j].tau_d_dot = u->d->ref_ext[k->j].tau_d_ddot = u->d->ref_ext[k->j].tau_d_dddot = 0.0;
             break;
+        case FJ_ENV_ACT_RESIDUAL: u->d->outer.tau_res[k->j] = val; break;
         default: break;
         }
     }

@@ -12,10 +12,10 @@
 #include "fj.h"
 #include "fj_batch.h"
 
-#define FJ_ENV_MAX_ACT 8
-#define FJ_ENV_MAX_CHAN 32
-#define FJ_ENV_MAX_TERMS 16
-#define FJ_ENV_MAX_LIMITS 16
+#define FJ_ENV_MAX_ACT 12   /* FJ_MAX_JOINTS: a residual torque per joint */
+#define FJ_ENV_MAX_CHAN 128
+#define FJ_ENV_MAX_TERMS 40
+#define FJ_ENV_MAX_LIMITS 48
 #define FJ_ENV_MAX_REF 4
 
 /* What an action element sets: value = offset + scale * a (+ the reference column ref_col's value, if >= 0), a the
@@ -24,8 +24,10 @@ typedef enum {
     FJ_ENV_ACT_U_D = 0,   /* external_dq drive of joint j: u_d [V] */
     FJ_ENV_ACT_U_Q = 1,   /* external_dq drive of joint j: u_q [V] */
     FJ_ENV_ACT_DUTY = 2,  /* external_duty drive of joint j: duty[index] (clipped into [0, 1]) */
-    FJ_ENV_ACT_TAU_D = 3  /* joint j's external reference (m->ref[j].kind = FJ_REF_EXTERNAL): tau_d [N m], its
+    FJ_ENV_ACT_TAU_D = 3, /* joint j's external reference (m->ref[j].kind = FJ_REF_EXTERNAL): tau_d [N m], its
                            * derivatives 0 */
+    FJ_ENV_ACT_RESIDUAL = 4 /* the outer loop's residual of joint j (d->outer.tau_res[j], fj_task.h) [N m]: added to
+                             * its tau_d at each update (a model with an outer loop) */
 } fj_env_act_kind;
 
 typedef struct {
@@ -46,14 +48,16 @@ typedef enum {
     FJ_ENV_SRC_ACT = 3,    /* the last action's element `at`, as applied (in [-1, 1]) */
     FJ_ENV_SRC_NORM2 = 4,  /* sqrt(c_a^2 + c_b^2) */
     FJ_ENV_SRC_DIFF = 5,   /* c_a - c_b */
-    FJ_ENV_SRC_RATE = 6    /* (c_a - c_a at the step's start) / T_step: a DATA channel's mean rate over the step (an
+    FJ_ENV_SRC_RATE = 6,   /* (c_a - c_a at the step's start) / T_step: a DATA channel's mean rate over the step (an
                             * energy's: a power; 0 in the observation of a reset) */
+    FJ_ENV_SRC_MOTION = 7  /* the outer loop's motion of joint j at the run's time d->k T_s (fj_outer_motion): `at`
+                            * 0 q_d [rad], 1 q_dot_d [rad/s], 2 q_ddot_d [rad/s^2] (a model with an outer loop) */
 } fj_env_src;
 
 typedef struct {
     int src;           /* fj_env_src */
-    int j;             /* joint (MEAS) */
-    int64_t at;        /* byte offset (DATA, MEAS), column (REF, ACT) */
+    int j;             /* joint (MEAS, MOTION) */
+    int64_t at;        /* byte offset (DATA, MEAS), column (REF, ACT), derivative (MOTION) */
     int a, b;          /* earlier channels (NORM2, DIFF, RATE) */
     double lo, hi;     /* the channel's bounds: an observation value is clipped into them (counted) */
 } fj_env_chan;

@@ -358,3 +358,45 @@ def default_pose(lower, upper) -> List[float]:
         else:
             out.append(lo + 0.5 if lo is not None else hi - 0.5)
     return out
+
+
+# ---------------------------------------------------------------------------------------------- pick and place
+#: home pose of each preset [rad] (Panda: its "ready" pose; UR5: upper arm up, forearm horizontal)
+POSES = {"panda": [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785], "ur5": [0.0, -1.571, 1.571, 0.0, 0.0, 0.0]}
+#: the pick and place offsets from home, per joint in turn [rad] (a pattern repeated over the joints), the lift
+#: above them, and the durations of the five segments [s] (2.5 s)
+PICK = (0.30, 0.25, 0.30, 0.30, 0.30, 0.30, 0.40)
+PLACE = (-0.30, 0.10, -0.30, 0.20, -0.30, -0.20, -0.40)
+LIFT = 0.10
+DURATIONS = (0.5, 0.3, 0.8, 0.3, 0.6)
+
+
+def pick_and_place(plant, home: Sequence[float]) -> dict:
+    """The arm study's motion (``flexjoint study arm``, docs/task.md §6, and the arm environment's, docs/envs.md
+    §1), a ``minjerk`` table: home, above the pick, the pick, above the place, the place, home, through the inner
+    points smoothly. The offsets :data:`PICK`, :data:`PLACE` (and :data:`LIFT` on the second and fourth joints, away
+    from the surface) are clipped to stay 0.05 rad inside the joint limits; checked against the URDF's limits when
+    the scenario is built."""
+    arm = plant.arm
+    n = plant.n
+    h = np.asarray(home, float)
+
+    def inside(q):
+        out = q.copy()
+        for j in range(n):
+            lo, hi = arm.lower[j], arm.upper[j]
+            if lo is not None:
+                out[j] = max(out[j], lo + 0.05)
+            if hi is not None:
+                out[j] = min(out[j], hi - 0.05)
+        return out
+
+    pat = lambda v: np.array([v[j % len(v)] for j in range(n)])  # noqa: E731
+    lift = np.zeros(n)
+    lift[1 % n] = -LIFT
+    if n > 3:
+        lift[3] = -LIFT
+    pick, place = inside(h + pat(PICK)), inside(h + pat(PLACE))
+    pts = [h, inside(pick + lift), pick, inside(place + lift), place, h]
+    pts = [inside(p) for p in pts]
+    return dict(type="minjerk", points=[p.tolist() for p in pts], durations=list(DURATIONS), via="smooth")

@@ -18,7 +18,7 @@ from ._core import DEFINES, ffi, lib
 from .batch import MAX_LANES, Batch, refusal, structure_key
 from .build import STATE_NAMES, _Built
 
-__all__ = ["ACT_KINDS", "SOURCES", "REF_KINDS", "TERM_KINDS", "EnvRuns", "data_offset", "meas_offset",
+__all__ = ["ACT_KINDS", "MOTION_FIELDS", "SOURCES", "REF_KINDS", "TERM_KINDS", "EnvRuns", "data_offset", "meas_offset",
            "check_spec", "ref_preview", "EnvRefused", "CODES"]
 
 for _i, _name in enumerate(("fj_env_spec", "fj_env_run", "fj_env_set")):
@@ -27,10 +27,10 @@ for _i, _name in enumerate(("fj_env_spec", "fj_env_run", "fj_env_set")):
                           f"{lib.fj_env_sizeof(_i)} in the library; rebuild the core (make dev)")
 
 ACT_KINDS = {"u_d": lib.FJ_ENV_ACT_U_D, "u_q": lib.FJ_ENV_ACT_U_Q, "duty": lib.FJ_ENV_ACT_DUTY,
-             "tau_d": lib.FJ_ENV_ACT_TAU_D}
+             "tau_d": lib.FJ_ENV_ACT_TAU_D, "tau_res": lib.FJ_ENV_ACT_RESIDUAL}
 SOURCES = {"data": lib.FJ_ENV_SRC_DATA, "meas": lib.FJ_ENV_SRC_MEAS, "ref": lib.FJ_ENV_SRC_REF,
            "act": lib.FJ_ENV_SRC_ACT, "norm2": lib.FJ_ENV_SRC_NORM2, "diff": lib.FJ_ENV_SRC_DIFF,
-           "rate": lib.FJ_ENV_SRC_RATE}
+           "rate": lib.FJ_ENV_SRC_RATE, "motion": lib.FJ_ENV_SRC_MOTION}
 REF_KINDS = {"const": lib.FJ_ENV_REF_CONST, "steps": lib.FJ_ENV_REF_STEPS, "ou": lib.FJ_ENV_REF_OU}
 TERM_KINDS = {"abs": lib.FJ_ENV_TERM_ABS, "sq": lib.FJ_ENV_TERM_SQ}
 MAX = {"act": DEFINES["FJ_ENV_MAX_ACT"], "chan": DEFINES["FJ_ENV_MAX_CHAN"], "term": DEFINES["FJ_ENV_MAX_TERMS"],
@@ -42,8 +42,15 @@ CODES = {"nonfinite": lib.FJ_ENV_E_ACT_NONFINITE, "range": lib.FJ_ENV_E_ACT_RANG
 
 #: the fields of fjc_meas a MEAS channel may read (fj_sense_now: what the drive sees at the next sample)
 MEAS_FIELDS = ("tau", "tau_dot", "tau_ddot", "i_d", "i_q", "theta_e", "cos_e", "sin_e")
-#: the physical state (fj_plant.h's layout) and the energies E_in, E_loss, then the applied dq voltages
-DATA_FIELDS = tuple(STATE_NAMES) + ("E_in", "E_loss", "u_d", "u_q")
+#: where each per-joint field of fj_data that is not in the state vector sits: (struct field, index, sub-field)
+_DATA_PATHS = {"u_d": ("u_d",), "u_q": ("u_q",), "tau_d": ("outer", "tau_d"), "tau_res": ("outer", "tau_res"),
+               "T_w": ("th", None, "T_w"), "T_h": ("th", None, "T_h"), "peak_i": ("inv", None, "peak_i")}
+#: the physical state (fj_plant.h's layout) and the energies E_in, E_loss, then the applied dq voltages, the outer
+#: loop's output and residual, the thermal network's winding and housing temperatures, the inverter's peak phase
+#: current so far (its over-current check, fj_inverter.h)
+DATA_FIELDS = tuple(STATE_NAMES) + ("E_in", "E_loss") + tuple(_DATA_PATHS)
+#: the motion of the outer loop (MOTION channels): the derivative index by name
+MOTION_FIELDS = {"q_d": 0, "q_dot_d": 1, "q_ddot_d": 2}
 
 
 class EnvRefused(FlexjointError):
@@ -58,8 +65,11 @@ class EnvRefused(FlexjointError):
 def data_offset(name: str, j: int, n: int) -> int:
     """The byte offset in ``fj_data`` of joint ``j``'s ``name`` (one of :data:`DATA_FIELDS`) in an ``n``-joint
     run."""
-    if name in ("u_d", "u_q"):
-        return ffi.offsetof("fj_data", name) + 8 * j
+    if name in _DATA_PATHS:
+        p = _DATA_PATHS[name]
+        if len(p) == 3:
+            return ffi.offsetof("fj_data", p[0], j, p[2])
+        return ffi.offsetof("fj_data", *p, j)
     if name in ("E_in", "E_loss"):
         i = 6 if name == "E_in" else 7
     elif name in STATE_NAMES:
@@ -186,10 +196,12 @@ class EnvRuns:
                 self._runs[i].seed = int(seeds[i]) & 0xFFFFFFFFFFFFFFFF
 
     def episode(self, i: int) -> dict:
-        """Run ``i``'s episode so far: steps, done ('running', 'terminated', 'truncated'), why (the limit's index,
-        'diverged' or None), the clipped counts and the return."""
+        """Run ``i``'s episode so far: steps, done ('running', 'terminated', 'truncated'), why (the limit's name from
+        the spec's ``limit_names``, else its index; 'diverged'; or None), the clipped counts and the return."""
         r = self._runs[i]
-        why = None if r.why == -1 else ("diverged" if r.why == DIVERGED else int(r.why))
+        names = self.spec_dict.get("limit_names") or []
+        why = None if r.why == -1 else ("diverged" if r.why == DIVERGED else
+                                        (names[r.why] if r.why < len(names) else int(r.why)))
         return dict(steps=int(r.steps), done=("running", "terminated", "truncated")[r.done], why=why,
                     actions_clipped=int(r.n_act_clipped), observations_clipped=int(r.n_obs_clipped),
                     episode_return=float(r.ret))

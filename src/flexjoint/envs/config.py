@@ -31,10 +31,10 @@ RANDOMIZABLE = {"k": ("k",), "J": ("J",), "gamma": ("gamma",), "k_omega": ("k_om
 class EnvConfig(_Strict):
     """An environment's configuration (docs/envs.md §2 lists every field with its unit and default)."""
 
-    task: Literal["current", "torque"] = Field("current", description="what the agent tracks")
-    command: Literal["dq", "duty", "inner"] = Field(
-        "dq", description="what an action sets: dq voltages, leg duties (current task), or the torque reference of "
-                          "an inner loop (torque task)")
+    task: Literal["current", "torque", "arm"] = Field("current", description="what the agent tracks")
+    command: Literal["dq", "duty", "inner", "residual"] = Field(
+        "dq", description="what an action sets: dq voltages, leg duties (current task), the torque reference of "
+                          "an inner loop (torque task), residual joint torques (arm task)")
     inner: Dict = Field(default_factory=lambda: {"type": "dsmc"},
                         description="the inner loop's controller table (command = 'inner')")
     inverter: Literal["auto", "averaged", "pwm", "pwm_averaged", "switched"] = Field(
@@ -42,7 +42,9 @@ class EnvConfig(_Strict):
     control_period: Optional[float] = Field(None, gt=0, description="the agent's period [s]")
     sample_time: Optional[float] = Field(None, gt=0, description="the engine's sample time [s]")
     max_episode_steps: int = Field(1000, ge=1, le=10**9, description="the time limit [steps]")
-    i_limit: float = Field(30.0, gt=0, description="|i_dq| beyond it terminates the episode [A]")
+    i_limit: Optional[float] = Field(
+        None, gt=0, description="|i_dq| beyond it terminates the episode [A] (default: the inverter's rated peak "
+                                "i_peak where it has one, which the inverter checks every sample; else 30 A)")
     q_limit: Optional[float] = Field(None, gt=0, description="|q| (the link's angle) beyond it terminates [rad]")
     i_ref_max: float = Field(10.0, gt=0, description="current references within +/- it [A] (i_d in [-it/2, 0])")
     tau_ref_max: float = Field(20.0, gt=0, description="torque references within +/- it [N m]")
@@ -62,6 +64,21 @@ class EnvConfig(_Strict):
                                                  "unless ``joint`` sets it [N m s/rad]")
     sensing: Optional[Union[str, Dict]] = Field(
         None, description="the joint's sensing: flexjoint.Sensing fields, or a preset name ('ideal', 'realistic')")
+    # the arm task (docs/envs.md §1)
+    robot: Optional[str] = Field(None, description="arm task: a preset robot (default 'panda')")
+    urdf: Optional[str] = Field(None, description="arm task: a serial arm's URDF instead of a preset")
+    lock: List[str] = Field(default_factory=list, description="arm task: URDF joints frozen at 0")
+    controller: Literal["foc", "pd", "dsmc", "sme"] = Field(
+        "foc", description="arm task: every joint's torque controller, tuned by its rule (docs/task.md §3)")
+    outer_period: float = Field(1e-3, gt=0, description="arm task: the outer loop's period [s]")
+    outer_periods: int = Field(1, ge=1, le=1000, description="arm task: outer-loop periods per step")
+    residual_scale: float = Field(0.1, gt=0, le=10, description="arm task: the residual at action +/- 1 as a "
+                                                                "fraction of each joint's URDF effort limit")
+    q_err_scale: float = Field(0.01, gt=0, description="arm task: the position error of reward -w_error [rad]")
+    w_current: float = Field(0.0, ge=0, description="arm task: weight of the squared currents over their limit")
+    joint_limits: Optional[List[Tuple[float, float]]] = Field(
+        None, description="arm task: the position limits that terminate (lo, hi) per joint [rad]; default the "
+                          "URDF's")
     randomize: Dict[str, Tuple[float, float]] = Field(
         default_factory=dict, description="vector environment: per-environment parameters drawn uniformly in "
                                           "(lo, hi)")
@@ -72,6 +89,11 @@ class EnvConfig(_Strict):
         # TOML and JSON give lists; the items stay strictly typed
         return tuple(v) if isinstance(v, list) else v
 
+    @field_validator("joint_limits", mode="before")
+    @classmethod
+    def _pairs_as_tuples(cls, v):
+        return [tuple(r) if isinstance(r, list) else r for r in v] if isinstance(v, list) else v
+
     @field_validator("randomize", mode="before")
     @classmethod
     def _ranges_as_tuples(cls, v):
@@ -79,6 +101,18 @@ class EnvConfig(_Strict):
 
     @model_validator(mode="after")
     def _consistent(self):
+        if self.task == "arm" or self.command == "residual":
+            if self.task != "arm" or self.command != "residual":
+                raise ValueError(f"command = {self.command!r} with task = {self.task!r}: command = 'residual' goes "
+                                 "with task = 'arm' only, and the arm task takes command = 'residual'")
+            if self.robot is not None and self.urdf is not None:
+                raise ValueError("robot and urdf both given: allowed: one of the two (default robot = 'panda')")
+            if self.randomize or self.sensing is not None:
+                raise ValueError("randomize / sensing with task = 'arm': not supported by the arm environment yet "
+                                 "(docs/envs.md §9); allowed: none")
+            if self.joint_limits is not None and any(not lo < hi for lo, hi in self.joint_limits):
+                raise ValueError(f"joint_limits = {self.joint_limits!r}: allowed: lo < hi for every joint")
+            return self
         if self.task == "current" and self.command == "inner":
             raise ValueError("command = 'inner': allowed with task = 'torque' only (the current task's agent sets "
                              "voltages: 'dq' or 'duty')")
@@ -120,6 +154,8 @@ class EnvConfig(_Strict):
 
     @property
     def period(self) -> float:
+        if self.task == "arm":
+            return self.outer_period * self.outer_periods
         if self.control_period is not None:
             return self.control_period
         return 1e-4 if self.task == "current" else 1e-3
@@ -141,6 +177,15 @@ def make_config(task: str, kwargs: dict) -> EnvConfig:
     """The validated config of ``task`` with ``kwargs`` (a ConfigError naming the field otherwise)."""
     if not isinstance(kwargs, dict):  # pragma: no cover - called with **kwargs
         raise ConfigError("environment config: give keyword arguments")
+    if task == "arm":  # the arm's command, and its episode: the pick and place
+        from ..config.motions import DURATIONS
+
+        try:
+            step = float(kwargs.get("outer_period", 1e-3)) * int(kwargs.get("outer_periods", 1))
+            steps = max(1, int(round(sum(DURATIONS) / step)))
+        except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+            steps = 1000  # the fields' own checks then name the bad one
+        kwargs = dict(dict(command="residual", max_episode_steps=steps), **kwargs)
     try:
         return validate(EnvConfig, dict(kwargs, task=task))
     except ConfigError as e:
@@ -162,7 +207,12 @@ def draw_params(cfg: EnvConfig, n: int, seed) -> List[Dict[str, float]]:
 
 def scenario_of(cfg: EnvConfig, params: Optional[Dict[str, float]] = None) -> Scenario:
     """The scenario of one run: the joint (``cfg.joint`` with ``params`` applied) on the test bench, its drive the
-    agent's command (an external drive) or the inner loop, its reference held at 0 (the agent's or the env's)."""
+    agent's command (an external drive) or the inner loop, its reference held at 0 (the agent's or the env's). The
+    arm task: its completed scenario (:func:`flexjoint.envs.arm.arm_scenario`)."""
+    if cfg.task == "arm":
+        from .arm import arm_scenario
+
+        return arm_scenario(cfg)
     try:
         joint = validate(Joint, cfg.joint).model_dump()
     except ConfigError as e:
@@ -214,9 +264,16 @@ def scenario_of(cfg: EnvConfig, params: Optional[Dict[str, float]] = None) -> Sc
 def spec_of(cfg: EnvConfig, sc: Scenario) -> Tuple[dict, List[str], List[str], list]:
     """The C spec of ``cfg`` on scenario ``sc``, with the observation's channel names, the action's element names
     and the tracked pairs (name, channel, reference channel)."""
+    if cfg.task == "arm":
+        from .arm import arm_spec
+
+        return arm_spec(cfg, sc)
     n = 1
     u_max = derived_plant(sc.plant)["u_max"][0]
-    i_b, w_b = 2.0 * cfg.i_limit, cfg.speed_max
+    i_peak = float(sc.plant.joints[0].inverter.i_peak or 0.0)
+    peak = cfg.i_limit is None and i_peak > 0   # the inverter's rating is the limit, checked at every sample
+    i_lim = cfg.i_limit if cfg.i_limit is not None else (i_peak if peak else 30.0)
+    i_b, w_b = 2.0 * i_lim, cfg.speed_max
     chan, names = [], []
 
     def add(name, src, lo, hi, **kw):
@@ -278,11 +335,26 @@ def spec_of(cfg: EnvConfig, sc: Scenario) -> Tuple[dict, List[str], List[str], l
         tracked = [("tau", c_tau, c_rt)]
     n_obs = len(chan)
     # hidden channels: the current's magnitude (the limit), the loss power (a reward term)
-    c_abs = add("|i_dq|", "norm2", 0.0, math.inf, a=c_id, b=c_iq)
-    limits.append(dict(c=c_abs, lo=-math.inf, hi=cfg.i_limit))
-    if cfg.q_limit is not None:  # limit 1: the joint's range
+    # and the ends: the current (beyond the inverter's rated peak at any sample: its peak phase current so far; or
+    # |i_dq| after the step beyond i_limit), the joint's range, the winding beyond T_max (a thermal network)
+    why = []
+    if peak:
+        c_pk = add("peak_i", "data", 0.0, math.inf, at=data_offset("peak_i", 0, n))
+        limits.append(dict(c=c_pk, lo=-math.inf, hi=i_peak))
+        why.append("i_peak")
+    else:
+        c_abs = add("|i_dq|", "norm2", 0.0, math.inf, a=c_id, b=c_iq)
+        limits.append(dict(c=c_abs, lo=-math.inf, hi=i_lim))
+        why.append("i_limit")
+    if cfg.q_limit is not None:
         c_q = data("q", "q", -math.inf, math.inf)
         limits.append(dict(c=c_q, lo=-cfg.q_limit, hi=cfg.q_limit))
+        why.append("q_limit")
+    th = sc.plant.joints[0].motor.thermal
+    if th is not None:
+        c_tw = data("T_w", "T_w", -math.inf, math.inf)
+        limits.append(dict(c=c_tw, lo=-math.inf, hi=float(th.T_max)))
+        why.append("T_max")
     if cfg.w_loss > 0:
         c_e = data("E_loss", "E_loss", -math.inf, math.inf)
         c_p = add("P_loss", "rate", -math.inf, math.inf, a=c_e)
@@ -300,5 +372,5 @@ def spec_of(cfg: EnvConfig, sc: Scenario) -> Tuple[dict, List[str], List[str], l
         act_names = ["tau_d / tau_max"]
     spec = dict(act=act, chan=chan, term=terms, limit=limits, ref=ref, n_obs=n_obs, samples=cfg.samples,
                 max_steps=cfg.max_episode_steps, T_step=cfg.samples * cfg.T_s, r_end=cfg.r_end,
-                clip=int(cfg.clip_actions))
+                clip=int(cfg.clip_actions), limit_names=why)
     return spec, names[:n_obs], act_names, tracked

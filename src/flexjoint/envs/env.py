@@ -41,6 +41,10 @@ def _generator(seed) -> np.random.Generator:
 
 
 def _build(cfg: EnvConfig, params: Optional[Dict[str, float]]):
+    if cfg.task == "arm":  # completed once per config (tuned, sized drives), shared by every environment
+        if params:
+            raise ConfigError(f"params = {params!r} with task = 'arm': allowed: none (docs/envs.md §9)")
+        return _Built(scenario_of(cfg), record=False)
     sc = complete(scenario_of(cfg, params).validated())
     if cfg.command == "inner" and sc.controllers[0].type == "external":
         raise ConfigError(f"inner = {cfg.inner!r}: an external drive has no controller here; allowed: a drive that "
@@ -86,11 +90,13 @@ class FlexjointEnv(gym.Env, _Common):
     """One run of a flexjoint drive as a Gymnasium environment (docs/envs.md).
 
     ``FlexjointEnv(task="current", **config)``: ``task`` 'current' (the agent sets the dq voltages or the leg
-    duties of a PMSM at the current-loop rate and tracks reference currents) or 'torque' (one elastic joint on the
-    test bench; the agent sets the voltages or the torque reference of an inner loop and tracks a reference torque);
+    duties of a PMSM at the current-loop rate and tracks reference currents), 'torque' (one elastic joint on the
+    test bench; the agent sets the voltages or the torque reference of an inner loop and tracks a reference torque)
+    or 'arm' (a serial arm's pick and place under impedance control; the agent adds residual joint torques);
     ``config``: the fields of :class:`~flexjoint.envs.config.EnvConfig` (``params``: fixed values of its
     randomizable parameters). The observation is a flat Box in SI units, its channels named in
-    ``metadata["channels"]``; the action a Box in [-1, 1]; ``terminated`` when |i_dq| exceeds ``i_limit`` or the run
+    ``metadata["channels"]``; the action a Box in [-1, 1]; ``terminated`` on a constraint (a current beyond the
+    rated peak or ``i_limit``, a joint limit, the winding beyond T_max; ``info["why"]`` names it) or when the run
     diverges, ``truncated`` at ``max_episode_steps``.
     """
 
@@ -113,7 +119,7 @@ class FlexjointEnv(gym.Env, _Common):
         spec, names, act_names, self.observation_space, self.action_space = self._spaces(self.cfg, self._b)
         self._runs = EnvRuns([self._b], spec, lanes=False)
         self.metadata = dict(self.metadata, channels=names, actions=act_names, control_period=self.cfg.period,
-                             sample_time=self.cfg.T_s)
+                             sample_time=self._b.sc.settings.sample_time)
         self.render_mode = None
         self._ready = False
         self._shape = self.action_space.shape
@@ -189,7 +195,7 @@ class FlexjointVectorEnv(VectorEnv, _Common):
         self.observation_space = batch_space(obs1, self.num_envs)
         self.action_space = batch_space(act1, self.num_envs)
         self.metadata = dict(self.metadata, autoreset_mode=mode, channels=names, actions=act_names,
-                             control_period=self.cfg.period, sample_time=self.cfg.T_s)
+                             control_period=self.cfg.period, sample_time=self._builts[0].sc.settings.sample_time)
         self.autoreset_mode = mode
         self.render_mode = None
         self._gens = [_generator(None) for _ in range(self.num_envs)]
