@@ -57,7 +57,8 @@ class EnvConfig(_Strict):
     w_loss: float = Field(0.0, ge=0, description="weight of the mean loss power per step [1/W]")
     r_end: float = Field(-10.0, le=0, description="reward added on termination")
     clip_actions: bool = Field(False, description="clip actions outside [-1, 1] (counted) instead of refusing them")
-    joint: Dict = Field(default_factory=dict, description="the joint's fields (flexjoint.Joint: k, J, motor, ...)")
+    joint: Dict = Field(default_factory=dict, description="the joint's fields (flexjoint.Joint: k, J, motor, ...); "
+                                                           "arm task: merged into every sized joint")
     link: Tuple[float, float, float] = Field((2.0, 0.25, 0.01), description="the link: mass [kg], centre [m], "
                                                                              "inertia about its centre [kg m^2]")
     brake: float = Field(20.0, ge=0, description="the test bench's viscous brake on the link: the joint's k_v "
