@@ -42,6 +42,14 @@ from flexjoint.core.build import _Built
 REPS = 3
 
 
+def drawn_joint(j: dict, rng) -> dict:
+    """Joint ``j`` (a dumped preset joint) with its stiffness, R and lambda0 drawn +-10 % (in that order), without
+    its data sheet, which fixes R and lambda0."""
+    return dict({k: v for k, v in j.items() if k != "sheet"}, k=j["k"] * rng.uniform(0.9, 1.1),
+                motor=dict(j["motor"], R=j["motor"]["R"] * rng.uniform(0.9, 1.1),
+                           lambda0=j["motor"]["lambda0"] * rng.uniform(0.9, 1.1)))
+
+
 def panda_scenarios(n_runs: int, duration: float, thermal: bool) -> list:
     """The Panda with its sized drives, stiffness, R and lambda0 drawn per run (so without the sheets, which fix R
     and lambda0), with or without the drives' thermal networks; the over-current protection off (i_peak = 0)."""
@@ -50,12 +58,11 @@ def panda_scenarios(n_runs: int, duration: float, thermal: bool) -> list:
     out = []
     for _ in range(n_runs):
         plant = dict(base)
-        plant["joints"] = [dict({k: v for k, v in j.items() if k != "sheet"}, k=j["k"] * rng.uniform(0.9, 1.1),
-                                motor=dict(j["motor"], R=j["motor"]["R"] * rng.uniform(0.9, 1.1),
-                                           lambda0=j["motor"]["lambda0"] * rng.uniform(0.9, 1.1),
-                                           thermal=j["motor"]["thermal"] if thermal else None),
-                                inverter=dict(j["inverter"], i_peak=0.0))
+        plant["joints"] = [dict(drawn_joint(j, rng), inverter=dict(j["inverter"], i_peak=0.0))
                            for j in base["joints"]]
+        if not thermal:
+            for j in plant["joints"]:
+                j["motor"]["thermal"] = None
         n = len(plant["joints"])
         out.append(fj.Scenario.build(dict(name="panda", plant=plant, controllers=[dict(type="dsmc")] * n,
                                           references=[dict(type="sine", amplitude=2.0, frequency=4.0)] * n,
@@ -72,11 +79,7 @@ def panda_task_scenarios(n_runs: int, duration: float) -> list:
     out = []
     for _ in range(n_runs):
         plant = dict(base)
-        # the data sheets left out (the motor constants are drawn here), their ratings kept
-        plant["joints"] = [dict({k: v for k, v in j.items() if k != "sheet"}, k=j["k"] * rng.uniform(0.9, 1.1),
-                                motor=dict(j["motor"], R=j["motor"]["R"] * rng.uniform(0.9, 1.1),
-                                           lambda0=j["motor"]["lambda0"] * rng.uniform(0.9, 1.1)))
-                           for j in base["joints"]]
+        plant["joints"] = [drawn_joint(j, rng) for j in base["joints"]]  # the ratings kept
         n = len(plant["joints"])
         sc = fj.complete(fj.Scenario.build(dict(name="panda-task", plant=plant, controllers=[dict(type="dsmc")] * n,
                                                 settings=dict(duration=duration, sample_time=1e-6,

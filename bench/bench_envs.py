@@ -107,7 +107,8 @@ def fj_single(steps: int, repeat: int, **cfg) -> dict:
             if te or tr:
                 env.reset()
 
-    return dict(_timed(loop, steps, repeat), samples_per_step=env.cfg.samples, sample_time=env.cfg.T_s)
+    return dict(_timed(loop, steps, repeat), samples_per_step=env.metadata["samples_per_step"],
+                sample_time=env.metadata["sample_time"])
 
 
 def fj_vector(n_envs: int, steps: int, repeat: int, **cfg) -> dict:
@@ -122,8 +123,8 @@ def fj_vector(n_envs: int, steps: int, repeat: int, **cfg) -> dict:
         for _ in range(n):
             v.step(a)
 
-    return dict(_timed(loop, steps, repeat, per_step=n_envs), samples_per_step=v.cfg.samples,
-                sample_time=v.cfg.T_s, lanes=v.lane_notes[0])
+    return dict(_timed(loop, steps, repeat, per_step=n_envs), samples_per_step=v.metadata["samples_per_step"],
+                sample_time=v.metadata["sample_time"], lanes=v.lane_notes[0])
 
 
 def simulator_loop(steps: int, repeat: int) -> dict:
@@ -161,8 +162,9 @@ def fj_torque(n_envs: int, steps: int, repeat: int) -> dict:
             if not n_envs and (te or tr):
                 env.reset()
 
-    return dict(_timed(loop, steps, repeat, per_step=max(n_envs, 1)), samples_per_step=env.cfg.samples,
-                sample_time=env.cfg.T_s)
+    return dict(_timed(loop, steps, repeat, per_step=max(n_envs, 1)),
+                samples_per_step=env.metadata["samples_per_step"],
+                sample_time=env.metadata["sample_time"])
 
 
 def fj_arm(n_envs: int, steps: int, repeat: int, **cfg) -> dict:
@@ -181,7 +183,8 @@ def fj_arm(n_envs: int, steps: int, repeat: int, **cfg) -> dict:
                 env.reset()
 
     notes = env.lane_notes[0] if n_envs else "scalar"
-    return dict(_timed(loop, steps, repeat, per_step=max(n_envs, 1)), samples_per_step=env._runs.spec_dict["samples"],
+    return dict(_timed(loop, steps, repeat, per_step=max(n_envs, 1)),
+                samples_per_step=env.metadata["samples_per_step"],
                 sample_time=env.metadata["sample_time"], lanes=notes)
 
 

@@ -203,11 +203,19 @@ def test_bad_actions_are_refused_and_nothing_is_stepped():
 def test_clipped_actions_are_counted():
     env = fe.FlexjointEnv(clip_actions=True)
     env.reset(seed=0)
-    _, _, _, _, info = env.step(np.array([2.0, -3.0]))
+    obs, _, _, _, info = env.step(np.array([2.0, -3.0]))
     assert info["actions_clipped"] == 2
     same = fe.FlexjointEnv()
     same.reset(seed=0)
-    assert np.array_equal(env.step(np.array([0.2, 0.2]))[0][:2] * 0, same.step(np.array([0.2, 0.2]))[0][:2] * 0)
+    # the clipped action is the one applied: the same run as the action at the bounds
+    assert np.array_equal(obs, same.step(np.array([1.0, -1.0]))[0])
+    assert not np.array_equal(obs, fe.FlexjointEnv().reset(seed=0)[0])
+
+
+def test_the_bus_voltage_is_not_drawn_per_environment():
+    """U0 sets the action's scale and the voltage bounds, which all environments of a vector environment share."""
+    with pytest.raises(ConfigError, match="U0"):
+        fe.FlexjointVectorEnv(2, randomize={"U0": (100.0, 140.0)})
 
 
 def test_a_termination_needs_a_reset():

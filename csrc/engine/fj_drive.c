@@ -42,6 +42,22 @@ int fj_drive_find(const char *name) {
     return -1;
 }
 
+/* ------------------------------------------------------------------ a drive that commands 0 V (fj_drive_impl.h) */
+fj_status fj_drive_zero_init(void *params, void *coeffs, const fj_drive_env *env, double *band_d, double *band_q,
+                             fj_error *err) {
+    (void)params, (void)coeffs, (void)env, (void)err;
+    *band_d = *band_q = INFINITY;
+    return FJ_OK;
+}
+
+void fj_drive_zero_step(const void *p, const void *c, void *s, double t, const fjc_meas *in, fjc_out *out,
+                        fj_cmd *cmd) {
+    (void)p, (void)c, (void)s, (void)t, (void)in;
+    cmd->u_d = cmd->u_q = 0.0;
+    out->s[0] = out->s[1] = out->s[2] = 0;
+    out->sigma_d = out->sigma_q = out->i_q_ref = out->aux = 0.0;
+}
+
 /* ------------------------------------------------------------------ single-precision twins (fj_drive_impl.h) */
 int fj_f32_check(fj_error *err, int j, const char *kind, const char *const *names, const double *v, int n) {
     for (int i = 0; i < n; ++i) {

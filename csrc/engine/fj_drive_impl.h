@@ -111,6 +111,13 @@ static inline int fj_pwm_mcu_duties(const fj_pwm_mcu *c, const fjc_meas *in, dou
     return over;
 }
 
+/* The init and step of a drive without parameters or state that commands u_d = u_q = 0 (fj_drive.c): the kinds
+ * "short" and "ideal" (whose joint the engine makes an ideal torque source) share them. */
+fj_status fj_drive_zero_init(void *params, void *coeffs, const fj_drive_env *env, double *band_d, double *band_q,
+                             fj_error *err);
+void fj_drive_zero_step(const void *p, const void *c, void *s, double t, const fjc_meas *in, fjc_out *out,
+                        fj_cmd *cmd);
+
 /* ------------------------------------------------------------------ single-precision twins
  * FJ_DRIVE_F32(name, fields...) defines the kind <name>_f32: the same law, computed by the float build of its
  * csrc/ctrl/ source (fjcf_<name>_*, compiled with FJC_SINGLE_PRECISION: what an MCU with a single-precision FPU

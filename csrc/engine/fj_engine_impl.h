@@ -86,7 +86,8 @@ int fj_data_sane(const fj_data *d, fj_error *err);
 /* The plant's coefficients of the next sample with a thermal network (fj_step_thermal.c): the model's, with R(T_w)
  * and k_t(T_m) of each thermal joint's state in d->th; without one, the model's. */
 void fj_thermal_coeffs_now(const fj_model *m, const fj_data *d, fj_plant_coeffs *c);
-/* The thermal stage of one sample in three parts, shared by fj_run_thermal and the batched lanes (fj_batch.c):
+/* The thermal stage of one sample in three parts, shared by fj_run_thermal and the lane kernel
+ * (lanes/fj_batch_lanes.c):
  * begin (before the sample, from the currents i_d, i_q at t_k = k T_s and the record count row0: each network's
  * i_d^2 + i_q^2), record (after it: T_w, T_h of t_k into the row the sample wrote, if it wrote one) and end (each
  * network over the sample with the trapezoid of its loss, i_d, i_q the currents at t_k + T_s; d->th[j].R and .kappa

@@ -3,6 +3,8 @@
 #include "fj_plant_impl.h"
 #include <stdio.h>
 
+FJ_STATIC_ASSERT(FJ_STATIC_P_CU + 1 == FJ_STATIC_NVAR, fj_static_nvar_is_the_enum_count);
+
 /* y'[k] of y[k * s], k = 0 .. N-1, by second order differences: central inside, one-sided at the ends */
 static double d1(const double *y, int64_t s, int64_t N, int64_t k, double dt) {
     if (k == 0) return (-3.0 * y[0] + 4.0 * y[s] - y[2 * s]) / (2.0 * dt);

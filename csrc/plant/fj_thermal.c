@@ -40,8 +40,9 @@ fj_status fj_thermal_check(const fj_thermal *p, int j, fj_error *err) {
     if (!(p->T_max > p->T_ambient && isfinite(p->T_max))) return bad(err, j, "T_max", "a finite number > T_ambient", p->T_max);
     if (!(p->alpha_R >= 0.0 && p->alpha_R <= 0.01)) return bad(err, j, "alpha_R", "0 .. 0.01 [1/K]", p->alpha_R);
     if (!(p->alpha_k >= -0.01 && p->alpha_k <= 0.0)) return bad(err, j, "alpha_k", "-0.01 .. 0 [1/K]", p->alpha_k);
-    /* a positive resistance and torque constant at every start temperature and at the ambient (the network never
-     * goes below the lowest of them) */
+    /* a positive resistance at every start temperature and at the ambient (the network never goes below the lowest
+     * of them). The torque constant is not checked: with alpha_k < 0 it reaches 0 at T_ref + 1 / |alpha_k|, at
+     * least 100 K above T_ref */
     double lo = p->T_ambient < p->T_w0 ? p->T_ambient : p->T_w0;
     if (p->kind == FJ_THERMAL_TWO && p->T_h0 < lo) lo = p->T_h0;
     if (!(1.0 + p->alpha_R * (lo - p->T_ref) > 0.0))

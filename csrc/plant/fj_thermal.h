@@ -63,7 +63,8 @@ typedef struct {
     double kappa;      /* k_t(T_m) / k_t for the next step [-] */
 } fj_thermal_state;
 
-/* Validates the thermal parameters of joint j (FJ_EARG with err naming "joint[j].thermal.<field> (must be ...)");
+/* Validates the thermal parameters of joint j (FJ_EARG, FJ_EKIND for an unknown kind, with err naming
+ * "joint[j].thermal.<field> (must be ...)");
  * FJ_THERMAL_NONE is always valid. */
 fj_status fj_thermal_check(const fj_thermal *p, int j, fj_error *err);
 /* The step's coefficients (@pre fj_thermal_check(p) == FJ_OK, h > 0). */

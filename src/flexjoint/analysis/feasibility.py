@@ -381,6 +381,16 @@ def side_by_side(static: pd.DataFrame, simulated: pd.DataFrame) -> pd.DataFrame:
 
 
 # ---------------------------------------------------------------------------------------------- figures
+def _label(ax, j: int, name: str, xlabel: str, ylabel: str) -> None:
+    """Joint j's panel: its title, axis labels, grid, and the legend on the first."""
+    ax.set_title(f"joint {j + 1} ({name})", fontsize=9)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    if j == 0:
+        ax.legend(fontsize=6, loc="best")
+
+
 def fig_speed_torque(check: StaticCheck, simulated=None, title: str = ""):
     """Per joint the speed-torque plane at the joint (x: q_dot [rad/s], y: tau [N m]): the motion's points
     (static; a simulated run's records too), the peak and continuous torque of the drive (gamma k_t I_peak,
@@ -388,18 +398,20 @@ def fig_speed_torque(check: StaticCheck, simulated=None, title: str = ""):
     temperature of the motion's end (``fj_static_envelope``)."""
     import matplotlib.pyplot as plt
 
+    from .plotting import joint_axes, joint_grid
+
     plant = check.plant
     n = plant.n
-    cols = min(4, n)
-    rows = int(math.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.6 * rows), squeeze=False)
+    rows, cols = joint_grid(n)
+    fig = plt.figure(figsize=(4.2 * cols, 3.6 * rows))
+    axs, _ = joint_axes(fig, n)
     cp = _c.CPlant(plant)
     names = joint_names(plant)
     for j in range(n):
-        ax = axes[j // cols][j % cols]
+        ax = axs[j]
         jp = plant.joints[j]
         gam = jp.gamma
-        k_t = 1.5 * jp.motor.P * jp.motor.lambda0
+        k_t = cp.k_t[j]  # the core's (3/2) P lambda0
         qd = check.signals["q_dot"][:, j]
         vmax = max(float(np.max(np.abs(qd))) * 1.5, 1e-3)
         arm = plant.arm
@@ -432,14 +444,7 @@ def fig_speed_torque(check: StaticCheck, simulated=None, title: str = ""):
             ds = simulated.dataset
             ax.plot(ds["q_dot"].values[:, j], ds["tau"].values[:, j], "k.", ms=0.8, alpha=0.4,
                     label="closed loop")
-        ax.set_title(f"joint {j + 1} ({names[j]})", fontsize=9)
-        ax.set_xlabel("q_dot [rad/s]")
-        ax.set_ylabel("tau [N m]")
-        ax.grid(alpha=0.3)
-        if j == 0:
-            ax.legend(fontsize=6, loc="best")
-    for k in range(n, rows * cols):
-        axes[k // cols][k % cols].set_visible(False)
+        _label(ax, j, names[j], "q_dot [rad/s]", "tau [N m]")
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
@@ -451,16 +456,18 @@ def fig_temperature(check: StaticCheck, simulated=None, title: str = ""):
     run's recorded T_w over its repetition (placed at the last repetition)."""
     import matplotlib.pyplot as plt
 
+    from .plotting import joint_axes, joint_grid
+
     plant = check.plant
     n = plant.n
-    cols = min(4, n)
-    rows = int(math.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.0 * rows), squeeze=False)
+    rows, cols = joint_grid(n)
+    fig = plt.figure(figsize=(4.2 * cols, 3.0 * rows))
+    axs, _ = joint_axes(fig, n)
     th = check.thermal
     names = joint_names(plant)
     offset = (check.repeats - 1) * check.t.size * float(check.t[1] - check.t[0]) if not check.periodic else 0.0
     for j in range(n):
-        ax = axes[j // cols][j % cols]
+        ax = axs[j]
         thj = plant.joints[j].motor.thermal
         if thj is None:
             ax.text(0.5, 0.5, "no thermal network", ha="center", va="center", transform=ax.transAxes)
@@ -471,14 +478,7 @@ def fig_temperature(check: StaticCheck, simulated=None, title: str = ""):
                 ds = simulated.dataset
                 ax.plot(ds["time"].values + offset, ds["T_w"].values[:, j], "k", lw=0.8, alpha=0.7,
                         label="T_w (closed loop)")
-        ax.set_title(f"joint {j + 1} ({names[j]})", fontsize=9)
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("T_w [C]")
-        ax.grid(alpha=0.3)
-        if j == 0:
-            ax.legend(fontsize=6, loc="best")
-    for k in range(n, rows * cols):
-        axes[k // cols][k % cols].set_visible(False)
+        _label(ax, j, names[j], "t [s]", "T_w [C]")
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()

@@ -43,6 +43,22 @@ def _new_figure(figsize) -> Figure:
 GRID_COLUMNS = 4
 
 
+def joint_grid(n: int) -> tuple:
+    """The rows and columns of n joint panels, GRID_COLUMNS side by side."""
+    cols = min(GRID_COLUMNS, n)
+    return int(np.ceil(n / cols)), cols
+
+
+def joint_axes(fig: Figure, n: int, sharex: bool = False) -> tuple:
+    """n joint panels on ``fig`` (:func:`joint_grid`; the cells beyond n hidden): the n axes, and the grid of all."""
+    rows, cols = joint_grid(n)
+    axes = fig.subplots(rows, cols, squeeze=False, sharex=sharex)
+    flat = axes.reshape(-1)
+    for ax in flat[n:]:
+        ax.set_visible(False)
+    return flat[:n], axes
+
+
 def plot_result(result, joints=None, figsize=None) -> Figure:
     """One run: per joint a column of four panels: the joint torque tau and its reference tau_d [N m]; the tracking
     error on a log axis; the currents i_d, i_q and the inner-loop reference i_q* [A]; the back-EMF lambda0 omega_e

@@ -26,22 +26,28 @@ for _i, _name in enumerate(("fj_env_spec", "fj_env_run", "fj_env_set")):
         raise ImportError(f"flexjoint: {_name} is {ffi.sizeof(_name)} bytes in the headers but "
                           f"{lib.fj_env_sizeof(_i)} in the library; rebuild the core (make dev)")
 
-ACT_KINDS = {"u_d": lib.FJ_ENV_ACT_U_D, "u_q": lib.FJ_ENV_ACT_U_Q, "duty": lib.FJ_ENV_ACT_DUTY,
-             "tau_d": lib.FJ_ENV_ACT_TAU_D, "tau_res": lib.FJ_ENV_ACT_RESIDUAL}
-SOURCES = {"data": lib.FJ_ENV_SRC_DATA, "meas": lib.FJ_ENV_SRC_MEAS, "ref": lib.FJ_ENV_SRC_REF,
-           "act": lib.FJ_ENV_SRC_ACT, "norm2": lib.FJ_ENV_SRC_NORM2, "diff": lib.FJ_ENV_SRC_DIFF,
-           "rate": lib.FJ_ENV_SRC_RATE, "motion": lib.FJ_ENV_SRC_MOTION}
-REF_KINDS = {"const": lib.FJ_ENV_REF_CONST, "steps": lib.FJ_ENV_REF_STEPS, "ou": lib.FJ_ENV_REF_OU}
-TERM_KINDS = {"abs": lib.FJ_ENV_TERM_ABS, "sq": lib.FJ_ENV_TERM_SQ}
+
+
+def _names(ctype: str, prefix: str, rename: dict = None) -> dict:
+    """The constants of the C enum ``ctype`` by their lower-case names without ``prefix`` (renamed by ``rename``)."""
+    rename = rename or {}
+    return {rename.get(k[len(prefix):].lower(), k[len(prefix):].lower()): v
+            for k, v in sorted(ffi.typeof(ctype).relements.items(), key=lambda kv: kv[1])}
+
+
+ACT_KINDS = _names("fj_env_act_kind", "FJ_ENV_ACT_", {"residual": "tau_res"})
+SOURCES = _names("fj_env_src", "FJ_ENV_SRC_")
+REF_KINDS = _names("fj_env_ref_kind", "FJ_ENV_REF_")
+TERM_KINDS = _names("fj_env_term_kind", "FJ_ENV_TERM_")
 MAX = {"act": DEFINES["FJ_ENV_MAX_ACT"], "chan": DEFINES["FJ_ENV_MAX_CHAN"], "term": DEFINES["FJ_ENV_MAX_TERMS"],
        "limit": DEFINES["FJ_ENV_MAX_LIMITS"], "ref": DEFINES["FJ_ENV_MAX_REF"]}
 DIVERGED = DEFINES["FJ_ENV_DIVERGED"]
 #: what fj_env_step / fj_env_reset refused (fj_env_err), by name
-CODES = {"nonfinite": lib.FJ_ENV_E_ACT_NONFINITE, "range": lib.FJ_ENV_E_ACT_RANGE, "ended": lib.FJ_ENV_E_ENDED,
-         "spec": lib.FJ_ENV_E_SPEC, "engine": lib.FJ_ENV_E_ENGINE, "not_ready": lib.FJ_ENV_E_NOT_READY}
+CODES = {k: v for k, v in _names("fj_env_err", "FJ_ENV_E_", {"act_nonfinite": "nonfinite", "act_range": "range"})
+         .items() if k != "none"}
 
 #: the fields of fjc_meas a MEAS channel may read (fj_sense_now: what the drive sees at the next sample)
-MEAS_FIELDS = ("tau", "tau_dot", "tau_ddot", "i_d", "i_q", "theta_e", "cos_e", "sin_e")
+MEAS_FIELDS = tuple(f for f, _ in ffi.typeof("fjc_meas").fields if f != "ref")
 #: where each per-joint field of fj_data that is not in the state vector sits: (struct field, index, sub-field)
 _DATA_PATHS = {"u_d": ("u_d",), "u_q": ("u_q",), "tau_d": ("outer", "tau_d"), "tau_res": ("outer", "tau_res"),
                "T_w": ("th", None, "T_w"), "T_h": ("th", None, "T_h"), "peak_i": ("inv", None, "peak_i")}

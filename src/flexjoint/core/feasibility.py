@@ -13,27 +13,16 @@ import numpy as np
 from ..config.plant import Plant, Thermal
 from ..errors import ConfigError
 from ._core import DEFINES, ffi, lib
-from .build import _c_plant, fill_thermal
+from .build import fill_thermal
+from .plant import CPlant
+from .plant import _ptr as _p
 
 #: the variables of fj_static_motion's output, in the order of the fj_static_var enum (FJ_STATIC_TAU -> "tau")
 STATIC_VARS = [name[len("FJ_STATIC_"):].lower() for _, name in sorted(ffi.typeof("fj_static_var").elements.items())]
 
 
-def _p(a: np.ndarray):
-    return ffi.cast("double *", ffi.from_buffer(a))
-
-
 def _rejected(err, st, what: str):
     raise ConfigError(f"{what}: the core rejected {ffi.string(err.field).decode()} = {err.value!r} (status {st})")
-
-
-class CPlant:
-    """An initialised C ``fj_plant`` of ``plant`` (validated by ``fj_plant_init``), for many calls."""
-
-    def __init__(self, plant: Plant):
-        self.plant = plant
-        self.c = _c_plant(plant)
-        self.n = plant.n
 
 
 def static_motion(plant, dt: float, q, qd, qdd, T_w=None, T_h=None) -> dict:
@@ -134,12 +123,6 @@ class CThermal:
             raise ConfigError(f"{ffi.string(err.field).decode()}: the winding's loss grows with its temperature "
                               f"faster than the network sheds it ({err.value:.6g})")
         return float(Tw[0]), float(Th[0])
-
-    @property
-    def eigenvalues(self) -> tuple:
-        """The eigenvalues of the network's matrix A [1/s] (one node: -1/tau_w and 0)."""
-        lam = getattr(self.c, "lambda")
-        return float(lam[0]), float(lam[1])
 
 
 def voltage_envelope(plant, j: int, theta_dot, u_lim: float, T_w: float = float("nan"),

@@ -29,9 +29,15 @@ class CPlant:
 
     def __init__(self, plant: Plant):
         self._cp = _c_plant(plant)
+        self.plant = plant
         self.n = plant.n
         self.k_t = np.array([self._cp.k_t[j] for j in range(self.n)])
         self.u_max = np.array([self._cp.u_max[j] for j in range(self.n)])
+
+    @property
+    def c(self):
+        """The C ``fj_plant *`` (for the core's functions that take a plant)."""
+        return self._cp
 
     def energy(self, x: Sequence[float]) -> dict:
         """The stored energies of the conservative part at the 6 n physical states ``x`` (``fj_energy``): ``kinetic``

@@ -30,7 +30,7 @@ IDS = {
     "flexjoint/PMSMCurrentDuty-v0": dict(task="current", command="duty"),
     "flexjoint/JointTorque-v0": dict(task="torque", command="inner"),
     "flexjoint/JointTorqueVoltage-v0": dict(task="torque", command="dq"),
-    "flexjoint/ArmResidual-v0": dict(task="arm", command="residual", max_episode_steps=ARM_EPISODE_STEPS),
+    "flexjoint/ArmResidual-v0": dict(task="arm", command="residual"),
 }
 #: the time limit of every id [steps] (the arm's: its pick and place at the outer loop's 1 kHz)
 MAX_EPISODE_STEPS = 1000
@@ -39,4 +39,5 @@ for _id, _kw in IDS.items():
     if _id not in gymnasium.registry:
         gymnasium.register(id=_id, entry_point="flexjoint.envs.env:FlexjointEnv",
                            vector_entry_point="flexjoint.envs.env:FlexjointVectorEnv",
-                           max_episode_steps=_kw.get("max_episode_steps", MAX_EPISODE_STEPS), kwargs=dict(_kw))
+                           max_episode_steps=ARM_EPISODE_STEPS if _kw["task"] == "arm" else MAX_EPISODE_STEPS,
+                           kwargs=dict(_kw))

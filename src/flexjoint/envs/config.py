@@ -24,7 +24,7 @@ __all__ = ["EnvConfig", "RANDOMIZABLE", "make_config", "scenario_of", "spec_of",
 #: the parameters a vector environment may draw per environment (``randomize``): name -> where it sits in a joint
 RANDOMIZABLE = {"k": ("k",), "J": ("J",), "gamma": ("gamma",), "k_omega": ("k_omega",), "k_v": ("k_v",),
                 "k_c": ("k_c",), "d": ("d",), "R": ("motor", "R"), "L": ("motor", "L"),
-                "lambda0": ("motor", "lambda0"), "U0": ("inverter", "U0"),
+                "lambda0": ("motor", "lambda0"),
                 "torque_noise": ("sensing", "torque", "noise_std"), "current_noise": ("sensing", "currents", "noise_std")}
 
 
@@ -132,6 +132,10 @@ class EnvConfig(_Strict):
         if self.link[0] <= 0 or self.link[2] <= 0 or not math.isfinite(self.link[1]):
             raise ValueError(f"link = {self.link!r}: allowed: mass > 0, a finite centre, inertia > 0")
         for k, (lo, hi) in self.randomize.items():
+            if k == "U0":  # the action's scale and the voltage channels' bounds are one spec for every environment
+                raise ValueError("randomize['U0']: not drawn per environment (the action's scale and the voltage "
+                                 "bounds follow U0 and are shared by the environments); set joint.inverter.U0; "
+                                 f"allowed: {', '.join(RANDOMIZABLE)}")
             if k not in RANDOMIZABLE:
                 raise ValueError(f"randomize[{k!r}]: unknown parameter; allowed: {', '.join(RANDOMIZABLE)}")
             if not lo <= hi:
@@ -151,6 +155,9 @@ class EnvConfig(_Strict):
     def inverter_kind(self) -> str:
         if self.inverter != "auto":
             return self.inverter
+        if self.task == "arm":  # each joint's drive picks its own (the arm's sized inverters)
+            raise ConfigError("inverter_kind of the arm task: each joint's inverter is the sized drive's; read "
+                              "env.metadata['sample_time'] and the scenario (env.scenario)")
         return {"dq": "averaged", "duty": "pwm_averaged", "inner": "auto"}[self.command]
 
     @property
@@ -165,6 +172,9 @@ class EnvConfig(_Strict):
     def T_s(self) -> float:
         if self.sample_time is not None:
             return self.sample_time
+        if self.task == "arm":  # the controller's sample time (FOC: its PWM update period), which the scenario sets
+            raise ConfigError("T_s of the arm task without sample_time: the controller's own; read "
+                              "env.metadata['sample_time'] (and env.metadata['samples_per_step'])")
         if self.command == "inner" or self.inverter_kind == "pwm":
             return 1e-6   # a switching inner loop, exact switching instants
         return 1e-5

@@ -119,7 +119,7 @@ class FlexjointEnv(gym.Env, _Common):
         spec, names, act_names, self.observation_space, self.action_space = self._spaces(self.cfg, self._b)
         self._runs = EnvRuns([self._b], spec, lanes=False)
         self.metadata = dict(self.metadata, channels=names, actions=act_names, control_period=self.cfg.period,
-                             sample_time=self._b.sc.settings.sample_time)
+                             sample_time=self._b.sc.settings.sample_time, samples_per_step=spec["samples"])
         self.render_mode = None
         self._ready = False
         self._shape = self.action_space.shape
@@ -195,7 +195,8 @@ class FlexjointVectorEnv(VectorEnv, _Common):
         self.observation_space = batch_space(obs1, self.num_envs)
         self.action_space = batch_space(act1, self.num_envs)
         self.metadata = dict(self.metadata, autoreset_mode=mode, channels=names, actions=act_names,
-                             control_period=self.cfg.period, sample_time=self._builts[0].sc.settings.sample_time)
+                             control_period=self.cfg.period, sample_time=self._builts[0].sc.settings.sample_time,
+                             samples_per_step=spec["samples"])
         self.autoreset_mode = mode
         self.render_mode = None
         self._gens = [_generator(None) for _ in range(self.num_envs)]

@@ -21,7 +21,6 @@ controller and its sample time), ``drives.csv`` (the sized data sheet of every j
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
@@ -40,7 +39,7 @@ from ..config.scenario import Scenario
 from ..errors import ConfigError
 from ._common import StudyResult, check_choices, check_settings, out_folder
 
-CONTROLLERS = ("foc", "pd", "dsmc", "sme")
+CONTROLLERS = tuple(tuning.RULES)  # ("foc", "pd", "dsmc", "sme"): every rule
 #: the run length: the whole motion [s]
 DURATION = float(sum(DURATIONS))
 #: the switched controllers' sample time [s]; FOC runs at its carrier's update period
@@ -232,21 +231,6 @@ def _report(name, plant, scs, df, drv, wall, failed, verdicts) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- figures
-def _grid(n: int):
-    cols = min(4, n)
-    rows = int(math.ceil(n / cols))
-    return rows, cols
-
-
-def _joint_axes(fig, n: int):
-    rows, cols = _grid(n)
-    axes = fig.subplots(rows, cols, squeeze=False, sharex=True)
-    flat = axes.reshape(-1)
-    for ax in flat[n:]:
-        ax.set_visible(False)
-    return flat[:n], axes
-
-
 def _names(res) -> List[str]:
     return getattr(res.scenario.plant.arm, "joint_names", None) or [f"joint {j + 1}" for j in range(res.scenario.plant.n)]
 
@@ -254,9 +238,9 @@ def _names(res) -> List[str]:
 def _fig_torque(res, title):
     ds = res.dataset
     n = ds.sizes["joint"]
-    rows, cols = _grid(n)
+    rows, cols = _plot.joint_grid(n)
     fig = _plot._new_figure((3.6 * cols, 2.7 * rows + 0.6))
-    axes, grid = _joint_axes(fig, n)
+    axes, grid = _plot.joint_axes(fig, n, sharex=True)
     t = ds["time"].values
     for j, ax in enumerate(axes):
         ax.plot(t, ds["tau_ref"].isel(joint=j), **dict(_plot.REF_STYLE, lw=1.2))
@@ -274,9 +258,9 @@ def _fig_torque(res, title):
 def _fig_each(ok, title, ylabel, value):
     first = next(iter(ok.values()))
     n = first.dataset.sizes["joint"]
-    rows, cols = _grid(n)
+    rows, cols = _plot.joint_grid(n)
     fig = _plot._new_figure((3.6 * cols, 2.7 * rows + 0.6))
-    axes, grid = _joint_axes(fig, n)
+    axes, grid = _plot.joint_axes(fig, n, sharex=True)
     for kind, res in ok.items():
         ds = res.dataset
         st = _plot.STYLE.get(kind, {})

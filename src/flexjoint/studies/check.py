@@ -9,7 +9,8 @@ verdict; ``--simulate CONTROLLER`` runs the motion in closed loop (the robot-tas
 impedance outer loop with gravity compensation and feed-forward, the controller tuned by its rule on every joint,
 the motors started at the temperatures of the repetition the static check evaluates) and computes the same margins
 from its records, side by side with the static ones, with the tracking achieved. Writes into DIR (each file
-atomically): ``margins.csv``, ``fig_speed_torque.png``, ``fig_temperature.png``, ``report.md``.
+atomically): ``margins.csv``, ``fig_speed_torque.png``, ``fig_temperature.png`` (not with ``figures=False``),
+``comparison.csv`` (with ``simulate``), ``report.md``.
 """
 
 from __future__ import annotations
@@ -29,15 +30,16 @@ from ..analysis import feasibility as _f
 from ..config import robots
 from ..config.motions import Motion, check_limits, load_motion, order_columns
 from ..config.plant import Plant, SerialArm
+from ..config.tuning import RULES
 from ..errors import ConfigError
 
-CONTROLLERS = ("foc", "pd", "dsmc", "sme")
+#: the controllers a simulated check runs, tuned by their rules (as the arm study's, studies/arm.py)
+CONTROLLERS = tuple(RULES)
+
 #: published limits of the presets that a URDF does not carry: the Panda's torque rate, 1 000 N m/s on every joint
 #: (Franka Control Interface documentation, "Robot and interface specifications", joint space limits: the
 #: derivative of the commanded torque, tau_dot_max = 1000 N m/s)
 TORQUE_RATE = {"panda": [1000.0] * 7}
-#: the records' rate of a simulated check [Hz]
-RECORD_RATE = 2000.0
 
 
 @dataclass
@@ -166,7 +168,7 @@ def _simulated(res: CheckResult, name, plant, motion, controller, rates, life_ho
 
     from ..analysis.metrics import task_metrics
     from ..sim.runner import simulate
-    from .arm import OUTER_RATE, task_scenarios
+    from .arm import OUTER_RATE, RECORD_RATE, task_scenarios
 
     st = res.static
     joints = []
@@ -284,6 +286,6 @@ def report(res: CheckResult, name: str) -> str:
             lines.append(f"| {int(r['joint'])} | {_fmt(r['rms_error_pct'])} | {_fmt(r['position_error_max'])} |")
         lines.append("")
     lines += ["## Files", "", "`margins.csv` (every margin: value, demand, limit, unit, time of the worst demand, "
-              "first time the limit was passed), `fig_speed_torque.png`, `fig_temperature.png`"
-              + (", `comparison.csv`" if res.comparison is not None else "") + ".", ""]
+              "first time the limit was passed)"
+              + "".join(f", `{f}`" for f in res.files if f not in ("margins.csv", "report.md")) + ".", ""]
     return "\n".join(lines)
